@@ -1,0 +1,34 @@
+# Quick start: `make run` (sets up and runs the default job), `make test` (sets up and runs the tests).
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: setup run test lint bench docs clean
+
+$(BIN)/l2e: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $(BIN)/l2e
+
+setup: $(BIN)/l2e
+
+run: setup
+	$(BIN)/l2e explore --home furnished_home_1 --planner nf --seed 0
+
+lint: setup
+	$(BIN)/ruff check l2e tests bench
+	$(BIN)/ruff format --check l2e tests bench
+
+test: lint
+	$(BIN)/pytest
+
+bench: setup
+	$(BIN)/python bench/sim_speed.py
+	$(BIN)/python bench/decision_speed.py
+
+docs: setup
+	$(BIN)/l2e homes --render-all docs/
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -1,0 +1,1 @@
+"""l2e: Learning to Explore."""
