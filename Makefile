@@ -14,7 +14,7 @@ $(BIN)/l2e: pyproject.toml
 setup: $(BIN)/l2e
 
 run: setup
-	$(BIN)/l2e explore --home furnished_home_1 --planner nf --seed 0
+	$(BIN)/l2e homes
 
 lint: setup
 	$(BIN)/ruff check l2e tests bench

@@ -34,7 +34,9 @@ def apply_overrides(config: T, overrides: dict[str, Any] | None, where: str = ""
         path = f"{where}.{key}" if where else str(key)
         if key not in fields:
             close = difflib.get_close_matches(str(key), fields, n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else f"; valid keys: {', '.join(fields)}"
+            hint = (
+                f"; did you mean '{close[0]}'?" if close else f"; valid keys: {', '.join(fields)}"
+            )
             raise ConfigError(f"unknown config key '{path}'{hint}")
         current = getattr(config, key)
         if dataclasses.is_dataclass(current):

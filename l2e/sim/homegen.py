@@ -83,7 +83,9 @@ def _partition(rect, config, rng, rooms, splits) -> None:
         return
     low = x0 if vertical else y0
     cut = low + side * float(rng.uniform(0.35, 0.65))
-    corridor = side >= 2 * config.min_room_side_m + 1.4 and rng.random() < config.corridor_probability
+    corridor = (
+        side >= 2 * config.min_room_side_m + 1.4 and rng.random() < config.corridor_probability
+    )
     parts = [(low, cut), (cut, low + side)]
     if corridor:
         half = float(rng.uniform(0.6, 0.8))
@@ -104,7 +106,9 @@ def _door_offset(split: _Split, junctions: list[float], door_m: float, rng) -> f
     edges = sorted([split.lo, *junctions, split.hi])
     spans = [(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b - a >= door_m + 0.4]
     a, b = spans[int(rng.integers(len(spans)))] if spans else (edges[0], edges[-1])
-    centre = float(rng.uniform(a + door_m / 2 + 0.2, max(a + door_m / 2 + 0.2, b - door_m / 2 - 0.2)))
+    centre = float(
+        rng.uniform(a + door_m / 2 + 0.2, max(a + door_m / 2 + 0.2, b - door_m / 2 - 0.2))
+    )
     return round(centre - split.lo, 2)
 
 
@@ -112,7 +116,9 @@ def _furnish(builder: PlanBuilder, rooms, empty: FloorPlan, config, rng) -> None
     """Place furniture at random, keeping each piece only if every room stays reachable."""
     doorways = np.array([((a[0] + b[0]) / 2, (a[1] + b[1]) / 2) for a, b in empty.doorways])
     for x0, y0, x1, y1 in rooms:
-        for _ in range(int(rng.integers(config.furniture_per_room[0], config.furniture_per_room[1] + 1))):
+        for _ in range(
+            int(rng.integers(config.furniture_per_room[0], config.furniture_per_room[1] + 1))
+        ):
             piece = _random_piece(x0, y0, x1, y1, rng)
             if piece is None:
                 continue

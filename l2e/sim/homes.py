@@ -112,7 +112,9 @@ def furnished_home_3() -> FloorPlan:
     b.add(box(7.5, 0.3, 2.6, 0.6), box(6.2, 2.4, 1.6, 0.8))
     b.add(*_dining_set(3.6, 4.4, 1.6, 0.8), *_dining_set(7.3, 5.0, 1.0, 0.6, 1))
     # family room: sofa, shelves, a table with chairs, toy box
-    b.add(box(11.5, 0.5, 2.2, 0.85), box(13.75, 3.5, 0.4, 2.4), *_dining_set(11.3, 3.6, 1.2, 0.7, 1))
+    b.add(
+        box(11.5, 0.5, 2.2, 0.85), box(13.75, 3.5, 0.4, 2.4), *_dining_set(11.3, 3.6, 1.2, 0.7, 1)
+    )
     b.add(box(10.0, 5.8, 0.6, 0.5))
     # bedrooms: beds, wardrobes, desks
     b.add(box(2.0, 9.9, 1.6, 2.0), box(4.2, 7.6, 0.5, 1.4), *legs(0.6, 7.3, 0.6, 1.0))

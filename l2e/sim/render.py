@@ -28,7 +28,9 @@ def render_home(plan: FloorPlan, path: str | Path, title: str | None = None) -> 
     for x, y, heading in plan.start_poses:
         ax.plot([x], [y], "o", color="red", markersize=6)
         ax.arrow(x, y, 0.5 * np.cos(heading), 0.5 * np.sin(heading), color="red", width=0.04)
-    ax.set_title(title or f"{plan.name}: {raster.reachable_free_m2:.0f} m2, {plan.time_budget_s:.0f} s")
+    ax.set_title(
+        title or f"{plan.name}: {raster.reachable_free_m2:.0f} m2, {plan.time_budget_s:.0f} s"
+    )
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")

@@ -1,0 +1,35 @@
+"""Shared by the bench scripts: a results table on stdout and a JSON file beside it."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+
+def machine() -> dict:
+    return {
+        "python": platform.python_version(),
+        "cpu": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+    }
+
+
+def report(name: str, columns: list[str], rows: list[list], extra: dict | None = None) -> Path:
+    """Print `rows` as a table and write bench/results/<name>.json."""
+    table = Table(title=name)
+    for column in columns:
+        table.add_column(column)
+    for row in rows:
+        table.add_row(*[f"{v:.4g}" if isinstance(v, float) else str(v) for v in row])
+    Console().print(table)
+    out = Path(__file__).parent / "results" / f"{name}.json"
+    out.parent.mkdir(exist_ok=True)
+    records = [dict(zip(columns, row, strict=True)) for row in rows]
+    out.write_text(json.dumps({"machine": machine(), "rows": records, **(extra or {})}, indent=2))
+    print(f"wrote {out}")
+    return out

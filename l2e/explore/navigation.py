@@ -1,0 +1,237 @@
+"""Navigation: one Dijkstra pass from the robot gives the distance to every cell; paths; a follower.
+
+The paper's D(v) is an A* path length; one pass from the robot gives it for all viewpoints at once.
+Step costs grow near obstacles (as a ROS inflated costmap does) so paths keep off walls; the
+returned distance is the geometric length of the chosen path, in metres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from l2e.explore.grid import OccupancyGrid
+
+NO_PARENT = -1
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """Costmap and path-follower settings."""
+
+    inflation_margin_m: float = 0.05
+    """clearance beyond the robot radius that a path keeps from every known obstacle"""
+    proximity_weight: float = 2.0
+    """extra step cost next to an obstacle, decaying to 0 at the grid's soft radius"""
+    lookahead_m: float = 0.35
+    goal_tolerance_m: float = 0.1
+    heading_gain: float = 2.5
+    turn_in_place_rad: float = 0.8
+    """rotate on the spot when the path turns more than this"""
+
+
+@dataclass
+class DistanceField:
+    """Distances (m, inf where unreachable) and parents of one Dijkstra pass from `source_ij`."""
+
+    distance_m: np.ndarray
+    parent: np.ndarray
+    source_ij: tuple[int, int]
+
+    def distance_to(self, i: int, j: int) -> float:
+        return float(self.distance_m[i, j])
+
+
+def compute_distance_field(
+    grid: OccupancyGrid, robot_xy_m: tuple[float, float], proximity_weight: float = 2.0
+) -> DistanceField | None:
+    """Dijkstra over navigable cells from the robot's cell; None when no navigable cell is near."""
+    navigable = grid.navigable()
+    source = _nearest_navigable(navigable, grid.xy_to_ij(*robot_xy_m), radius_cells=8)
+    if source is None:
+        return None
+    soft = grid.soft_radius_m - grid.inflation_radius_m
+    penalty = proximity_weight * np.clip(
+        (grid.soft_radius_m - grid.obstacle_distance_m) / max(soft, 1e-6), 0.0, 1.0
+    )
+    distance, parent = _dijkstra(navigable, penalty.astype(np.float64), source[0], source[1])
+    return DistanceField(distance * grid.cell_size_m, parent, source)
+
+
+def _nearest_navigable(navigable: np.ndarray, ij: tuple[int, int], radius_cells: int):
+    """Use descending search in case the robot stands on a non-navigable (inflated) cell."""
+    i, j = ij
+    rows, cols = navigable.shape
+    if 0 <= i < rows and 0 <= j < cols and navigable[i, j]:
+        return (i, j)
+    best, best_d2 = None, None
+    for di in range(-radius_cells, radius_cells + 1):
+        for dj in range(-radius_cells, radius_cells + 1):
+            a, b = i + di, j + dj
+            if 0 <= a < rows and 0 <= b < cols and navigable[a, b]:
+                d2 = di * di + dj * dj
+                if best_d2 is None or d2 < best_d2:
+                    best, best_d2 = (a, b), d2
+    return best
+
+
+@numba.njit(cache=True)
+def _dijkstra(navigable, penalty, si, sj):
+    """8-connected Dijkstra with an indexed binary heap (decrease-key, no duplicate entries)."""
+    rows, cols = navigable.shape
+    size = rows * cols
+    cost = np.full(size, np.inf)
+    length = np.full(size, np.inf)
+    parent = np.full(size, NO_PARENT, dtype=np.int64)
+    heap = np.empty(size, dtype=np.int64)  # cell indices ordered by cost
+    where = np.full(size, -1, dtype=np.int64)  # position of a cell in the heap, -1 when not in it
+    source = si * cols + sj
+    cost[source] = 0.0
+    length[source] = 0.0
+    heap[0] = source
+    where[source] = 0
+    count = 1
+    di = (-1, -1, -1, 0, 0, 1, 1, 1)
+    dj = (-1, 0, 1, -1, 1, -1, 0, 1)
+    while count > 0:
+        index = heap[0]
+        where[index] = -2  # settled
+        count -= 1
+        if count > 0:
+            heap[0] = heap[count]
+            where[heap[0]] = 0
+            _sift_down(heap, where, cost, 0, count)
+        i, j = index // cols, index % cols
+        for n in range(8):
+            a, b = i + di[n], j + dj[n]
+            if a < 0 or b < 0 or a >= rows or b >= cols or not navigable[a, b]:
+                continue
+            neighbour = a * cols + b
+            if where[neighbour] == -2:
+                continue
+            step = 1.4142135623730951 if di[n] != 0 and dj[n] != 0 else 1.0
+            new_cost = cost[index] + step * (1.0 + penalty[a, b])
+            if new_cost < cost[neighbour]:
+                cost[neighbour] = new_cost
+                length[neighbour] = length[index] + step
+                parent[neighbour] = index
+                if where[neighbour] == -1:
+                    heap[count] = neighbour
+                    where[neighbour] = count
+                    count += 1
+                _sift_up(heap, where, cost, where[neighbour])
+    return length.reshape(rows, cols), parent.reshape(rows, cols)
+
+
+@numba.njit(cache=True)
+def _sift_up(heap, where, cost, position):
+    item = heap[position]
+    while position > 0:
+        up = (position - 1) >> 1
+        if cost[heap[up]] <= cost[item]:
+            break
+        heap[position] = heap[up]
+        where[heap[position]] = position
+        position = up
+    heap[position] = item
+    where[item] = position
+
+
+@numba.njit(cache=True)
+def _sift_down(heap, where, cost, position, count):
+    item = heap[position]
+    while True:
+        child = 2 * position + 1
+        if child >= count:
+            break
+        if child + 1 < count and cost[heap[child + 1]] < cost[heap[child]]:
+            child += 1
+        if cost[heap[child]] >= cost[item]:
+            break
+        heap[position] = heap[child]
+        where[heap[position]] = position
+        position = child
+    heap[position] = item
+    where[item] = position
+
+
+def extract_path(field: DistanceField, goal_ij: tuple[int, int]) -> list[tuple[int, int]] | None:
+    """Cells from the robot to `goal_ij` along the parents; None when the goal is unreachable."""
+    i, j = goal_ij
+    rows, cols = field.parent.shape
+    if not (0 <= i < rows and 0 <= j < cols) or not math.isfinite(field.distance_m[i, j]):
+        return None
+    path = [(i, j)]
+    while (i, j) != field.source_ij:
+        index = int(field.parent[i, j])
+        i, j = divmod(index, cols)
+        path.append((i, j))
+    path.reverse()
+    return path
+
+
+class PathFollower:
+    """Pure pursuit along a path of world points, then a turn to face `final_heading_rad`.
+
+    follower.set_path(points_xy_m, final_heading_rad)
+    v_mps, w_radps = follower.command(pose, max_speed_mps, max_angular_speed_radps)
+    """
+
+    def __init__(self, config: NavigationConfig) -> None:
+        self.config = config
+        self.points: np.ndarray = np.zeros((0, 2))
+        self.final_heading_rad: float | None = None
+        self._cursor = 0
+
+    def set_path(self, points_xy_m: np.ndarray, final_heading_rad: float | None = None) -> None:
+        self.points = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
+        self.final_heading_rad = final_heading_rad
+        self._cursor = 0
+
+    @property
+    def done(self) -> bool:
+        return len(self.points) == 0
+
+    def command(self, pose, max_speed_mps: float, max_angular_speed_radps: float):
+        """(v, w) toward the lookahead point; (0, 0) once the goal and heading are reached."""
+        c = self.config
+        x, y, heading = pose
+        if len(self.points) == 0:
+            return 0.0, 0.0
+        goal = self.points[-1]
+        to_goal = math.hypot(goal[0] - x, goal[1] - y)
+        if to_goal <= c.goal_tolerance_m:
+            if self.final_heading_rad is None:
+                self.points = np.zeros((0, 2))
+                return 0.0, 0.0
+            error = _wrap(self.final_heading_rad - heading)
+            if abs(error) < 0.15:
+                self.points = np.zeros((0, 2))
+                return 0.0, 0.0
+            return 0.0, float(
+                np.clip(c.heading_gain * error, -max_angular_speed_radps, max_angular_speed_radps)
+            )
+        # advance the cursor to the closest point, then look ahead along the path
+        remaining = self.points[self._cursor :]
+        self._cursor += int(np.argmin(np.hypot(remaining[:, 0] - x, remaining[:, 1] - y)))
+        target = goal
+        for point in self.points[self._cursor :]:
+            if math.hypot(point[0] - x, point[1] - y) >= c.lookahead_m:
+                target = point
+                break
+        alpha = _wrap(math.atan2(target[1] - y, target[0] - x) - heading)
+        w = float(
+            np.clip(c.heading_gain * alpha, -max_angular_speed_radps, max_angular_speed_radps)
+        )
+        if abs(alpha) > c.turn_in_place_rad:
+            return 0.0, w
+        v = max_speed_mps * math.cos(alpha) ** 2
+        v = min(v, math.sqrt(2.0 * 0.5 * to_goal) + 0.05)  # brake toward the goal
+        return v, w
+
+
+def _wrap(angle_rad: float) -> float:
+    return (angle_rad + math.pi) % (2 * math.pi) - math.pi

@@ -1,0 +1,102 @@
+"""A field-of-view range sensor: one pymunk segment_query_first per beam, the robot excluded."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The default is a consumer robot's narrow depth sensor; `lidar()` is the 360-degree comparison."""
+
+    fov_rad: float = math.radians(70.0)
+    max_range_m: float = 4.0
+    beam_count: int = 40
+    rate_hz: float = 10.0
+    noise_std_m: float = 0.0
+    """Gaussian range noise (0 keeps the map exact, as the paper's simulated sensor)"""
+
+    def __post_init__(self) -> None:
+        if not 0 < self.fov_rad <= 2 * math.pi:
+            raise ValueError(f"fov_rad must be in (0, 2*pi], got {self.fov_rad}")
+        if self.max_range_m <= 0:
+            raise ValueError(f"max_range_m must be positive, got {self.max_range_m}")
+        if self.beam_count < 1:
+            raise ValueError(f"beam_count must be at least 1, got {self.beam_count}")
+        if self.rate_hz <= 0:
+            raise ValueError(f"rate_hz must be positive, got {self.rate_hz}")
+
+    def beam_angles_rad(self) -> np.ndarray:
+        """Beam directions relative to the heading, spread evenly over the field of view."""
+        if self.fov_rad >= 2 * math.pi - 1e-9:
+            return np.linspace(-math.pi, math.pi, self.beam_count, endpoint=False)
+        if self.beam_count == 1:
+            return np.zeros(1)
+        return np.linspace(-self.fov_rad / 2, self.fov_rad / 2, self.beam_count)
+
+
+SENSOR_PROFILES = {
+    "narrow": SensorConfig(),
+    "lidar": SensorConfig(fov_rad=2 * math.pi, max_range_m=6.0, beam_count=180, rate_hz=10.0),
+}
+
+_QUERY_FILTER = pymunk.ShapeFilter(group=1)  # the robot's own shape is in group 1
+
+
+class Rangefinder:
+    """Casts the configured beams from a pose.
+
+    ranges_m, hit = sensor.scan(space, pose)   # hit[k] is False where beam k saw nothing
+    """
+
+    def __init__(self, config: SensorConfig, seed: int = 0) -> None:
+        self.config = config
+        self._angles = config.beam_angles_rad()
+        self._rng = np.random.default_rng(seed)
+
+    def scan(self, space: pymunk.Space, pose: tuple[float, float, float]):
+        x, y, heading = pose
+        max_range = self.config.max_range_m
+        ranges = np.full(len(self._angles), float(max_range))
+        hit = np.zeros(len(self._angles), dtype=bool)
+        query = space.segment_query_first
+        for k, angle in enumerate(self._angles + heading):
+            end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))
+            info = query((x, y), end, 0.0, _QUERY_FILTER)
+            if info is not None:
+                ranges[k] = info.alpha * max_range
+                hit[k] = True
+        if self.config.noise_std_m > 0:
+            noisy = ranges + self._rng.normal(0.0, self.config.noise_std_m, len(ranges))
+            ranges = np.where(hit, np.clip(noisy, 0.0, max_range), ranges)
+        return ranges, hit
+
+
+def main() -> None:
+    """Draw one scan in furnished_home_1: `python -m l2e.sim.rangefinder`."""
+    import matplotlib.pyplot as plt
+
+    from l2e.sim.homes import make_home
+    from l2e.sim.robot import RobotConfig
+    from l2e.sim.world import HomeWorld
+
+    plan = make_home("furnished_home_1")
+    world = HomeWorld(plan, RobotConfig(), plan.start_poses[0])
+    sensor = Rangefinder(SensorConfig())
+    ranges, hit = sensor.scan(world.space, world.robot.pose)
+    x, y, heading = world.robot.pose
+    for wall in plan.walls:
+        plt.plot(*zip(wall.start_xy_m, wall.end_xy_m, strict=True), "k-")
+    for angle, r, h in zip(sensor._angles + heading, ranges, hit, strict=True):
+        plt.plot([x, x + r * math.cos(angle)], [y, y + r * math.sin(angle)], "r-" if h else "g-")
+    plt.gca().set_aspect("equal")
+    plt.savefig("rangefinder_scan.png")
+    print("wrote rangefinder_scan.png")
+
+
+if __name__ == "__main__":
+    main()

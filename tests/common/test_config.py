@@ -1,0 +1,45 @@
+from dataclasses import dataclass, field
+
+import pytest
+
+from l2e.common.config import ConfigError, apply_overrides, load_config
+
+
+@dataclass(frozen=True)
+class Inner:
+    rate_hz: float = 10.0
+    name: str = "a"
+
+
+@dataclass(frozen=True)
+class Outer:
+    inner: Inner = field(default_factory=Inner)
+    steps: int = 3
+    homes: tuple[str, ...] = ("x",)
+
+
+def test_overrides_apply_and_coerce():
+    config = apply_overrides(Outer(), {"inner": {"rate_hz": 5}, "steps": 7, "homes": ["a", "b"]})
+    assert config.inner.rate_hz == 5.0 and isinstance(config.inner.rate_hz, float)
+    assert config.steps == 7 and config.homes == ("a", "b")
+
+
+def test_unknown_key_suggests_the_nearest_name():
+    with pytest.raises(
+        ConfigError, match=r"unknown config key 'inner.rate_h'; did you mean 'rate_hz'"
+    ):
+        apply_overrides(Outer(), {"inner": {"rate_h": 1}})
+
+
+def test_wrong_type_names_the_key():
+    with pytest.raises(ConfigError, match="steps: expected int"):
+        apply_overrides(Outer(), {"steps": "many"})
+
+
+def test_load_config_names_the_file(tmp_path):
+    path = tmp_path / "run.yaml"
+    path.write_text("stepz: 3\n")
+    with pytest.raises(ConfigError, match="run.yaml.*did you mean 'steps'"):
+        load_config(Outer(), path)
+    with pytest.raises(ConfigError, match="not found"):
+        load_config(Outer(), tmp_path / "missing.yaml")

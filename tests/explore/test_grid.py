@@ -1,0 +1,42 @@
+import math
+
+import numpy as np
+
+from l2e.explore.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+
+
+def test_beam_marks_free_cells_and_the_hit_cell():
+    grid = OccupancyGrid((0, 0, 1.0, 0.5), cell_size_m=0.1, inflation_radius_m=0.0)
+    # robot at (0.05, 0.25) facing +x; one beam hits at 0.6 m -> the cell at x in [0.6, 0.7)
+    grid.update((0.05, 0.25, 0.0), [0.6], [True], [0.0], max_range_m=2.0)
+    row = grid.data[2]
+    assert list(row[:6]) == [FREE] * 6
+    assert row[6] == OCCUPIED
+    assert list(row[7:]) == [UNKNOWN] * 3
+    assert (grid.data[[0, 1, 3, 4]] == UNKNOWN).all()
+    assert math.isclose(grid.explored_m2, 7 * 0.01)
+
+
+def test_beam_without_hit_clears_to_max_range_and_free_never_erases_occupied():
+    grid = OccupancyGrid((0, 0, 1.0, 0.1), cell_size_m=0.1, inflation_radius_m=0.0)
+    grid.update((0.05, 0.05, 0.0), [0.3], [True], [0.0], max_range_m=0.5)
+    grid.update((0.05, 0.05, 0.0), [0.5], [False], [0.0], max_range_m=0.5)
+    assert grid.data[0, 3] == OCCUPIED
+    assert list(grid.data[0, :3]) == [FREE] * 3
+    assert grid.data[0, 4] == FREE and grid.data[0, 6] == UNKNOWN
+
+
+def test_inflation_blocks_cells_near_obstacles():
+    grid = OccupancyGrid((0, 0, 1.0, 1.0), cell_size_m=0.1, inflation_radius_m=0.15)
+    grid.update((0.05, 0.55, 0.0), [0.45], [True], [0.0], max_range_m=1.0)
+    i, j = 5, 5
+    assert grid.data[i, j] == OCCUPIED
+    assert grid.blocked[i, j] and grid.blocked[i + 1, j] and grid.blocked[i, j - 1]
+    assert not grid.blocked[i, j - 2]
+    assert grid.navigable()[i, 1] and not grid.navigable()[i, 4]
+
+
+def test_footprint_is_known_free():
+    grid = OccupancyGrid((0, 0, 1.0, 1.0), cell_size_m=0.05)
+    grid.mark_free_disk(0.5, 0.5, 0.17)
+    assert np.isclose(grid.explored_m2, math.pi * 0.17**2, rtol=0.15)

@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+
+from l2e.explore.navigation import (
+    NavigationConfig,
+    PathFollower,
+    compute_distance_field,
+    extract_path,
+)
+from l2e.sim.homes import BUILTIN_HOMES, make_home
+from l2e.sim.robot import RobotConfig
+from l2e.sim.world import HomeWorld
+from tests.conftest import known_grid
+
+
+def _farthest_room_goal(plan, grid, field):
+    reachable = np.argwhere(np.isfinite(field.distance_m))
+    best = None
+    for xmin, ymin, xmax, ymax in plan.rooms:
+        i, j = grid.xy_to_ij((xmin + xmax) / 2, (ymin + ymax) / 2)
+        k = int(np.argmin(((reachable - (i, j)) ** 2).sum(axis=1)))
+        gi, gj = reachable[k]
+        if best is None or field.distance_m[gi, gj] > best[0]:
+            best = (field.distance_m[gi, gj], (int(gi), int(gj)))
+    return best[1]
+
+
+@pytest.mark.parametrize("name", list(BUILTIN_HOMES))
+def test_robot_drives_to_another_room_without_collisions(name):
+    plan = make_home(name)
+    grid = known_grid(plan)
+    start = plan.start_poses[0]
+    field = compute_distance_field(grid, start[:2])
+    goal = _farthest_room_goal(plan, grid, field)
+    path = extract_path(field, goal)
+    assert path is not None and path[0] == field.source_ij and path[-1] == goal
+    world = HomeWorld(plan, RobotConfig(), start)
+    follower = PathFollower(NavigationConfig())
+    follower.set_path(np.array([grid.ij_to_xy(i, j) for i, j in path]))
+    while not follower.done and world.time_s < 120:
+        world.robot.drive(*follower.command(world.robot.pose, 0.5, 1.5))
+        world.step(0.1)
+    goal_xy = grid.ij_to_xy(*goal)
+    assert np.hypot(world.robot.pose[0] - goal_xy[0], world.robot.pose[1] - goal_xy[1]) < 0.15
+    assert world.collisions == 0
+    # the goal is in a different room than the start: the path went through a doorway
+    assert field.distance_m[goal] > 5.0
+
+
+def test_unreachable_goal_returns_none(two_rooms):
+    grid = known_grid(two_rooms)
+    field = compute_distance_field(grid, (1.0, 1.5))
+    outside = grid.xy_to_ij(-0.3, -0.3)
+    assert extract_path(field, outside) is None
+    assert extract_path(field, (10_000, 10_000)) is None
+
+
+def test_distance_is_the_path_length(two_rooms):
+    grid = known_grid(two_rooms)
+    field = compute_distance_field(grid, (1.0, 1.5))
+    # straight along the row through the door: about 4 m from x = 1 to x = 5
+    assert field.distance_to(*grid.xy_to_ij(5.0, 1.5)) == pytest.approx(4.0, abs=0.15)
