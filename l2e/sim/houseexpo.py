@@ -78,5 +78,6 @@ def _polygon(points, path: Path, key: str) -> tuple[tuple[float, float], ...]:
 
 def _signed_area(polygon) -> float:
     return 0.5 * sum(
-        x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(polygon, polygon[1:] + polygon[:1])
+        x0 * y1 - x1 * y0
+        for (x0, y0), (x1, y1) in zip(polygon, polygon[1:] + polygon[:1], strict=True)
     )
