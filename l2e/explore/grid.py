@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 UNKNOWN, FREE, OCCUPIED = -1, 0, 100
+UNKNOWN_CLEARANCE_CELLS = 2
 
 
 class OccupancyGrid:
@@ -123,8 +124,12 @@ class OccupancyGrid:
         )
 
     def navigable(self) -> np.ndarray:
-        """Known-free cells outside the inflated obstacles: where the robot's centre may go."""
-        return (self.data == FREE) & (self.obstacle_distance_m > self.inflation_radius_m)
+        """Known-free cells outside the inflated obstacles and off unknown space: where the robot's
+        centre may go. Unknown cells within two cells count too: an unseen wall end (a door jamb
+        seen edge-on) is unknown, and the robot must not graze it."""
+        return _navigable(
+            self.data, self.obstacle_distance_m, self.inflation_radius_m, UNKNOWN_CLEARANCE_CELLS
+        )
 
 
 @numba.njit(cache=True)
@@ -169,3 +174,42 @@ def _mark_free_disk(data, known, x0, y0, radius):
                 if (i + 0.5 - y0) ** 2 + (j + 0.5 - x0) ** 2 <= radius * radius:
                     data[i, j] = FREE
                     known[0] += 1
+
+
+@numba.njit(cache=True)
+def _navigable(data, obstacle_distance, inflation, unknown_cells):
+    rows, cols = data.shape
+    # unknown_run[i, j]: an unknown cell within `unknown_cells` columns on row i (separable max)
+    near = np.zeros((rows, cols), dtype=np.bool_)
+    for i in range(rows):
+        last = -(1 << 30)
+        for j in range(cols):
+            if data[i, j] == UNKNOWN:
+                last = j
+            if j - last <= unknown_cells:
+                near[i, j] = True
+        last = 1 << 30
+        for j in range(cols - 1, -1, -1):
+            if data[i, j] == UNKNOWN:
+                last = j
+            if last - j <= unknown_cells:
+                near[i, j] = True
+    out = np.zeros((rows, cols), dtype=np.bool_)
+    for j in range(cols):
+        last = -(1 << 30)
+        for i in range(rows):
+            if near[i, j]:
+                last = i
+            out[i, j] = i - last <= unknown_cells
+        last = 1 << 30
+        for i in range(rows - 1, -1, -1):
+            if near[i, j]:
+                last = i
+            if last - i <= unknown_cells:
+                out[i, j] = True
+    for i in range(rows):
+        for j in range(cols):
+            out[i, j] = (
+                (not out[i, j]) and data[i, j] == FREE and obstacle_distance[i, j] > inflation
+            )
+    return out

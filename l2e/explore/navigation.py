@@ -26,7 +26,7 @@ class NavigationConfig:
     """clearance beyond the robot radius that a path keeps from every known obstacle"""
     proximity_weight: float = 2.0
     """extra step cost next to an obstacle, decaying to 0 at the grid's soft radius"""
-    lookahead_m: float = 0.35
+    lookahead_m: float = 0.25
     goal_tolerance_m: float = 0.1
     heading_gain: float = 2.5
     turn_in_place_rad: float = 0.8
@@ -223,14 +223,19 @@ class PathFollower:
                 target = point
                 break
         alpha = _wrap(math.atan2(target[1] - y, target[0] - x) - heading)
-        w = float(
-            np.clip(c.heading_gain * alpha, -max_angular_speed_radps, max_angular_speed_radps)
-        )
         if abs(alpha) > c.turn_in_place_rad:
+            w = float(
+                np.clip(c.heading_gain * alpha, -max_angular_speed_radps, max_angular_speed_radps)
+            )
             return 0.0, w
-        v = max_speed_mps * math.cos(alpha) ** 2
-        v = min(v, math.sqrt(2.0 * 0.5 * to_goal) + 0.05)  # brake toward the goal
-        return v, w
+        # pure pursuit: drive the arc through the lookahead point; slow down where the arc is
+        # tighter than the turn rate allows, so the robot never cuts a corner
+        distance = max(math.hypot(target[0] - x, target[1] - y), 1e-6)
+        curvature = 2.0 * math.sin(alpha) / distance
+        v = min(max_speed_mps, math.sqrt(2.0 * 0.5 * to_goal) + 0.03)  # brake toward the goal
+        if abs(curvature) * v > max_angular_speed_radps:
+            v = max_angular_speed_radps / abs(curvature)
+        return v, v * curvature
 
 
 def _wrap(angle_rad: float) -> float:

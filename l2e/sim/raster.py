@@ -32,6 +32,12 @@ class PlanRaster:
     clearance_m: np.ndarray
     """distance from each cell centre to the nearest obstacle or outside cell"""
 
+    def bounds_m(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax) of the raster: a map built on it shares its cells."""
+        h, w = self.obstacle.shape
+        x0, y0 = self.origin_xy_m
+        return x0, y0, x0 + w * self.cell_size_m, y0 + h * self.cell_size_m
+
     @property
     def reachable_free_m2(self) -> float:
         return float(self.reachable_free.sum()) * self.cell_size_m**2

@@ -17,9 +17,9 @@ class RobotConfig:
 
     radius_m: float = 0.17
     """footprint radius"""
-    max_speed_mps: float = 0.5
-    max_angular_speed_radps: float = 1.5
-    max_accel_mps2: float = 1.0
+    max_speed_mps: float = 0.25
+    max_angular_speed_radps: float = 0.8
+    max_accel_mps2: float = 0.5
     max_angular_accel_radps2: float = 4.0
     mass_kg: float = 10.0
 

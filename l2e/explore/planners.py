@@ -1,0 +1,112 @@
+"""Viewpoint selection: the paper's baselines NF, IG, NF+IG and RS behind one interface.
+
+The learned policy (`l2e.actors.actor.PolicyPlanner`) implements the same `Planner`.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+
+import numpy as np
+
+from l2e.explore.viewpoints import Viewpoint
+
+NFIG_LAMBDA_M = 2.0
+"""NF+IG weight: metres of travel one metre of frontier is worth. Tuned by
+`l2e bench --planners nfig --lambdas ...` over the built-in homes (docs/baselines.md)."""
+
+
+class Planner:
+    """Picks the index of the next viewpoint.
+
+    planner.reset(seed)
+    index = planner.select(viewpoints, observation)   # viewpoints sorted by distance
+    """
+
+    name = "planner"
+
+    def reset(self, seed: int | None = None) -> None:
+        """Called at the start of each episode."""
+
+    def select(self, viewpoints: list[Viewpoint], observation: dict | None = None) -> int:
+        raise NotImplementedError
+
+
+class NearestFrontier(Planner):
+    """NF: argmax of -D(v)."""
+
+    name = "nf"
+
+    def select(self, viewpoints, observation=None) -> int:
+        return int(np.argmin([v.distance_m for v in viewpoints]))
+
+
+class InformationGain(Planner):
+    """IG: argmax of I(v), the frontier's size; ties go to the nearer viewpoint."""
+
+    name = "ig"
+
+    def select(self, viewpoints, observation=None) -> int:
+        return int(np.argmax([v.frontier_size for v in viewpoints]))
+
+
+@dataclass
+class NearestFrontierInformationGain(Planner):
+    """NF+IG: argmax of lambda * I(v) - D(v), with I in metres of frontier (cells x cell size)."""
+
+    lambda_m: float = NFIG_LAMBDA_M
+    cell_size_m: float = 0.05
+    name = "nfig"
+
+    def select(self, viewpoints, observation=None) -> int:
+        scores = [
+            self.lambda_m * v.frontier_size * self.cell_size_m - v.distance_m for v in viewpoints
+        ]
+        return int(np.argmax(scores))
+
+
+class RandomSample(Planner):
+    """RS: a uniformly random viewpoint, seeded per episode."""
+
+    name = "rs"
+
+    def __init__(self) -> None:
+        self._rng = np.random.default_rng(0)
+
+    def reset(self, seed: int | None = None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def select(self, viewpoints, observation=None) -> int:
+        return int(self._rng.integers(len(viewpoints)))
+
+
+BASELINES = {
+    "nf": NearestFrontier,
+    "ig": InformationGain,
+    "nfig": NearestFrontierInformationGain,
+    "rs": RandomSample,
+}
+
+
+def make_planner(spec: str) -> Planner:
+    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or `l2e[:CHECKPOINT]` (the learned policy)."""
+    name, _, argument = spec.partition(":")
+    if name == "nfig" and argument:
+        try:
+            return NearestFrontierInformationGain(lambda_m=float(argument))
+        except ValueError:
+            raise ValueError(
+                f"planner '{spec}': lambda must be a number, got '{argument}'"
+            ) from None
+    if name == "l2e":
+        from l2e.actors.actor import PolicyPlanner
+
+        return PolicyPlanner.from_checkpoint(argument or None)
+    if name not in BASELINES:
+        close = difflib.get_close_matches(name, [*BASELINES, "l2e"], n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise ValueError(
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[:PATH])"
+        )
+    return BASELINES[name]()

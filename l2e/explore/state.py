@@ -1,0 +1,182 @@
+"""The state of Sec. II-B: a rasterized map image plus robot and viewpoint feature vectors.
+
+The image is kept as 1-byte palette indices (compact on the wire and in replay) and expanded to RGB
+by `PALETTE_RGB[image]` where a network needs it. The whole map is fitted into a square, with
+max-priority pooling so thin walls and frontiers survive downsampling.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from l2e.explore.grid import FREE, OCCUPIED, OccupancyGrid
+from l2e.explore.viewpoints import Viewpoint
+
+UNKNOWN_PX, FREE_PX, OBSTACLE_PX, FRONTIER_PX, ROBOT_PX, VIEWPOINT_PX = range(6)
+PALETTE_RGB = np.array(
+    [
+        (0, 0, 0),  # unknown: black
+        (255, 255, 255),  # free: white
+        (0, 128, 128),  # obstacle: teal
+        (128, 0, 128),  # frontier: purple
+        (255, 0, 0),  # robot: red
+        (0, 0, 255),  # viewpoint: blue
+    ],
+    dtype=np.uint8,
+)
+ROBOT_FEATURES = 8
+VIEWPOINT_FEATURES = 12
+ROBOT_FEATURE_NAMES = (
+    "x/extent", "y/extent", "cos heading", "sin heading", "elapsed fraction",
+    "explored m2 / 100", "remaining s / 100", "viewpoints / K_max",
+)  # fmt: skip
+VIEWPOINT_FEATURE_NAMES = (
+    "forward m / 5", "left m / 5", "D m / 10", "(D - D_min) m / 5", "I m / 5", "I / I_max",
+    "is nearest", "is largest", "cos bearing", "sin bearing", "straight-line m / 10",
+    "unknown m2 near frontier / 9",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class StateConfig:
+    """Sizes of the rasterized state."""
+
+    image_size_px: int = 224
+    """side of the square image (the paper's 224; 128 or 96 train faster on a CPU)"""
+    unknown_window_m: float = 3.0
+    """side of the box around a frontier midpoint whose unknown area is a viewpoint feature"""
+
+    def __post_init__(self) -> None:
+        if self.image_size_px < 16:
+            raise ValueError(f"image_size_px must be at least 16, got {self.image_size_px}")
+
+
+def render_image(
+    grid: OccupancyGrid,
+    robot_xy_m: tuple[float, float],
+    viewpoints: list[Viewpoint],
+    size_px: int,
+    robot_radius_m: float,
+) -> np.ndarray:
+    """The (size_px, size_px) uint8 palette image; row 0 is the map's lowest y."""
+    rows, cols = grid.shape
+    scale = size_px / max(rows, cols)  # pixels per cell
+    frontier = np.zeros(grid.shape, dtype=np.bool_)
+    for v in viewpoints:
+        frontier[v.frontier_cells[:, 0], v.frontier_cells[:, 1]] = True
+    image = _pool(grid.data, frontier, size_px, scale)
+    c = grid.cell_size_m
+    radius_px = max(1.5, robot_radius_m / c * scale)
+    for v in viewpoints:
+        _disk(image, (v.ij[0] + 0.5) * scale, (v.ij[1] + 0.5) * scale, radius_px, VIEWPOINT_PX)
+    ri, rj = grid.xy_to_ij(*robot_xy_m)
+    _disk(image, (ri + 0.5) * scale, (rj + 0.5) * scale, radius_px, ROBOT_PX)
+    return image
+
+
+@numba.njit(cache=True)
+def _pool(data, frontier, size, scale):
+    # priority: unknown < free < frontier < obstacle, so thin structures survive
+    priority_to_px = np.array([UNKNOWN_PX, FREE_PX, FRONTIER_PX, OBSTACLE_PX], dtype=np.uint8)
+    best = np.zeros((size, size), dtype=np.uint8)
+    rows, cols = data.shape
+    for i in range(rows):
+        pi = min(int(i * scale), size - 1)
+        for j in range(cols):
+            value = data[i, j]
+            p = 3 if value == OCCUPIED else (2 if frontier[i, j] else (1 if value == FREE else 0))
+            pj = min(int(j * scale), size - 1)
+            if p > best[pi, pj]:
+                best[pi, pj] = p
+    return priority_to_px[best]
+
+
+@numba.njit(cache=True)
+def _disk(image, ci, cj, radius, value):
+    size = image.shape[0]
+    r = int(math.ceil(radius))
+    for i in range(int(ci) - r, int(ci) + r + 1):
+        for j in range(int(cj) - r, int(cj) + r + 1):
+            if (
+                0 <= i < size
+                and 0 <= j < size
+                and (i + 0.5 - ci) ** 2 + (j + 0.5 - cj) ** 2 <= radius**2
+            ):
+                image[i, j] = value
+
+
+def robot_features(grid, pose, elapsed_s, budget_s, n_viewpoints, max_viewpoints) -> np.ndarray:
+    x, y, heading = pose
+    rows, cols = grid.shape
+    extent = max(rows, cols) * grid.cell_size_m
+    return np.array(
+        [
+            (x - grid.origin_xy_m[0]) / extent,
+            (y - grid.origin_xy_m[1]) / extent,
+            math.cos(heading),
+            math.sin(heading),
+            min(elapsed_s / budget_s, 1.0),
+            grid.explored_m2 / 100.0,
+            max(budget_s - elapsed_s, 0.0) / 100.0,
+            n_viewpoints / max_viewpoints,
+        ],
+        dtype=np.float32,
+    )
+
+
+def viewpoint_features(
+    grid: OccupancyGrid, pose, viewpoints: list[Viewpoint], max_viewpoints: int, window_m: float
+) -> np.ndarray:
+    """(max_viewpoints, VIEWPOINT_FEATURES), zero rows for padding."""
+    out = np.zeros((max_viewpoints, VIEWPOINT_FEATURES), dtype=np.float32)
+    if not viewpoints:
+        return out
+    x, y, heading = pose
+    c = grid.cell_size_m
+    cos_h, sin_h = math.cos(heading), math.sin(heading)
+    distances = np.array([v.distance_m for v in viewpoints])
+    sizes = np.array([v.frontier_size for v in viewpoints])
+    unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], window_m)
+    for k, v in enumerate(viewpoints[:max_viewpoints]):
+        dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
+        forward, left = cos_h * dx + sin_h * dy, -sin_h * dx + cos_h * dy
+        bearing = math.atan2(left, forward)
+        out[k] = (
+            forward / 5.0,
+            left / 5.0,
+            v.distance_m / 10.0,
+            (v.distance_m - distances.min()) / 5.0,
+            v.frontier_size * c / 5.0,
+            v.frontier_size / sizes.max(),
+            float(k == int(np.argmin(distances))),
+            float(k == int(np.argmax(sizes))),
+            math.cos(bearing),
+            math.sin(bearing),
+            math.hypot(dx, dy) / 10.0,
+            unknown_m2[k] / window_m**2,
+        )
+    return out
+
+
+def _unknown_near(grid: OccupancyGrid, midpoints_ij, window_m: float) -> np.ndarray:
+    """Unknown area (m2) in a window around each midpoint, from one integral image."""
+    unknown = (grid.data < 0).astype(np.int32)
+    integral = np.zeros((unknown.shape[0] + 1, unknown.shape[1] + 1), dtype=np.int64)
+    integral[1:, 1:] = unknown.cumsum(0).cumsum(1)
+    half = int(window_m / grid.cell_size_m / 2)
+    rows, cols = unknown.shape
+    out = np.zeros(len(midpoints_ij))
+    for k, (i, j) in enumerate(midpoints_ij):
+        i0, i1 = max(i - half, 0), min(i + half + 1, rows)
+        j0, j1 = max(j - half, 0), min(j + half + 1, cols)
+        out[k] = integral[i1, j1] - integral[i0, j1] - integral[i1, j0] + integral[i0, j0]
+    return out * grid.cell_size_m**2
+
+
+def to_rgb(image: np.ndarray) -> np.ndarray:
+    """Palette indices (..., H, W) to RGB (..., H, W, 3)."""
+    return PALETTE_RGB[image]

@@ -1,0 +1,116 @@
+"""Viewpoint search (Sec. II-A): a BFS from a frontier's midpoint to a safe cell that sees it.
+
+Pure functions over grid arrays; `frontiers.py` calls `find_viewpoint` as each frontier is closed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from l2e.explore.grid import OCCUPIED, UNKNOWN
+
+
+@dataclass(frozen=True)
+class ViewpointConfig:
+    """How frontiers become candidate viewpoints."""
+
+    min_frontier_cells: int = 6
+    """smaller frontier clusters are ignored (6 cells = 0.3 m at 0.05 m cells)"""
+    min_frontier_distance_m: float = 0.5
+    """a viewpoint keeps at least this far from its frontier's midpoint, so it looks at it from afar"""
+    max_search_radius_m: float = 2.5
+    """the BFS gives up beyond this distance from the midpoint (the frontier gets no viewpoint)"""
+    max_viewpoints: int = 32
+    """K_max: the action space size. The nearest K_max are kept; 32 exceeds the viewpoints seen in
+    the built-in homes at almost every decision (see docs/exploration.md), so truncation is rare"""
+    blacklist_radius_m: float = 0.3
+    """a viewpoint this close to a blacklisted goal is dropped (explore_lite's blacklist)"""
+
+    def __post_init__(self) -> None:
+        if self.min_frontier_cells < 1:
+            raise ValueError(f"min_frontier_cells must be >= 1, got {self.min_frontier_cells}")
+        if self.max_viewpoints < 1:
+            raise ValueError(f"max_viewpoints must be >= 1, got {self.max_viewpoints}")
+
+
+@dataclass(frozen=True)
+class Viewpoint:
+    """A candidate goal: I(v) = `frontier_size` cells, D(v) = `distance_m` along the path."""
+
+    ij: tuple[int, int]
+    xy_m: tuple[float, float]
+    frontier_size: int
+    distance_m: float
+    midpoint_ij: tuple[int, int]
+    midpoint_xy_m: tuple[float, float]
+    frontier_cells: np.ndarray
+    """(n, 2) int array of the frontier's cells"""
+
+    @property
+    def heading_to_frontier_rad(self) -> float:
+        return math.atan2(
+            self.midpoint_xy_m[1] - self.xy_m[1], self.midpoint_xy_m[0] - self.xy_m[0]
+        )
+
+
+@numba.njit(cache=True)
+def line_of_sight(data, i0, j0, i1, j1):
+    """True when no occupied cell lies on the Bresenham line between the two cells."""
+    di, dj = abs(i1 - i0), abs(j1 - j0)
+    si = 1 if i1 > i0 else -1
+    sj = 1 if j1 > j0 else -1
+    error = dj - di
+    i, j = i0, j0
+    while True:
+        if data[i, j] == OCCUPIED:
+            return False
+        if i == i1 and j == j1:
+            return True
+        e2 = 2 * error
+        if e2 > -di:
+            error -= di
+            j += sj
+        if e2 < dj:
+            error += dj
+            i += si
+
+
+@numba.njit(cache=True)
+def find_viewpoint(
+    data, navigable, reachable, mi, mj, min_distance_cells, max_radius_cells, seen, stamp
+):
+    """BFS over known non-occupied cells from the midpoint (mi, mj) until a cell that is navigable,
+    reachable from the robot, at least `min_distance_cells` from the midpoint and in line of sight
+    of it. `seen`/`stamp` avoid clearing a visited array per search. Returns (i, j) or (-1, -1)."""
+    rows, cols = data.shape
+    queue_i = np.empty(rows * cols, dtype=np.int64)
+    queue_j = np.empty(rows * cols, dtype=np.int64)
+    head, tail = 0, 1
+    queue_i[0], queue_j[0] = mi, mj
+    seen[mi, mj] = stamp
+    min_d2 = min_distance_cells * min_distance_cells
+    max_d2 = max_radius_cells * max_radius_cells
+    while head < tail:
+        i, j = queue_i[head], queue_j[head]
+        head += 1
+        d2 = (i - mi) ** 2 + (j - mj) ** 2
+        if d2 >= min_d2 and navigable[i, j] and reachable[i, j]:
+            if line_of_sight(data, i, j, mi, mj):
+                return i, j
+        for n in range(4):
+            a = i + (n == 0) - (n == 1)
+            b = j + (n == 2) - (n == 3)
+            if a < 0 or b < 0 or a >= rows or b >= cols or seen[a, b] == stamp:
+                continue
+            if data[a, b] == UNKNOWN or data[a, b] == OCCUPIED:
+                continue
+            if (a - mi) ** 2 + (b - mj) ** 2 > max_d2:
+                continue
+            seen[a, b] = stamp
+            queue_i[tail], queue_j[tail] = a, b
+            tail += 1
+    return -1, -1

@@ -1,0 +1,297 @@
+"""ExplorationEnv: the gymnasium env whose actions are the candidate viewpoints."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from l2e.explore.decision import DecisionState, make_decision_state
+from l2e.explore.grid import OccupancyGrid
+from l2e.explore.navigation import NavigationConfig, PathFollower, extract_path
+from l2e.explore.state import (
+    ROBOT_FEATURES,
+    VIEWPOINT_FEATURES,
+    StateConfig,
+    render_image,
+    robot_features,
+    viewpoint_features,
+)
+from l2e.explore.viewpoints import ViewpointConfig
+from l2e.sim.floorplan import FloorPlan
+from l2e.sim.home_source import resolve_home
+from l2e.sim.homegen import GeneratorConfig
+from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
+from l2e.sim.raster import rasterize, sample_start_pose
+from l2e.sim.robot import RobotConfig
+from l2e.sim.world import HomeWorld
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """One exploration episode's world, robot and decision settings."""
+
+    home: str = "furnished_home_2"
+    """built-in name, HouseExpo .json path, `generated:SEED`, or `generated` (a new seed per episode)"""
+    sensor_profile: str = "narrow"
+    """`narrow` (70 deg, 4 m) or `lidar` (360 deg)"""
+    time_budget_s: float | None = None
+    """None uses the home's budget"""
+    decision_period_s: float = 1.0
+    """the paper's 1 Hz decisions"""
+    control_period_s: float = 0.1
+    """path-follower and sensor period (the sensor's 10 Hz)"""
+    stuck_timeout_s: float = 4.0
+    """a goal that brings no progress (no new area, no approach) for this long is blacklisted"""
+    random_start: bool = True
+    """sample a start pose per seed; False uses the plan's first listed start"""
+    cell_size_m: float = 0.05
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    viewpoints: ViewpointConfig = field(default_factory=ViewpointConfig)
+    state: StateConfig = field(default_factory=StateConfig)
+    generator: GeneratorConfig = field(default_factory=GeneratorConfig)
+
+    def __post_init__(self) -> None:
+        if self.sensor_profile not in SENSOR_PROFILES:
+            raise ValueError(
+                f"unknown sensor_profile '{self.sensor_profile}' (profiles: {', '.join(SENSOR_PROFILES)})"
+            )
+        if self.decision_period_s <= 0 or self.control_period_s <= 0:
+            raise ValueError("decision_period_s and control_period_s must be positive")
+
+
+class ExplorationEnv(gym.Env):
+    """Explore a home with a narrow-FoV robot by choosing among candidate viewpoints.
+
+    ## Observation
+    A Dict: `image` (S, S) uint8 palette indices of the rasterized map (0 unknown, 1 free,
+    2 obstacle, 3 frontier, 4 robot, 5 viewpoint; `l2e.explore.state.to_rgb` expands it),
+    `robot` (8,) float32 robot features, `viewpoints` (K_max, 12) float32 viewpoint features
+    (zero rows for padding), `action_mask` (K_max,) int8, 1 for a valid viewpoint.
+
+    ## Action
+    Discrete(K_max): the index of the next goal viewpoint. A masked index raises ValueError.
+    Viewpoints are sorted by navigation distance, nearest first.
+
+    ## Reward
+    The explored area (m2) gained between two decisions.
+
+    ## Episode end
+    `terminated` when no viewpoint remains (exploration complete); `truncated` at the time budget.
+    `info`: explored_m2, coverage, collisions, sim_time_s, num_viewpoints.
+
+    ## Options
+    `reset(options={"home": ..., "start_pose": (x, y, heading)})`.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, config: SimConfig | None = None, **overrides) -> None:
+        if overrides:
+            from l2e.common.config import apply_overrides
+
+            config = apply_overrides(config or SimConfig(), overrides)
+        self.config = config or SimConfig()
+        k, s = self.config.viewpoints.max_viewpoints, self.config.state.image_size_px
+        self.observation_space = gym.spaces.Dict(
+            {
+                "image": gym.spaces.Box(0, 5, (s, s), np.uint8),
+                "robot": gym.spaces.Box(-np.inf, np.inf, (ROBOT_FEATURES,), np.float32),
+                "viewpoints": gym.spaces.Box(-np.inf, np.inf, (k, VIEWPOINT_FEATURES), np.float32),
+                "action_mask": gym.spaces.Box(0, 1, (k,), np.int8),
+            }
+        )
+        self.action_space = MaskedDiscrete(k)
+        self.sensor = Rangefinder(SENSOR_PROFILES[self.config.sensor_profile])
+        self._plan_cache: dict[str, tuple[FloorPlan, object]] = {}
+        self.decision: DecisionState | None = None
+
+    # --- episode ---------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        home = options.get("home", self.config.home)
+        if home == "generated":
+            home = f"generated:{int(self.np_random.integers(1 << 30))}"
+        self.plan, self.raster = self._load(home)
+        if "start_pose" in options:
+            start = tuple(float(v) for v in options["start_pose"])
+        elif self.config.random_start or not self.plan.start_poses:
+            start = sample_start_pose(self.raster, self.np_random)
+        else:
+            start = self.plan.start_poses[0]
+        self.budget_s = self.config.time_budget_s or self.plan.time_budget_s
+        self.world = HomeWorld(self.plan, self.config.robot, start)
+        robot = self.config.robot
+        inflation = robot.radius_m + self.config.navigation.inflation_margin_m
+        self.grid = OccupancyGrid(self.raster.bounds_m(), self.config.cell_size_m, inflation)
+        self.follower = PathFollower(self.config.navigation)
+        self.blacklist: list[tuple[float, float]] = []
+        self.path_xy_m = np.zeros((0, 2))
+        self.trajectory = [start]
+        self._goal = None
+        self._sense()
+        self._decide(spin_if_empty=True)
+        return self._observation(), self._info()
+
+    def step(self, action):
+        assert self.decision is not None, "call reset() first"
+        action = int(action)
+        viewpoints = self.decision.viewpoints
+        if not 0 <= action < len(viewpoints):
+            raise ValueError(
+                f"action {action} is masked: this state has {len(viewpoints)} valid viewpoints "
+                f"(indices 0..{len(viewpoints) - 1}); use observation['action_mask']"
+            )
+        explored_before = self.grid.explored_m2
+        self._follow(viewpoints[action])
+        self._drive(self.config.decision_period_s)
+        self._check_progress(explored_before)
+        self._decide(spin_if_empty=False)
+        reward = self.grid.explored_m2 - explored_before
+        terminated = len(self.decision.viewpoints) == 0
+        truncated = self.world.time_s >= self.budget_s - 1e-9 and not terminated
+        return self._observation(), float(reward), terminated, truncated, self._info()
+
+    # --- internals -------------------------------------------------------------------------
+    def _load(self, home: str):
+        if home not in self._plan_cache:
+            plan = resolve_home(home, self.config.generator)
+            self._plan_cache[home] = (plan, rasterize(plan, self.config.cell_size_m))
+        return self._plan_cache[home]
+
+    def _sense(self) -> None:
+        pose = self.world.robot.pose
+        ranges, hit = self.sensor.scan(self.world.space, pose)
+        config = self.sensor.config
+        self.grid.update(pose, ranges, hit, config.beam_angles_rad(), config.max_range_m)
+        self.grid.mark_free_disk(pose[0], pose[1], self.config.robot.radius_m)
+
+    def _drive(self, seconds: float) -> None:
+        period = self.config.control_period_s
+        robot = self.config.robot
+        end = min(self.world.time_s + seconds, self.budget_s)
+        while self.world.time_s < end - 1e-9:
+            v, w = self.follower.command(
+                self.world.robot.pose, robot.max_speed_mps, robot.max_angular_speed_radps
+            )
+            self.world.robot.drive(v, w)
+            self.world.step(period)
+            self._sense()
+            self.trajectory.append(self.world.robot.pose)
+
+    def _follow(self, viewpoint) -> None:
+        path = extract_path(self.decision.field, viewpoint.ij)
+        assert path is not None, "viewpoints are reachable by construction"
+        self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path])
+        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad)
+        goal = (viewpoint.xy_m, viewpoint.distance_m)
+        if (
+            self._goal is None
+            or math.dist(self._goal[0], goal[0]) > self.config.viewpoints.blacklist_radius_m
+        ):
+            self._goal = (
+                goal[0],
+                goal[1],
+                self.world.time_s,
+            )  # a new goal restarts the stuck clock
+
+    def _check_progress(self, explored_before: float) -> None:
+        """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
+        xy, best_distance, since_s = self._goal
+        x, y, _ = self.world.robot.pose
+        remaining = math.dist((x, y), xy)
+        if self.grid.explored_m2 - explored_before > 0.05 or remaining < best_distance - 0.1:
+            self._goal = (xy, min(best_distance, remaining), self.world.time_s)
+        elif self.world.time_s - since_s >= self.config.stuck_timeout_s:
+            self.blacklist.append(xy)
+            self._goal = None
+
+    def _decide(self, spin_if_empty: bool) -> None:
+        self._update_decision()
+        # A narrow sensor may leave frontiers without a viewpoint (at the start, or after a turn in
+        # a tight spot): look around on the spot, up to one full turn, before giving up.
+        full_turn_s = 2 * math.pi / self.config.robot.max_angular_speed_radps
+        spun_s = 0.0
+        while (
+            not self.decision.viewpoints
+            and (spin_if_empty or self.decision.frontiers)
+            and spun_s < full_turn_s
+            and self.world.time_s < self.budget_s - 1e-9
+        ):
+            self.follower.set_path(np.zeros((0, 2)))
+            self.world.robot.drive(0.0, self.config.robot.max_angular_speed_radps)
+            self._drive_open_loop(self.config.decision_period_s)
+            spun_s += self.config.decision_period_s
+            self._update_decision()
+        self.world.robot.drive(0.0, 0.0)
+        self.action_space.valid_count = len(self.decision.viewpoints)
+
+    def _update_decision(self) -> None:
+        self.decision = make_decision_state(
+            self.grid, self.world.robot.pose[:2], self.config.viewpoints, self.blacklist,
+            self.config.navigation.proximity_weight,
+        )  # fmt: skip
+
+    def _drive_open_loop(self, seconds: float) -> None:
+        """Keep the current command for `seconds` (bounded by the budget), sensing as usual."""
+        period = self.config.control_period_s
+        end = min(self.world.time_s + seconds, self.budget_s)
+        while self.world.time_s < end - 1e-9:
+            self.world.step(period)
+            self._sense()
+            self.trajectory.append(self.world.robot.pose)
+
+    def _observation(self) -> dict:
+        k = self.config.viewpoints.max_viewpoints
+        viewpoints = self.decision.viewpoints
+        pose = self.world.robot.pose
+        mask = np.zeros(k, dtype=np.int8)
+        mask[: len(viewpoints)] = 1
+        return {
+            "image": render_image(
+                self.grid,
+                pose[:2],
+                viewpoints,
+                self.config.state.image_size_px,
+                self.config.robot.radius_m,
+            ),
+            "robot": robot_features(
+                self.grid, pose, self.world.time_s, self.budget_s, len(viewpoints), k
+            ),
+            "viewpoints": viewpoint_features(
+                self.grid, pose, viewpoints, k, self.config.state.unknown_window_m
+            ),
+            "action_mask": mask,
+        }
+
+    def coverage(self) -> float:
+        known_free = (self.grid.data == 0) & self.raster.reachable_free
+        return float(known_free.sum()) / max(float(self.raster.reachable_free.sum()), 1.0)
+
+    def _info(self) -> dict:
+        return {
+            "explored_m2": self.grid.explored_m2,
+            "coverage": self.coverage(),
+            "collisions": self.world.collisions,
+            "sim_time_s": self.world.time_s,
+            "num_viewpoints": len(self.decision.viewpoints),
+            "home": self.plan.name,
+        }
+
+
+class MaskedDiscrete(gym.spaces.Discrete):
+    """Discrete(K_max) whose sample() draws among the current state's valid viewpoints."""
+
+    def __init__(self, n: int) -> None:
+        super().__init__(n)
+        self.valid_count = n
+
+    def sample(self, mask=None, probability=None):
+        if mask is None and probability is None and 0 < self.valid_count < self.n:
+            mask = np.zeros(self.n, dtype=np.int8)
+            mask[: self.valid_count] = 1
+        return super().sample(mask=mask, probability=probability)
