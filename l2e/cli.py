@@ -59,6 +59,10 @@ def make_parser() -> argparse.ArgumentParser:
     )
     homes.add_argument("--render-all", metavar="DIR", help="draw every built-in home into DIR")
     homes.set_defaults(func=_cmd_homes)
+
+    from l2e.explore_cli import add_explore_commands
+
+    add_explore_commands(sub)
     return parser
 
 

@@ -33,7 +33,18 @@ def test_inflation_blocks_cells_near_obstacles():
     assert grid.data[i, j] == OCCUPIED
     assert grid.blocked[i, j] and grid.blocked[i + 1, j] and grid.blocked[i, j - 1]
     assert not grid.blocked[i, j - 2]
-    assert grid.navigable()[i, 1] and not grid.navigable()[i, 4]
+    assert grid.navigable()[i, 1] is np.False_  # next to unknown space
+
+
+def test_navigable_needs_known_free_space_away_from_obstacles_and_unknown():
+    grid = OccupancyGrid((0, 0, 1.0, 1.0), cell_size_m=0.1, inflation_radius_m=0.15)
+    data = np.full((10, 10), FREE, dtype=np.int8)
+    data[5, 9] = OCCUPIED
+    data[0, 0] = UNKNOWN
+    grid.set_cells(data)
+    navigable = grid.navigable()
+    assert navigable[5, 5] and not navigable[5, 8] and not navigable[4, 9]
+    assert not navigable[0, 0] and not navigable[2, 2] and navigable[3, 3]
 
 
 def test_footprint_is_known_free():

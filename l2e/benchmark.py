@@ -1,0 +1,186 @@
+"""`l2e bench`: episodes of every planner on every home and seed, in parallel worker processes.
+
+Writes episodes.csv / episodes.json (every episode), table.md (the paper's Table I layout: area per
+method per home, mean and std over seeds, L2E's improvement columns when a learned planner runs),
+and area_<home>.png (explored area versus time, mean over seeds).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import multiprocessing
+import os
+from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from l2e.episode import EpisodeResult, run_episode
+from l2e.explore.planners import make_planner
+from l2e.sim.env import ExplorationEnv, SimConfig
+
+_ENVS: dict[str, ExplorationEnv] = {}
+_PLANNERS: dict[str, object] = {}
+
+
+def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
+    home, planner_spec, seed, config = task
+    if home not in _ENVS:
+        _ENVS[home] = ExplorationEnv(replace(config, home=home))
+    if planner_spec not in _PLANNERS:
+        _PLANNERS[planner_spec] = make_planner(planner_spec)
+    planner = _PLANNERS[planner_spec]
+    planner.name = planner_spec
+    return run_episode(_ENVS[home], planner, seed)
+
+
+def run_bench(
+    homes: list[str],
+    planners: list[str],
+    seeds: list[int],
+    config: SimConfig,
+    workers: int | None = None,
+    progress: bool = True,
+) -> list[EpisodeResult]:
+    """All (home, planner, seed) episodes; the same seeds (start poses) for every planner."""
+    for spec in planners:
+        make_planner(spec)  # fail fast on a bad name, before starting workers
+    tasks = [(h, p, s, config) for h in homes for p in planners for s in seeds]
+    workers = workers or max(1, min(len(tasks), os.cpu_count() or 1))
+    results: list[EpisodeResult] = []
+    from rich.progress import Progress
+
+    with Progress(disable=not progress) as bar:
+        job = bar.add_task("episodes", total=len(tasks))
+        if workers == 1:
+            for task in tasks:
+                results.append(_run_one(task))
+                bar.advance(job)
+        else:
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(workers, mp_context=context) as pool:
+                for future in as_completed([pool.submit(_run_one, t) for t in tasks]):
+                    results.append(future.result())
+                    bar.advance(job)
+    order = {(h, p, s): k for k, (h, p, s, _) in enumerate(tasks)}
+    results.sort(key=lambda r: order.get((_home_key(r, homes), r.planner, r.seed), 0))
+    return results
+
+
+def _home_key(result: EpisodeResult, homes: list[str]) -> str:
+    return (
+        result.home
+        if result.home in homes
+        else next((h for h in homes if result.home in h), result.home)
+    )
+
+
+def write_outputs(results: list[EpisodeResult], out_dir: Path) -> dict[str, Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "csv": out_dir / "episodes.csv",
+        "json": out_dir / "episodes.json",
+        "table": out_dir / "table.md",
+    }
+    rows = [r.summary() for r in results]
+    with paths["csv"].open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    paths["json"].write_text(
+        json.dumps([{**r.summary(), "area_curve": r.area_curve} for r in results])
+    )
+    paths["table"].write_text(markdown_table(results))
+    for home in sorted({r.home for r in results}):
+        paths[f"plot_{home}"] = plot_area_curves(
+            [r for r in results if r.home == home], out_dir / f"area_{home}.png"
+        )
+    return paths
+
+
+def area_stats(results: list[EpisodeResult]) -> dict[tuple[str, str], tuple[float, float, int]]:
+    """(home, planner) -> (mean, std, n) of explored m2."""
+    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for r in results:
+        groups[(r.home, r.planner)].append(r.explored_m2)
+    return {k: (float(np.mean(v)), float(np.std(v)), len(v)) for k, v in groups.items()}
+
+
+def markdown_table(results: list[EpisodeResult]) -> str:
+    """Table I: area per method per home (mean +- std); improvement columns for a learned planner."""
+    stats = area_stats(results)
+    homes = list(dict.fromkeys(r.home for r in results))
+    planners = list(dict.fromkeys(r.planner for r in results))
+    learned = [p for p in planners if p.startswith("l2e")]
+    baselines = [p for p in planners if p not in learned]
+    header = ["home"] + [f"{p} area (m2)" for p in planners]
+    if learned:
+        header += [f"{learned[0]} vs {b}" for b in baselines] + ["minimum improve"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for home in homes:
+        cells = [home]
+        for p in planners:
+            mean, std, n = stats.get((home, p), (float("nan"), float("nan"), 0))
+            cells.append(f"{mean:.1f} ± {std:.1f}")
+        if learned:
+            ours = stats[(home, learned[0])][0]
+            improvements = [
+                (ours - stats[(home, b)][0]) / stats[(home, b)][0] * 100 for b in baselines
+            ]
+            cells += [f"{x:+.1f} %" for x in improvements] + [f"{min(improvements):+.1f} %"]
+        lines.append("| " + " | ".join(cells) + " |")
+    seeds = sorted({r.seed for r in results})
+    collisions = sum(r.collisions for r in results)
+    lines.append("")
+    lines.append(f"{len(seeds)} seeds per home and planner (same start poses for every planner); "
+                 f"collisions over all {len(results)} episodes: {collisions}.")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def best_lambda(results: list[EpisodeResult]) -> tuple[float, dict[float, float]]:
+    """The NF+IG lambda with the best mean area over homes (each home weighted equally)."""
+    stats = area_stats(results)
+    homes = sorted({r.home for r in results})
+    by_lambda: dict[float, float] = {}
+    for planner in sorted({r.planner for r in results if r.planner.startswith("nfig:")}):
+        value = float(planner.split(":")[1])
+        by_lambda[value] = float(
+            np.mean([stats[(h, planner)][0] / stats_mean_home(stats, h) for h in homes])
+        )
+    best = max(by_lambda, key=by_lambda.get)
+    return best, by_lambda
+
+
+def stats_mean_home(stats, home: str) -> float:
+    """Mean area over planners on `home`: normalizes homes of different sizes."""
+    return float(np.mean([v[0] for (h, _), v in stats.items() if h == home]))
+
+
+def plot_area_curves(results: list[EpisodeResult], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=100)
+    for planner in dict.fromkeys(r.planner for r in results):
+        runs = [r for r in results if r.planner == planner]
+        horizon = max(r.sim_time_s for r in runs)
+        grid_s = np.linspace(0, horizon, 200)
+        curves = [np.interp(grid_s, *np.array(r.area_curve).T) for r in runs]
+        mean = np.mean(curves, axis=0)
+        ax.plot(grid_s, mean, label=planner)
+        ax.fill_between(
+            grid_s, mean - np.std(curves, axis=0), mean + np.std(curves, axis=0), alpha=0.15
+        )
+    ax.set_xlabel("sim time (s)")
+    ax.set_ylabel("explored area (m2)")
+    ax.set_title(f"{results[0].home}: explored area vs time (mean ± std over seeds)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -1,0 +1,74 @@
+"""Run one exploration episode with a planner and record what happened, second by second."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+from l2e.explore.planners import Planner, make_planner
+from l2e.sim.env import ExplorationEnv, SimConfig
+
+
+@dataclass
+class EpisodeResult:
+    home: str
+    planner: str
+    seed: int
+    explored_m2: float
+    coverage: float
+    collisions: int
+    sim_time_s: float
+    decisions: int
+    terminated: bool
+    wall_s: float
+    area_curve: list[tuple[float, float]] = field(default_factory=list)
+    """(sim time s, explored m2) after every decision"""
+
+    def summary(self) -> dict:
+        out = asdict(self)
+        out.pop("area_curve")
+        return out
+
+
+def run_episode(
+    env: ExplorationEnv,
+    planner: Planner | str,
+    seed: int,
+    home: str | None = None,
+    on_step=None,
+) -> EpisodeResult:
+    """Reset `env` with `seed` (and `home`), let `planner` choose until the episode ends."""
+    planner_name = planner if isinstance(planner, str) else planner.name
+    planner = make_planner(planner) if isinstance(planner, str) else planner
+    start = time.perf_counter()
+    observation, info = env.reset(seed=seed, options={"home": home} if home else None)
+    planner.reset(seed)
+    curve = [(info["sim_time_s"], info["explored_m2"])]
+    decisions, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        action = planner.select(env.decision.viewpoints, observation)
+        observation, _, terminated, truncated, info = env.step(action)
+        decisions += 1
+        curve.append((info["sim_time_s"], info["explored_m2"]))
+        if on_step is not None:
+            on_step(env, action, info)
+    return EpisodeResult(
+        home=info["home"],
+        planner=planner_name,
+        seed=seed,
+        explored_m2=info["explored_m2"],
+        coverage=info["coverage"],
+        collisions=info["collisions"],
+        sim_time_s=info["sim_time_s"],
+        decisions=decisions,
+        terminated=terminated,
+        wall_s=time.perf_counter() - start,
+        area_curve=curve,
+    )
+
+
+def evaluation_env(home: str, config: SimConfig | None = None) -> ExplorationEnv:
+    """An env for evaluation: the home's own budget, random start per seed."""
+    from dataclasses import replace
+
+    return ExplorationEnv(replace(config or SimConfig(), home=home))

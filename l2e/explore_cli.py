@@ -1,0 +1,145 @@
+"""The `l2e explore` and `l2e bench` commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from l2e.sim.homes import BUILTIN_HOMES
+
+
+def _sim_config(args) -> object:
+    from l2e.common.config import load_config
+    from l2e.sim.env import SimConfig
+
+    config = load_config(SimConfig(), getattr(args, "config", None))
+    from dataclasses import replace
+
+    if getattr(args, "sensor", None):
+        config = replace(config, sensor_profile=args.sensor)
+    if getattr(args, "budget", None):
+        config = replace(config, time_budget_s=args.budget)
+    return config
+
+
+def cmd_explore(args: argparse.Namespace) -> int:
+    from l2e.episode import evaluation_env, run_episode
+    from l2e.explore.planners import make_planner
+
+    planner_spec = args.planner
+    if planner_spec == "l2e" and args.checkpoint:
+        planner_spec = f"l2e:{args.checkpoint}"
+    planner = make_planner(planner_spec)
+    planner.name = planner_spec
+    env = evaluation_env(args.home, _sim_config(args))
+    recorder = None
+    if args.render:
+        from l2e.render_run import RunRecorder
+
+        recorder = RunRecorder(args.render)
+    result = run_episode(env, planner, args.seed, on_step=recorder.on_step if recorder else None)
+    if recorder:
+        path = recorder.save(env, env._info())
+        if not args.json:
+            print(f"wrote {path}")
+    if args.json:
+        print(json.dumps(result.summary()))
+    else:
+        print(
+            f"{result.home} / {result.planner} / seed {result.seed}: explored {result.explored_m2:.1f} m2 "
+            f"in {result.sim_time_s:.0f} s (coverage {result.coverage:.1%}), collisions {result.collisions}, "
+            f"{result.decisions} decisions, {'complete' if result.terminated else 'budget reached'}, "
+            f"wall {result.wall_s:.1f} s"
+        )
+    return 0
+
+
+def _parse_seeds(text: str) -> list[int]:
+    try:
+        if "," in text or "-" in text.lstrip("-"):
+            seeds: list[int] = []
+            for part in text.split(","):
+                if "-" in part.lstrip("-"):
+                    lo, hi = part.split("-")
+                    seeds += list(range(int(lo), int(hi) + 1))
+                else:
+                    seeds.append(int(part))
+            return seeds
+        count = int(text)
+    except ValueError:
+        raise ValueError(
+            f"--seeds expects a count (10), a list (0,3,5) or a range (0-9), got '{text}'"
+        ) from None
+    if count < 1:
+        raise ValueError(f"--seeds must be at least 1, got {count}")
+    return list(range(count))
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from l2e.benchmark import best_lambda, run_bench, write_outputs
+    from l2e.sim.home_source import resolve_home
+
+    homes = list(BUILTIN_HOMES) if args.homes == "all" else [h for h in args.homes.split(",") if h]
+    for home in homes:
+        resolve_home(home)  # a clear error for a bad name before any work
+    planners = [p for p in args.planners.split(",") if p]
+    if args.lambdas:
+        try:
+            lambdas = [float(x) for x in args.lambdas.split(",")]
+        except ValueError:
+            raise ValueError(
+                f"--lambdas expects numbers separated by commas, got '{args.lambdas}'"
+            ) from None
+        planners = [p for p in planners if p != "nfig"] + [f"nfig:{x:g}" for x in lambdas]
+    seeds = _parse_seeds(args.seeds)
+    config = _sim_config(args)
+    results = run_bench(homes, planners, seeds, config, workers=args.workers)
+    paths = write_outputs(results, Path(args.out))
+    print(paths["table"].read_text())
+    if args.lambdas:
+        best, scores = best_lambda(results)
+        for value, score in scores.items():
+            print(f"lambda {value:g}: mean area relative to the home's average {score:.3f}")
+        print(f"best lambda on average over the homes: {best:g}")
+        (Path(args.out) / "lambda_sweep.json").write_text(
+            json.dumps({"best": best, "scores": scores})
+        )
+    print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    return 0
+
+
+def add_explore_commands(sub) -> None:
+    explore = sub.add_parser(
+        "explore", help="run one exploration episode and print explored area, coverage, collisions"
+    )
+    explore.add_argument(
+        "--home", default="furnished_home_1", help="built-in name, .json plan, or generated:SEED"
+    )
+    explore.add_argument(
+        "--planner", default="nf", help="nf, ig, nfig[:LAMBDA], rs, or l2e[:CHECKPOINT]"
+    )
+    explore.add_argument("--checkpoint", help="checkpoint for --planner l2e")
+    explore.add_argument("--seed", type=int, default=0, help="start-pose seed")
+    explore.add_argument("--sensor", choices=["narrow", "lidar"], help="robot sensor profile")
+    explore.add_argument("--budget", type=float, help="time budget in s (default: the home's)")
+    explore.add_argument("--config", help="YAML overrides for SimConfig")
+    explore.add_argument(
+        "--render", metavar="OUT", help="draw the run: .gif (animation) or .png (final map)"
+    )
+    explore.add_argument("--json", action="store_true", help="print one JSON line")
+    explore.set_defaults(func=cmd_explore)
+
+    bench = sub.add_parser("bench", help="benchmark planners over homes and seeds (Table I)")
+    bench.add_argument("--homes", default="all", help="'all' or a comma list of homes")
+    bench.add_argument(
+        "--planners", default="nf,ig,nfig,rs", help="comma list: nf,ig,nfig[:L],rs,l2e[:PATH]"
+    )
+    bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")
+    bench.add_argument("--lambdas", help="NF+IG lambda sweep, e.g. 1,5,10,20,50")
+    bench.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    bench.add_argument("--sensor", choices=["narrow", "lidar"])
+    bench.add_argument("--budget", type=float, help="time budget in s for every home")
+    bench.add_argument("--config", help="YAML overrides for SimConfig")
+    bench.add_argument("--out", default="runs/bench", help="output folder")
+    bench.set_defaults(func=cmd_bench)
