@@ -34,3 +34,24 @@ def known_grid(plan: FloorPlan, inflation_radius_m: float = 0.22) -> OccupancyGr
     data[raster.obstacle] = OCCUPIED
     grid.set_cells(data)
     return grid
+
+
+def grid_from_ascii(picture: str, cell_size_m: float = 0.05, inflation_radius_m: float = 0.0):
+    """'#' occupied, '.' free, '?' unknown, 'R' the robot (free). Row k of the picture is row k."""
+    lines = [line.strip() for line in picture.strip().splitlines()]
+    rows, cols = len(lines), len(lines[0])
+    data = np.full((rows, cols), UNKNOWN, dtype=np.int8)
+    robot = None
+    for i, line in enumerate(lines):
+        for j, ch in enumerate(line):
+            if ch in ".R":
+                data[i, j] = FREE
+            elif ch == "#":
+                data[i, j] = OCCUPIED
+            if ch == "R":
+                robot = (i, j)
+    grid = OccupancyGrid(
+        (0, 0, cols * cell_size_m, rows * cell_size_m), cell_size_m, inflation_radius_m
+    )
+    grid.set_cells(data)
+    return grid, robot

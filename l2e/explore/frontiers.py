@@ -89,6 +89,8 @@ def _wavefront(
     map_state = np.zeros((rows, cols), dtype=np.uint8)
     frontier_state = np.zeros((rows, cols), dtype=np.uint8)
     seen = np.zeros((rows, cols), dtype=np.int32)
+    search_i = np.empty(rows * cols, dtype=np.int64)
+    search_j = np.empty(rows * cols, dtype=np.int64)
     map_queue = np.empty(rows * cols, dtype=np.int64)
     frontier_queue = np.empty(rows * cols, dtype=np.int64)
     out_cells = np.empty((rows * cols, 2), dtype=np.int64)
@@ -162,6 +164,8 @@ def _wavefront(
                         max_radius,
                         seen,
                         len(midpoints) + 1,
+                        search_i,
+                        search_j,
                     )
                 midpoints.append((mi, mj))
                 viewpoints.append((vi, vj))

@@ -40,10 +40,7 @@ class OccupancyGrid:
         self.cell_size_m = cell_size_m
         self.inflation_radius_m = inflation_radius_m
         self.origin_xy_m = (float(xmin), float(ymin))
-        shape = (
-            int(math.ceil((ymax - ymin) / cell_size_m)),
-            int(math.ceil((xmax - xmin) / cell_size_m)),
-        )
+        shape = (_cells(ymax - ymin, cell_size_m), _cells(xmax - xmin, cell_size_m))
         self.data = np.full(shape, UNKNOWN, dtype=np.int8)
         self.soft_radius_m = max(soft_radius_m, inflation_radius_m)
         self.obstacle_distance_m = np.full(shape, self.soft_radius_m, dtype=np.float32)
@@ -130,6 +127,10 @@ class OccupancyGrid:
         return _navigable(
             self.data, self.obstacle_distance_m, self.inflation_radius_m, UNKNOWN_CLEARANCE_CELLS
         )
+
+
+def _cells(length_m: float, cell_size_m: float) -> int:
+    return max(1, int(math.ceil(length_m / cell_size_m - 1e-6)))
 
 
 @numba.njit(cache=True)

@@ -28,6 +28,8 @@ PALETTE_RGB = np.array(
     ],
     dtype=np.uint8,
 )
+FEATURE_LIMIT = 10.0
+"""features are scaled to about [-1, 3] and clipped to +-FEATURE_LIMIT"""
 ROBOT_FEATURES = 8
 VIEWPOINT_FEATURES = 12
 ROBOT_FEATURE_NAMES = (
@@ -125,7 +127,7 @@ def robot_features(grid, pose, elapsed_s, budget_s, n_viewpoints, max_viewpoints
             n_viewpoints / max_viewpoints,
         ],
         dtype=np.float32,
-    )
+    ).clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 
 
 def viewpoint_features(
@@ -159,7 +161,7 @@ def viewpoint_features(
             math.hypot(dx, dy) / 10.0,
             unknown_m2[k] / window_m**2,
         )
-    return out
+    return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 
 
 def _unknown_near(grid: OccupancyGrid, midpoints_ij, window_m: float) -> np.ndarray:

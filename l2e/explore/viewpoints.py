@@ -81,14 +81,23 @@ def line_of_sight(data, i0, j0, i1, j1):
 
 @numba.njit(cache=True)
 def find_viewpoint(
-    data, navigable, reachable, mi, mj, min_distance_cells, max_radius_cells, seen, stamp
+    data,
+    navigable,
+    reachable,
+    mi,
+    mj,
+    min_distance_cells,
+    max_radius_cells,
+    seen,
+    stamp,
+    queue_i,
+    queue_j,
 ):
     """BFS over known non-occupied cells from the midpoint (mi, mj) until a cell that is navigable,
     reachable from the robot, at least `min_distance_cells` from the midpoint and in line of sight
-    of it. `seen`/`stamp` avoid clearing a visited array per search. Returns (i, j) or (-1, -1)."""
+    of it. `seen`/`stamp` avoid clearing a visited array per search, and the caller's queues
+    avoid an allocation per frontier. Returns (i, j) or (-1, -1)."""
     rows, cols = data.shape
-    queue_i = np.empty(rows * cols, dtype=np.int64)
-    queue_j = np.empty(rows * cols, dtype=np.int64)
     head, tail = 0, 1
     queue_i[0], queue_j[0] = mi, mj
     seen[mi, mj] = stamp

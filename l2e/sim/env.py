@@ -12,6 +12,7 @@ from l2e.explore.decision import DecisionState, make_decision_state
 from l2e.explore.grid import OccupancyGrid
 from l2e.explore.navigation import NavigationConfig, PathFollower, extract_path
 from l2e.explore.state import (
+    FEATURE_LIMIT,
     ROBOT_FEATURES,
     VIEWPOINT_FEATURES,
     StateConfig,
@@ -99,8 +100,12 @@ class ExplorationEnv(gym.Env):
         self.observation_space = gym.spaces.Dict(
             {
                 "image": gym.spaces.Box(0, 5, (s, s), np.uint8),
-                "robot": gym.spaces.Box(-np.inf, np.inf, (ROBOT_FEATURES,), np.float32),
-                "viewpoints": gym.spaces.Box(-np.inf, np.inf, (k, VIEWPOINT_FEATURES), np.float32),
+                "robot": gym.spaces.Box(
+                    -FEATURE_LIMIT, FEATURE_LIMIT, (ROBOT_FEATURES,), np.float32
+                ),
+                "viewpoints": gym.spaces.Box(
+                    -FEATURE_LIMIT, FEATURE_LIMIT, (k, VIEWPOINT_FEATURES), np.float32
+                ),
                 "action_mask": gym.spaces.Box(0, 1, (k,), np.int8),
             }
         )

@@ -1,0 +1,104 @@
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import l2e.sim  # noqa: F401  (registers l2e/Explore-v0)
+from l2e.episode import run_episode
+from l2e.explore.navigation import extract_path
+from l2e.explore.state import StateConfig, to_rgb
+from l2e.explore.viewpoints import ViewpointConfig, line_of_sight
+from l2e.sim.env import ExplorationEnv, SimConfig
+from l2e.sim.homes import BUILTIN_HOMES
+
+SMALL = StateConfig(image_size_px=48)
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        SimConfig(state=SMALL),
+        SimConfig(
+            state=SMALL, sensor_profile="lidar", viewpoints=ViewpointConfig(max_viewpoints=2)
+        ),
+    ],
+    ids=["default", "lidar-k2"],
+)
+def test_check_env_passes(config):
+    check_env(ExplorationEnv(config), skip_render_check=True)
+
+
+def test_registered_and_observation_layout():
+    env = gymnasium.make("l2e/Explore-v0", config=SimConfig(home="empty_home_1", state=SMALL))
+    observation, info = env.reset(seed=1)
+    assert observation["image"].shape == (48, 48) and observation["image"].dtype == np.uint8
+    assert to_rgb(observation["image"]).shape == (48, 48, 3)
+    mask = observation["action_mask"]
+    n = int(mask.sum())
+    assert n == info["num_viewpoints"] > 0 and mask[:n].all() and not mask[n:].any()
+    assert not observation["viewpoints"][n:].any()
+    assert set(info) >= {"explored_m2", "coverage", "collisions", "sim_time_s"}
+    env.close()
+
+
+def test_masked_action_raises_a_clear_error():
+    env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL))
+    observation, _ = env.reset(seed=0)
+    masked = int(observation["action_mask"].sum())
+    with pytest.raises(ValueError, match=f"action {masked} is masked"):
+        env.step(masked)
+
+
+def _rollout(seed):
+    env = ExplorationEnv(SimConfig(home="furnished_home_2", state=SMALL))
+    observation, _ = env.reset(seed=seed)
+    frames = []
+    for _ in range(15):
+        action = int(np.flatnonzero(observation["action_mask"])[-1])  # farthest viewpoint
+        observation, reward, terminated, truncated, _ = env.step(action)
+        frames.append((observation["image"].copy(), reward, env.world.robot.pose))
+        if terminated or truncated:
+            break
+    return frames
+
+
+def test_same_seed_same_episode():
+    first, again, other = _rollout(5), _rollout(5), _rollout(6)
+    assert len(first) == len(again)
+    for (a, ra, pa), (b, rb, pb) in zip(first, again, strict=True):
+        assert ra == rb and pa == pb and np.array_equal(a, b)
+    assert [f[2] for f in other] != [f[2] for f in first]
+
+
+def test_reward_is_explored_gain_and_viewpoints_are_reachable_and_see_their_frontier():
+    env = ExplorationEnv(SimConfig(home="furnished_home_1", state=SMALL, time_budget_s=40))
+    observation, info = env.reset(seed=2)
+    explored = info["explored_m2"]
+    truncated = False
+    while not truncated:
+        for v in env.decision.viewpoints:
+            assert extract_path(env.decision.field, v.ij) is not None
+            assert line_of_sight(env.grid.data, *v.ij, *v.midpoint_ij)
+            assert env.grid.navigable()[v.ij]
+        observation, reward, terminated, truncated, info = env.step(0)
+        assert reward == pytest.approx(info["explored_m2"] - explored) and reward >= 0
+        explored = info["explored_m2"]
+        assert not terminated
+    assert info["sim_time_s"] == pytest.approx(40)
+
+
+@pytest.mark.parametrize("home", list(BUILTIN_HOMES))
+def test_baselines_never_collide(home):
+    env = ExplorationEnv(SimConfig(home=home, state=SMALL))
+    for planner in ("nf", "ig", "nfig", "rs"):
+        result = run_episode(env, planner, seed=3)
+        assert result.collisions == 0, planner
+        assert result.explored_m2 > 20
+
+
+@pytest.mark.parametrize("home", list(BUILTIN_HOMES))
+def test_full_coverage_with_unlimited_budget(home):
+    env = ExplorationEnv(SimConfig(home=home, state=SMALL, time_budget_s=3000))
+    result = run_episode(env, "nf", seed=1)
+    assert result.terminated
+    assert result.coverage >= 0.95
