@@ -145,7 +145,8 @@ def best_lambda(results: list[EpisodeResult]) -> tuple[float, dict[float, float]
     stats = area_stats(results)
     homes = sorted({r.home for r in results})
     by_lambda: dict[float, float] = {}
-    for planner in sorted({r.planner for r in results if r.planner.startswith("nfig:")}):
+    nfig = {r.planner for r in results if r.planner.startswith("nfig:")}
+    for planner in sorted(nfig, key=lambda p: float(p.split(":")[1])):
         value = float(planner.split(":")[1])
         by_lambda[value] = float(
             np.mean([stats[(h, planner)][0] / stats_mean_home(stats, h) for h in homes])

@@ -12,7 +12,7 @@ import numpy as np
 
 from l2e.explore.viewpoints import Viewpoint
 
-NFIG_LAMBDA_M = 2.0
+NFIG_LAMBDA_M = 10.0
 """NF+IG weight: metres of travel one metre of frontier is worth. Tuned by
 `l2e bench --planners nfig --lambdas ...` over the built-in homes (docs/baselines.md)."""
 

@@ -20,6 +20,7 @@ def test_baselines_pick_by_their_scores():
     # lambda in metres per metre of frontier (cells x 0.05 m)
     assert make_planner("nfig:0.1").select(VIEWPOINTS) == 0  # 0.05-1, 0.5-3, 0.2-2
     assert make_planner("nfig:2").select(VIEWPOINTS) == 1  # 1-1, 10-3, 4-2
+    assert make_planner("nfig").lambda_m == 10.0  # the tuned default
 
 
 def test_random_sample_is_seeded():

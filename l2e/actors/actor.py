@@ -1,0 +1,101 @@
+"""Actor: chooses viewpoints with the latest weights it has (or the NF expert while demonstrating)."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from l2e.common.messages import Weights, load_policy_state
+from l2e.common.model import L2EModel, ModelConfig, masked_policy, obs_to_torch
+from l2e.explore.planners import NearestFrontier, Planner
+
+DEFAULT_CHECKPOINT = "l2e_default.pt"
+
+
+class Actor:
+    """Chooses viewpoints with the latest weights it has.
+
+        observation, _ = env.reset(seed=seed)
+        action = actor.act(observation)
+        actor.load(weights)   # whenever new Weights arrive
+    """
+
+    def __init__(self, model_config: ModelConfig | None = None, seed: int = 0) -> None:
+        self.model = L2EModel(model_config).eval()
+        self.version = 0
+        self.rng = np.random.default_rng(seed)
+
+    def load(self, weights: Weights) -> None:
+        load_policy_state(self.model, weights.state)
+        self.version = weights.version
+
+    @torch.no_grad()
+    def probabilities(self, observation: dict) -> np.ndarray:
+        obs = obs_to_torch(observation)
+        probs, _ = masked_policy(self.model.policy_logits(self.model.world(obs), obs))
+        return probs[0].numpy()
+
+    def act(self, observation: dict, greedy: bool = False) -> int:
+        probs = self.probabilities(observation)
+        if greedy:
+            return int(np.argmax(probs))
+        probs = probs * (observation["action_mask"] > 0)
+        return int(self.rng.choice(len(probs), p=probs / probs.sum()))
+
+
+class ExpertActor:
+    """The NF expert behind the Actor interface, for the demonstration phase."""
+
+    version = 0
+
+    def __init__(self) -> None:
+        self.expert = NearestFrontier()
+
+    def act(self, observation: dict, greedy: bool = True, viewpoints=None) -> int:
+        # viewpoints are sorted by distance, so NF's choice is always slot 0
+        return 0
+
+    def load(self, weights: Weights) -> None:  # the expert ignores weights
+        pass
+
+
+class PolicyPlanner(Planner):
+    """The learned policy as a Planner (greedy), for `l2e explore` and `l2e bench`."""
+
+    name = "l2e"
+
+    def __init__(self, actor: Actor) -> None:
+        self.actor = actor
+
+    def select(self, viewpoints, observation=None) -> int:
+        assert observation is not None, "the learned planner needs the observation"
+        return self.actor.act(observation, greedy=True)
+
+    @classmethod
+    def from_checkpoint(cls, path: str | None) -> PolicyPlanner:
+        """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e)."""
+        if path is None:
+            shipped = resources.files("l2e") / "checkpoints" / DEFAULT_CHECKPOINT
+            if not shipped.is_file():
+                raise ValueError("no default checkpoint is shipped yet: pass --checkpoint PATH")
+            path = str(shipped)
+        if not Path(path).is_file():
+            raise ValueError(f"checkpoint not found: {path}")
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        if not isinstance(state, dict) or "model" not in state:
+            raise ValueError(f"{path}: not an l2e checkpoint")
+        model_config = ModelConfig(**_model_config(state))
+        actor = Actor(model_config)
+        actor.model.load_state_dict(state["model"])
+        actor.version = int(state.get("version", 0))
+        return cls(actor)
+
+
+def _model_config(state: dict) -> dict:
+    config = state.get("extra", {}).get("config", {}).get("learner", {}).get("model", {})
+    if "cnn_channels" in config:
+        config["cnn_channels"] = tuple(config["cnn_channels"])
+    return config

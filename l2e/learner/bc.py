@@ -1,0 +1,45 @@
+"""Behaviour cloning from the NF expert: cross-entropy over the valid viewpoints (Sec. II-E)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch.nn import functional as F
+
+from l2e.common.model import L2EModel
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    """Demonstrations and the behaviour-cloning fit."""
+
+    demo_episodes: int = 8
+    """NF episodes collected before training"""
+    updates: int = 1500
+    """gradient steps on the demonstrations"""
+    batch_size: int = 64
+    lr: float = 1e-3
+    holdout_fraction: float = 0.2
+    """share of demonstration episodes kept out to measure agreement with NF"""
+
+
+def bc_loss(model: L2EModel, obs: dict, expert_action: torch.Tensor):
+    """(loss, agreement): masked logits make padded viewpoints impossible choices."""
+    logits = model.policy_logits(model.world(obs), obs)
+    loss = F.cross_entropy(logits, expert_action.long())
+    agreement = (logits.argmax(dim=1) == expert_action).float().mean()
+    return loss, agreement
+
+
+@torch.no_grad()
+def bc_agreement(model: L2EModel, obs: dict, expert_action: torch.Tensor, chunk: int = 256) -> float:
+    """Fraction of states where the policy's argmax equals the expert's choice."""
+    agree, total = 0.0, 0
+    n = len(expert_action)
+    for start in range(0, n, chunk):
+        part = {k: v[start : start + chunk] for k, v in obs.items()}
+        logits = model.policy_logits(model.world(part), part)
+        agree += (logits.argmax(dim=1) == expert_action[start : start + chunk]).float().sum().item()
+        total += len(logits)
+    return agree / max(total, 1)

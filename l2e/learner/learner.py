@@ -1,0 +1,181 @@
+"""Learner: replay, behaviour cloning then discrete SAC updates, weights and checkpoints.
+
+It does not know how transitions arrive: the serial loop and the zenoh loop both call `add`.
+
+    learner = Learner(config)
+    learner.add_demonstrations(batch)     # NF (observation, action) pairs, also put in replay
+    metrics = learner.bc_step()           # ... then learner.finish_bc()
+    metrics = learner.sac_step()
+    weights = learner.weights()           # Weights(version, state) for the actors
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from l2e.common.messages import Weights, policy_state
+from l2e.common.model import L2EModel, ModelConfig
+from l2e.learner.bc import BCConfig, bc_agreement, bc_loss
+from l2e.learner.replay import Batch, ReplayBuffer
+from l2e.learner.sac import SACConfig, polyak_update, sac_losses
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Everything the learner needs; the actors never see it."""
+
+    model: ModelConfig = field(default_factory=ModelConfig)
+    sac: SACConfig = field(default_factory=SACConfig)
+    bc: BCConfig = field(default_factory=BCConfig)
+    replay_capacity: int = 20_000
+    """transitions kept; the bytes this takes are printed at start"""
+    pretrain: bool = True
+    """False skips behaviour cloning (Table II's `no pretraining`: a random encoder)"""
+    seed: int = 0
+    threads: int = 2
+
+
+def to_tensors(batch: Batch) -> dict:
+    def obs(d):
+        return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in d.items()}
+
+    return {
+        "obs": obs(batch.obs),
+        "next_obs": obs(batch.next_obs),
+        "action": torch.from_numpy(batch.action),
+        "reward": torch.from_numpy(batch.reward),
+        "done": torch.from_numpy(batch.done),
+    }
+
+
+class Learner:
+    def __init__(self, config: LearnerConfig, image_size_px: int, max_viewpoints: int) -> None:
+        self.config = config
+        torch.manual_seed(config.seed)
+        torch.set_num_threads(config.threads)
+        self.rng = np.random.default_rng(config.seed)
+        self.model = L2EModel(config.model)
+        self.replay = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
+        self.demos = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
+        self.holdout = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
+        self.bc_optimizer = torch.optim.Adam(self.model.parameters(), lr=config.bc.lr)
+        self.version = 0
+        self.bc_updates = 0
+        self.sac_updates = 0
+        self.phase = "bc" if config.pretrain else "sac"
+        self._start_sac() if not config.pretrain else None
+
+    # --- data ------------------------------------------------------------------------------
+    def add(self, batch: Batch) -> None:
+        self.replay.add_batch(batch)
+
+    def add_demonstrations(self, batch: Batch, holdout: bool = False) -> None:
+        """Expert transitions: cloned in the BC phase, and kept in replay for SAC."""
+        (self.holdout if holdout else self.demos).add_batch(batch)
+        self.replay.add_batch(batch)
+
+    # --- behaviour cloning -----------------------------------------------------------------
+    def bc_step(self) -> dict:
+        assert self.phase == "bc", "bc_step() after finish_bc()"
+        batch = to_tensors(self.demos.sample(self.config.bc.batch_size, self.rng))
+        loss, agreement = bc_loss(self.model, batch["obs"], batch["action"])
+        self.bc_optimizer.zero_grad()
+        loss.backward()
+        self.bc_optimizer.step()
+        self.bc_updates += 1
+        return {"bc/loss": loss.item(), "bc/train_agreement": agreement.item()}
+
+    def holdout_agreement(self) -> float | None:
+        if len(self.holdout) == 0:
+            return None
+        n = len(self.holdout)
+        obs = {k: torch.from_numpy(v[:n]) for k, v in self.holdout.obs.items()}
+        return bc_agreement(self.model, obs, torch.from_numpy(self.holdout.action[:n]))
+
+    def finish_bc(self) -> None:
+        """Keep the pretrained encoder, re-initialize the heads (Sec. II-E), start SAC."""
+        self.model.reset_heads()
+        self._start_sac()
+
+    # --- SAC -------------------------------------------------------------------------------
+    def _start_sac(self) -> None:
+        c = self.config.sac
+        self.phase = "sac"
+        self.target = copy.deepcopy(self.model).requires_grad_(False)
+        critic_params = [*self.model.encoder.parameters(), *self.model.qf1.parameters(), *self.model.qf2.parameters()]
+        self.critic_optimizer = torch.optim.Adam(critic_params, lr=c.critic_lr)
+        self.actor_optimizer = torch.optim.Adam(self.model.policy.parameters(), lr=c.actor_lr)
+        self.log_alpha = torch.tensor(float(np.log(c.initial_alpha)), requires_grad=True)
+        self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=c.alpha_lr)
+
+    def sac_step(self) -> dict:
+        assert self.phase == "sac", "call finish_bc() before sac_step()"
+        c = self.config.sac
+        batch = to_tensors(self.replay.sample(c.batch_size, self.rng))
+        qf_loss, actor_loss, alpha_loss, metrics = sac_losses(self.model, self.target, self.log_alpha, batch, c)
+        self.critic_optimizer.zero_grad()
+        qf_loss.backward()
+        self.critic_optimizer.step()
+        self.actor_optimizer.zero_grad()
+        actor_loss.backward()
+        self.actor_optimizer.step()
+        if alpha_loss is not None:
+            self.alpha_optimizer.zero_grad()
+            alpha_loss.backward()
+            self.alpha_optimizer.step()
+        polyak_update(self.model, self.target, c.tau)
+        self.sac_updates += 1
+        return metrics
+
+    # --- weights and checkpoints -----------------------------------------------------------
+    def weights(self) -> Weights:
+        """The acting part (encoder + policy head) under a new version number."""
+        self.version += 1
+        return Weights(self.version, policy_state(self.model))
+
+    def save(self, path: str | Path, extra: dict | None = None) -> Path:
+        """Atomic: write a temp file beside `path`, then rename over it."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        state = {
+            "model": self.model.state_dict(),
+            "phase": self.phase,
+            "version": self.version,
+            "bc_updates": self.bc_updates,
+            "sac_updates": self.sac_updates,
+            "extra": extra or {},
+        }
+        if self.phase == "sac":
+            state |= {
+                "target": self.target.state_dict(),
+                "log_alpha": self.log_alpha.detach().clone(),
+                "critic_optimizer": self.critic_optimizer.state_dict(),
+                "actor_optimizer": self.actor_optimizer.state_dict(),
+                "alpha_optimizer": self.alpha_optimizer.state_dict(),
+            }
+        handle, temp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        os.close(handle)
+        torch.save(state, temp)
+        os.replace(temp, path)
+        return path
+
+    def load(self, path: str | Path) -> dict:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        self.model.load_state_dict(state["model"])
+        self.version, self.bc_updates, self.sac_updates = state["version"], state["bc_updates"], state["sac_updates"]
+        if state["phase"] == "sac":
+            self._start_sac()
+            self.target.load_state_dict(state["target"])
+            with torch.no_grad():
+                self.log_alpha.copy_(state["log_alpha"])
+            self.critic_optimizer.load_state_dict(state["critic_optimizer"])
+            self.actor_optimizer.load_state_dict(state["actor_optimizer"])
+            self.alpha_optimizer.load_state_dict(state["alpha_optimizer"])
+        return state["extra"]

@@ -1,0 +1,92 @@
+"""ReplayBuffer: a numpy ring buffer of compact transitions (palette-index images), uniform sampling.
+
+The next observation's mask is stored too, so the soft target uses only viewpoints valid there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES
+
+OBS_KEYS = ("image", "robot", "viewpoints", "action_mask")
+
+
+@dataclass
+class Batch:
+    """Arrays with a leading batch dimension; `obs`/`next_obs` hold the OBS_KEYS."""
+
+    obs: dict[str, np.ndarray]
+    action: np.ndarray
+    reward: np.ndarray
+    next_obs: dict[str, np.ndarray]
+    done: np.ndarray
+    """1.0 where the episode ended (terminated or at the time budget): no bootstrap"""
+
+
+class ReplayBuffer:
+    """Fixed capacity; the oldest transitions are overwritten.
+
+        buffer = ReplayBuffer(capacity=20_000, image_size_px=128, max_viewpoints=32)
+        buffer.add(obs, action, reward, next_obs, done)        # one transition, or
+        buffer.add_batch(batch)                                # many (from an actor)
+        batch = buffer.sample(128, rng)
+    """
+
+    def __init__(self, capacity: int, image_size_px: int, max_viewpoints: int) -> None:
+        if capacity < 1:
+            raise ValueError(f"replay capacity must be at least 1, got {capacity}")
+        self.capacity = capacity
+        shapes = {
+            "image": ((image_size_px, image_size_px), np.uint8),
+            "robot": ((ROBOT_FEATURES,), np.float32),
+            "viewpoints": ((max_viewpoints, VIEWPOINT_FEATURES), np.float32),
+            "action_mask": ((max_viewpoints,), np.int8),
+        }
+        self.obs = {k: np.zeros((capacity, *s), d) for k, (s, d) in shapes.items()}
+        self.next_obs = {k: np.zeros((capacity, *s), d) for k, (s, d) in shapes.items()}
+        self.action = np.zeros(capacity, np.int64)
+        self.reward = np.zeros(capacity, np.float32)
+        self.done = np.zeros(capacity, np.float32)
+        self.size = 0
+        self._cursor = 0
+
+    @property
+    def nbytes(self) -> int:
+        arrays = [*self.obs.values(), *self.next_obs.values(), self.action, self.reward, self.done]
+        return sum(a.nbytes for a in arrays)
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, obs, action: int, reward: float, next_obs, done: bool) -> None:
+        k = self._cursor
+        for key in OBS_KEYS:
+            self.obs[key][k] = obs[key]
+            self.next_obs[key][k] = next_obs[key]
+        self.action[k], self.reward[k], self.done[k] = action, reward, float(done)
+        self._cursor = (k + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def add_batch(self, batch: Batch) -> None:
+        for n in range(len(batch.action)):
+            self.add(
+                {k: v[n] for k, v in batch.obs.items()},
+                int(batch.action[n]),
+                float(batch.reward[n]),
+                {k: v[n] for k, v in batch.next_obs.items()},
+                bool(batch.done[n]),
+            )
+
+    def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
+        assert self.size > 0, "sample() from an empty replay buffer"
+        index = rng.integers(0, self.size, size=batch_size)
+        return Batch(
+            obs={k: v[index] for k, v in self.obs.items()},
+            action=self.action[index],
+            reward=self.reward[index],
+            next_obs={k: v[index] for k, v in self.next_obs.items()},
+            done=self.done[index],
+        )
