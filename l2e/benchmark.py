@@ -13,14 +13,13 @@ import multiprocessing
 import os
 from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from l2e.episode import EpisodeResult, run_episode
+from l2e.episode import EpisodeResult, evaluation_env, run_episode
 from l2e.explore.planners import make_planner
-from l2e.sim.env import ExplorationEnv, SimConfig
+from l2e.sim.env import ExplorationEnv, SimConfig  # noqa: F401
 
 _ENVS: dict[str, ExplorationEnv] = {}
 _PLANNERS: dict[str, object] = {}
@@ -28,13 +27,14 @@ _PLANNERS: dict[str, object] = {}
 
 def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
     home, planner_spec, seed, config = task
-    if home not in _ENVS:
-        _ENVS[home] = ExplorationEnv(replace(config, home=home))
     if planner_spec not in _PLANNERS:
         _PLANNERS[planner_spec] = make_planner(planner_spec)
     planner = _PLANNERS[planner_spec]
     planner.name = planner_spec
-    return run_episode(_ENVS[home], planner, seed)
+    key = f"{home}@{planner.image_size_px}"
+    if key not in _ENVS:
+        _ENVS[key] = evaluation_env(home, config, planner)
+    return run_episode(_ENVS[key], planner, seed)
 
 
 def run_bench(

@@ -63,6 +63,10 @@ def make_parser() -> argparse.ArgumentParser:
     from l2e.explore_cli import add_explore_commands
 
     add_explore_commands(sub)
+
+    from l2e.train_cli import add_train_command
+
+    add_train_command(sub)
     return parser
 
 

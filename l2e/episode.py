@@ -67,8 +67,13 @@ def run_episode(
     )
 
 
-def evaluation_env(home: str, config: SimConfig | None = None) -> ExplorationEnv:
-    """An env for evaluation: the home's own budget, random start per seed."""
+def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> ExplorationEnv:
+    """An env for evaluation: the home's own budget, random start per seed, and the image size a
+    learned planner was trained on."""
     from dataclasses import replace
 
-    return ExplorationEnv(replace(config or SimConfig(), home=home))
+    config = replace(config or SimConfig(), home=home)
+    size = getattr(planner, "image_size_px", None)
+    if size:
+        config = replace(config, state=replace(config.state, image_size_px=size))
+    return ExplorationEnv(config)

@@ -32,7 +32,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
         planner_spec = f"l2e:{args.checkpoint}"
     planner = make_planner(planner_spec)
     planner.name = planner_spec
-    env = evaluation_env(args.home, _sim_config(args))
+    env = evaluation_env(args.home, _sim_config(args), planner)
     recorder = None
     if args.render:
         from l2e.render_run import RunRecorder

@@ -18,9 +18,9 @@ DEFAULT_CHECKPOINT = "l2e_default.pt"
 class Actor:
     """Chooses viewpoints with the latest weights it has.
 
-        observation, _ = env.reset(seed=seed)
-        action = actor.act(observation)
-        actor.load(weights)   # whenever new Weights arrive
+    observation, _ = env.reset(seed=seed)
+    action = actor.act(observation)
+    actor.load(weights)   # whenever new Weights arrive
     """
 
     def __init__(self, model_config: ModelConfig | None = None, seed: int = 0) -> None:
@@ -54,8 +54,10 @@ class ExpertActor:
     def __init__(self) -> None:
         self.expert = NearestFrontier()
 
-    def act(self, observation: dict, greedy: bool = True, viewpoints=None) -> int:
-        # viewpoints are sorted by distance, so NF's choice is always slot 0
+    def act(self, observation: dict, env=None) -> int:
+        # viewpoints are sorted by distance, so NF's choice is slot 0; ask NF when the env is known
+        if env is not None and env.decision.viewpoints:
+            return self.expert.select(env.decision.viewpoints)
         return 0
 
     def load(self, weights: Weights) -> None:  # the expert ignores weights
@@ -67,8 +69,10 @@ class PolicyPlanner(Planner):
 
     name = "l2e"
 
-    def __init__(self, actor: Actor) -> None:
+    def __init__(self, actor: Actor, image_size_px: int | None = None) -> None:
         self.actor = actor
+        self.image_size_px = image_size_px
+        """the image size the policy was trained on; evaluation envs render at this size"""
 
     def select(self, viewpoints, observation=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
@@ -91,7 +95,8 @@ class PolicyPlanner(Planner):
         actor = Actor(model_config)
         actor.model.load_state_dict(state["model"])
         actor.version = int(state.get("version", 0))
-        return cls(actor)
+        sim = state.get("extra", {}).get("config", {}).get("sim", {})
+        return cls(actor, sim.get("state", {}).get("image_size_px"))
 
 
 def _model_config(state: dict) -> dict:

@@ -43,7 +43,9 @@ def load_policy_state(model, state: dict[str, np.ndarray]) -> None:
     missing, unexpected = model.load_state_dict(tensors, strict=False)
     missing = [k for k in missing if k.startswith(("encoder.", "policy."))]
     if missing or unexpected:
-        raise MessageError(f"weights do not fit the model: missing {missing[:3]}, unexpected {unexpected[:3]}")
+        raise MessageError(
+            f"weights do not fit the model: missing {missing[:3]}, unexpected {unexpected[:3]}"
+        )
 
 
 def pack_array(array: np.ndarray, compress: bool = False) -> dict:
@@ -60,7 +62,9 @@ def unpack_array(packed, name: str = "array") -> np.ndarray:
     dtype, shape, data = packed["dtype"], packed["shape"], packed["data"]
     if dtype not in ALLOWED_DTYPES:
         raise MessageError(f"{name}: dtype {dtype!r} not allowed")
-    if not isinstance(shape, list) or not all(isinstance(s, int) and 0 <= s < 1 << 24 for s in shape):
+    if not isinstance(shape, list) or not all(
+        isinstance(s, int) and 0 <= s < 1 << 24 for s in shape
+    ):
         raise MessageError(f"{name}: bad shape {shape!r}")
     if not isinstance(data, bytes):
         raise MessageError(f"{name}: data is not bytes")
@@ -93,7 +97,9 @@ def decode_weights(payload: bytes) -> Weights:
     state = message.get("state")
     if not isinstance(version, int) or version < 0 or not isinstance(state, dict):
         raise MessageError("weights: bad version or state")
-    return Weights(version, {str(k): unpack_array(v, k).astype(np.float32) for k, v in state.items()})
+    return Weights(
+        version, {str(k): unpack_array(v, k).astype(np.float32) for k, v in state.items()}
+    )
 
 
 def _unpack(payload: bytes, kind: str) -> dict:

@@ -127,9 +127,9 @@ class ScoringHead(nn.Module):
 class L2EModel(nn.Module):
     """Encoder, policy head and twin Q heads.
 
-        world = model.world(obs)                      # (B, W)
-        logits = model.policy_logits(world, obs)      # (B, K), masked entries at MASKED_LOGIT
-        q1, q2 = model.q_values(world, obs)           # (B, K) each
+    world = model.world(obs)                      # (B, W)
+    logits = model.policy_logits(world, obs)      # (B, K), masked entries at MASKED_LOGIT
+    q1, q2 = model.q_values(world, obs)           # (B, K) each
     """
 
     def __init__(self, config: ModelConfig | None = None) -> None:
@@ -151,7 +151,9 @@ class L2EModel(nn.Module):
 
     def q_values(self, world_BW, obs) -> tuple[torch.Tensor, torch.Tensor]:
         mask = obs["action_mask"].bool()
-        return self.qf1(world_BW, obs["viewpoints"], mask), self.qf2(world_BW, obs["viewpoints"], mask)
+        return self.qf1(world_BW, obs["viewpoints"], mask), self.qf2(
+            world_BW, obs["viewpoints"], mask
+        )
 
     def reset_heads(self) -> None:
         """Sec. II-E: after behaviour cloning only the encoder is kept; heads start afresh."""

@@ -25,6 +25,8 @@ class Planner:
     """
 
     name = "planner"
+    image_size_px: int | None = None
+    """a learned planner needs the state image at the size it was trained on"""
 
     def reset(self, seed: int | None = None) -> None:
         """Called at the start of each episode."""

@@ -33,7 +33,9 @@ def bc_loss(model: L2EModel, obs: dict, expert_action: torch.Tensor):
 
 
 @torch.no_grad()
-def bc_agreement(model: L2EModel, obs: dict, expert_action: torch.Tensor, chunk: int = 256) -> float:
+def bc_agreement(
+    model: L2EModel, obs: dict, expert_action: torch.Tensor, chunk: int = 256
+) -> float:
     """Fraction of states where the policy's argmax equals the expert's choice."""
     agree, total = 0.0, 0
     n = len(expert_action)

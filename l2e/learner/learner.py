@@ -109,7 +109,11 @@ class Learner:
         c = self.config.sac
         self.phase = "sac"
         self.target = copy.deepcopy(self.model).requires_grad_(False)
-        critic_params = [*self.model.encoder.parameters(), *self.model.qf1.parameters(), *self.model.qf2.parameters()]
+        critic_params = [
+            *self.model.encoder.parameters(),
+            *self.model.qf1.parameters(),
+            *self.model.qf2.parameters(),
+        ]
         self.critic_optimizer = torch.optim.Adam(critic_params, lr=c.critic_lr)
         self.actor_optimizer = torch.optim.Adam(self.model.policy.parameters(), lr=c.actor_lr)
         self.log_alpha = torch.tensor(float(np.log(c.initial_alpha)), requires_grad=True)
@@ -119,7 +123,9 @@ class Learner:
         assert self.phase == "sac", "call finish_bc() before sac_step()"
         c = self.config.sac
         batch = to_tensors(self.replay.sample(c.batch_size, self.rng))
-        qf_loss, actor_loss, alpha_loss, metrics = sac_losses(self.model, self.target, self.log_alpha, batch, c)
+        qf_loss, actor_loss, alpha_loss, metrics = sac_losses(
+            self.model, self.target, self.log_alpha, batch, c
+        )
         self.critic_optimizer.zero_grad()
         qf_loss.backward()
         self.critic_optimizer.step()
@@ -169,7 +175,11 @@ class Learner:
     def load(self, path: str | Path) -> dict:
         state = torch.load(path, map_location="cpu", weights_only=True)
         self.model.load_state_dict(state["model"])
-        self.version, self.bc_updates, self.sac_updates = state["version"], state["bc_updates"], state["sac_updates"]
+        self.version, self.bc_updates, self.sac_updates = (
+            state["version"],
+            state["bc_updates"],
+            state["sac_updates"],
+        )
         if state["phase"] == "sac":
             self._start_sac()
             self.target.load_state_dict(state["target"])

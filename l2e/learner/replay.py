@@ -29,10 +29,10 @@ class Batch:
 class ReplayBuffer:
     """Fixed capacity; the oldest transitions are overwritten.
 
-        buffer = ReplayBuffer(capacity=20_000, image_size_px=128, max_viewpoints=32)
-        buffer.add(obs, action, reward, next_obs, done)        # one transition, or
-        buffer.add_batch(batch)                                # many (from an actor)
-        batch = buffer.sample(128, rng)
+    buffer = ReplayBuffer(capacity=20_000, image_size_px=128, max_viewpoints=32)
+    buffer.add(obs, action, reward, next_obs, done)        # one transition, or
+    buffer.add_batch(batch)                                # many (from an actor)
+    batch = buffer.sample(128, rng)
     """
 
     def __init__(self, capacity: int, image_size_px: int, max_viewpoints: int) -> None:

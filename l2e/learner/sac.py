@@ -37,7 +37,9 @@ class SACConfig:
     """False fixes alpha at 0 (Table II's `no entropy` ablation)"""
 
 
-def sac_losses(model: L2EModel, target: L2EModel, log_alpha: torch.Tensor, batch, config: SACConfig):
+def sac_losses(
+    model: L2EModel, target: L2EModel, log_alpha: torch.Tensor, batch, config: SACConfig
+):
     """(critic loss, actor loss, alpha loss or None, metrics) for one batch of tensors."""
     alpha = log_alpha.exp().detach() if config.entropy else torch.zeros(())
     obs, next_obs = batch["obs"], batch["next_obs"]
@@ -50,7 +52,9 @@ def sac_losses(model: L2EModel, target: L2EModel, log_alpha: torch.Tensor, batch
         target_world = target.world(next_obs)
         qf1_next_target, qf2_next_target = target.q_values(target_world, next_obs)
         # use action probabilities instead of sampling: the expectation is exact for discrete actions
-        min_qf_next_target = next_probs * (torch.min(qf1_next_target, qf2_next_target) - alpha * next_log_pi)
+        min_qf_next_target = next_probs * (
+            torch.min(qf1_next_target, qf2_next_target) - alpha * next_log_pi
+        )
         # masked entries have probability 0, so only viewpoints valid in the next state count
         next_q_value = reward + (1.0 - done) * config.gamma * min_qf_next_target.sum(dim=1)
 
