@@ -1,0 +1,122 @@
+import json
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from l2e.actors.actor import ExpertActor
+from l2e.actors.rollout import EnvRunner
+from l2e.common.config import apply_overrides
+from l2e.common.run_config import RunConfig
+from l2e.explore.state import StateConfig
+from l2e.learner.bc import BCConfig
+from l2e.learner.learner import Learner, LearnerConfig, to_tensors
+from l2e.learner.replay import Batch
+from l2e.learner.sac import SACConfig
+from l2e.learner.serial import run_serial
+from l2e.sim.env import SimConfig
+from tests.learner.test_model import TINY
+
+SIM = replace(SimConfig(home="empty_home_1"), state=StateConfig(image_size_px=32))
+
+
+def test_bc_agrees_with_nf_on_held_out_demonstrations():
+    config = LearnerConfig(model=replace(TINY, hidden_dim=64), bc=BCConfig(batch_size=64, lr=3e-3),
+                           replay_capacity=2000, threads=1)  # fmt: skip
+    learner = Learner(config, 32, SIM.viewpoints.max_viewpoints)
+    runner = EnvRunner(SIM, ("empty_home_1",), seed=1)
+    expert = ExpertActor()
+    while runner.episode < 4:
+        batch, _ = runner.collect(1, expert.act)
+        learner.add_demonstrations(batch, holdout=runner.episode >= 3)
+    for _ in range(300):
+        learner.bc_step()
+    assert learner.holdout_agreement() >= 0.9
+
+
+def _bandit_batch(n, k, rng):
+    """One-step problems: the viewpoint whose feature 4 is largest pays 1, the others 0."""
+    viewpoints = rng.normal(size=(n, k, 12)).astype(np.float32)
+    action = rng.integers(0, k, size=n)
+    best = viewpoints[:, :, 4].argmax(axis=1)
+    obs = {
+        "image": np.zeros((n, 32, 32), np.uint8),
+        "robot": np.zeros((n, 8), np.float32),
+        "viewpoints": viewpoints,
+        "action_mask": np.ones((n, k), np.int8),
+    }
+    return Batch(
+        obs, action, (action == best).astype(np.float32), obs, np.ones(n, np.float32)
+    ), best
+
+
+def test_sac_learns_a_decision_with_a_known_best_viewpoint():
+    k = 4
+    config = LearnerConfig(model=replace(TINY, hidden_dim=64), pretrain=False, replay_capacity=4000, threads=1,
+                           sac=SACConfig(batch_size=64, reward_scale=1.0, critic_lr=1e-3, actor_lr=1e-3))  # fmt: skip
+    learner = Learner(config, 32, k)
+    rng = np.random.default_rng(0)
+    learner.add(_bandit_batch(4000, k, rng)[0])
+    for _ in range(600):
+        metrics = learner.sac_step()
+    test, best = _bandit_batch(256, k, rng)
+    obs = to_tensors(test)["obs"]
+    with torch.no_grad():
+        probs = torch.softmax(
+            learner.model.policy_logits(learner.model.world(obs), obs), dim=1
+        ).numpy()
+    chosen = probs[np.arange(256), best]
+    assert chosen.mean() > 0.6  # far above 1/k = 0.25
+    assert (probs.argmax(axis=1) == best).mean() > 0.8
+    assert np.isfinite(metrics["losses/qf_loss"]) and metrics["losses/alpha"] > 0
+
+
+def test_checkpoint_round_trip_gives_identical_outputs(tmp_path):
+    config = LearnerConfig(
+        model=TINY, pretrain=False, replay_capacity=500, sac=SACConfig(batch_size=16), threads=1
+    )
+    learner = Learner(config, 32, 4)
+    batch, _ = _bandit_batch(200, 4, np.random.default_rng(1))
+    learner.add(batch)
+    for _ in range(3):
+        learner.sac_step()
+    path = learner.save(tmp_path / "ckpt.pt")
+    restored = Learner(config, 32, 4)
+    restored.load(path)
+    obs = to_tensors(batch)["obs"]
+    with torch.no_grad():
+        for a, b in [(learner.model, restored.model), (learner.target, restored.target)]:
+            wa, wb = a.world(obs), b.world(obs)
+            torch.testing.assert_close(
+                a.policy_logits(wa, obs), b.policy_logits(wb, obs), rtol=0, atol=0
+            )
+            torch.testing.assert_close(
+                a.q_values(wa, obs)[0], b.q_values(wb, obs)[0], rtol=0, atol=0
+            )
+    assert restored.sac_updates == 3
+    assert not list(tmp_path.glob("*.tmp"))  # the temp file was renamed
+
+
+def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
+    config = apply_overrides(RunConfig(sim=SIM), {
+        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+                              "hidden_dim": 16},
+                    "bc": {"demo_episodes": 1, "updates": 5, "batch_size": 16},
+                    "sac": {"batch_size": 16}, "replay_capacity": 1000, "threads": 1},
+        "schedule": {"sac_env_steps": 200, "epoch_env_steps": 100, "min_replay": 32, "weights_every_updates": 20,
+                     "train_homes": ["empty_home_1"], "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+    })  # fmt: skip
+    summary = run_serial(config, tmp_path / "run", progress=False)
+    assert summary["sac_updates"] >= 1 and summary["counters"]["sac_env_steps"] >= 200
+    assert "holdout_agreement" in summary["bc"] and len(summary["epochs"]) == 2
+    state = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)
+    assert state["bc_updates"] == 5 and state["version"] >= 2
+    assert (
+        json.loads((tmp_path / "run" / "config.json").read_text())["schedule"]["sac_env_steps"]
+        == 200
+    )
+    # resume with a longer schedule: SAC continues from the saved counters, no new BC
+    longer = apply_overrides(config, {"schedule": {"sac_env_steps": 240}})
+    again = run_serial(longer, tmp_path / "run", resume=True, progress=False)
+    assert "bc" not in again and again["counters"]["sac_env_steps"] >= 240
+    assert again["sac_updates"] > summary["sac_updates"]
