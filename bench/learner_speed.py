@@ -77,7 +77,7 @@ def main() -> None:
             sac = rate(learner.sac_step, repeats)
             actor = Actor(model)
             observation = {k: v[0] for k, v in random_batch(1, rng).obs.items()}
-            inference_ms = 1e3 / rate(lambda: actor.act(observation, greedy=True), 50)
+            inference_ms = 1e3 / rate(lambda a=actor, o=observation: a.act(o, greedy=True), 50)
             rows.append([f"{encoder} (hidden {hidden})", batch_size, sac, bc, inference_ms])
             print(rows[-1], flush=True)
     report("learner_speed", ["encoder", "batch", "SAC updates/s", "BC updates/s", "inference ms/decision"],
