@@ -67,6 +67,10 @@ def make_parser() -> argparse.ArgumentParser:
     from l2e.train_cli import add_train_command
 
     add_train_command(sub)
+
+    from l2e.distributed_cli import add_distributed_commands
+
+    add_distributed_commands(sub)
     return parser
 
 

@@ -56,6 +56,12 @@ class EnvRunner:
 
     def collect(self, n: int, act, policy_version: int = 0):
         """Step n times; returns (Batch, finished episode summaries)."""
+        rows, finished = self.collect_rows(n, act, policy_version)
+        return stack(rows), finished
+
+    def collect_rows(self, n: int, act, policy_version: int = 0):
+        """Step n times; returns (rows of obs/action/reward/next_obs/done, finished summaries).
+        next_obs[t] is the same object as obs[t + 1] unless an episode ended (see Rollout)."""
         rows: dict[str, list] = {k: [] for k in ("obs", "action", "reward", "next_obs", "done")}
         finished = []
         for _ in range(n):
@@ -87,7 +93,7 @@ class EnvRunner:
                 )
                 self.episode += 1
                 self.observation = None
-        return stack(rows), finished
+        return rows, finished
 
 
 def stack(rows: dict[str, list]) -> Batch:

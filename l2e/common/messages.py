@@ -114,3 +114,199 @@ def _unpack(payload: bytes, kind: str) -> dict:
     if message.get("kind") != kind:
         raise MessageError(f"expected a {kind} message, got {message.get('kind')!r}")
     return message
+
+
+@dataclass
+class Rollout:
+    """A batch of transitions from one actor, tagged for policy-lag measurement.
+
+    States are stored once: transition t goes from states[obs_index[t]] to states[next_index[t]],
+    so a batch of n steps carries about n + 1 states, not 2n.
+    """
+
+    actor_id: int
+    episode: int
+    policy_version: int
+    states: dict[str, np.ndarray]
+    obs_index: np.ndarray
+    next_index: np.ndarray
+    action: np.ndarray
+    reward: np.ndarray
+    done: np.ndarray
+    demo: bool = False
+    """True when the NF expert acted (behaviour-cloning data)"""
+    finished: list[dict] | None = None
+    """summaries of episodes that ended in this batch: episode, home, explored_m2, collisions, steps"""
+
+    def __len__(self) -> int:
+        return len(self.action)
+
+
+ROLLOUT_DTYPES = {
+    "image": "uint8",
+    "robot": "float32",
+    "viewpoints": "float32",
+    "action_mask": "int8",
+}
+MAX_ROLLOUT_STEPS = 4096
+
+
+def rollout_from_rows(obs_rows: list[dict], next_rows: list[dict], **fields) -> Rollout:
+    """Deduplicate states by identity (next_obs[t] is obs[t + 1] unless an episode ended)."""
+    index: dict[int, int] = {}
+    states: list[dict] = []
+
+    def slot(observation: dict) -> int:
+        key = id(observation)
+        if key not in index:
+            index[key] = len(states)
+            states.append(observation)
+        return index[key]
+
+    obs_index = np.array([slot(o) for o in obs_rows], dtype=np.int64)
+    next_index = np.array([slot(o) for o in next_rows], dtype=np.int64)
+    stacked = {k: np.stack([s[k] for s in states]).astype(d) for k, d in ROLLOUT_DTYPES.items()}
+    for key, dtype in (("action", np.int64), ("reward", np.float32), ("done", np.float32)):
+        fields[key] = np.asarray(fields[key], dtype=dtype)
+    return Rollout(states=stacked, obs_index=obs_index, next_index=next_index, **fields)
+
+
+def encode_rollout(rollout: Rollout) -> bytes:
+    return msgpack.packb(
+        {
+            "schema": SCHEMA_VERSION,
+            "kind": "rollout",
+            "actor_id": rollout.actor_id,
+            "episode": rollout.episode,
+            "policy_version": rollout.policy_version,
+            "demo": rollout.demo,
+            "finished": rollout.finished or [],
+            # palette images and zero-padded viewpoints compress well; the rest is small
+            "states": {
+                k: pack_array(v, compress=k in ("image", "viewpoints"))
+                for k, v in rollout.states.items()
+            },
+            "obs_index": pack_array(rollout.obs_index),
+            "next_index": pack_array(rollout.next_index),
+            "action": pack_array(rollout.action.astype(np.int64)),
+            "reward": pack_array(rollout.reward.astype(np.float32)),
+            "done": pack_array(rollout.done.astype(np.float32)),
+        },
+        use_bin_type=True,
+    )
+
+
+def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> Rollout:
+    """Decode and validate; any problem raises MessageError naming it."""
+    m = _unpack(payload, "rollout")
+    for key in ("actor_id", "episode", "policy_version"):
+        if not isinstance(m.get(key), int) or m[key] < 0:
+            raise MessageError(f"rollout: {key} must be a non-negative integer, got {m.get(key)!r}")
+    states_in = m.get("states")
+    if not isinstance(states_in, dict) or set(states_in) != set(ROLLOUT_DTYPES):
+        raise MessageError("rollout: states must hold image, robot, viewpoints, action_mask")
+    states = {k: unpack_array(states_in[k], k) for k in ROLLOUT_DTYPES}
+    count = states["image"].shape[0] if states["image"].ndim == 3 else -1
+    expected = {
+        "image": (count, image_size_px, image_size_px),
+        "robot": (count, 8),
+        "viewpoints": (count, max_viewpoints, 12),
+        "action_mask": (count, max_viewpoints),
+    }
+    for key, shape in expected.items():
+        if states[key].dtype.name != ROLLOUT_DTYPES[key] or states[key].shape != shape:
+            raise MessageError(
+                f"rollout: {key} is {states[key].dtype}{states[key].shape}, expected {shape}"
+            )
+    if count < 1 or states["image"].max() > 5:
+        raise MessageError("rollout: empty states or image values outside the palette")
+    if not (np.isfinite(states["robot"]).all() and np.isfinite(states["viewpoints"]).all()):
+        raise MessageError("rollout: non-finite features")
+    if not np.isin(states["action_mask"], (0, 1)).all():
+        raise MessageError("rollout: action_mask must be 0 or 1")
+    arrays = {
+        k: unpack_array(m.get(k), k)
+        for k in ("obs_index", "next_index", "action", "reward", "done")
+    }
+    n = arrays["action"].shape[0] if arrays["action"].ndim == 1 else -1
+    if not 1 <= n <= MAX_ROLLOUT_STEPS:
+        raise MessageError(f"rollout: {n} transitions, expected 1 to {MAX_ROLLOUT_STEPS}")
+    wanted = {
+        "obs_index": "int64",
+        "next_index": "int64",
+        "action": "int64",
+        "reward": "float32",
+        "done": "float32",
+    }
+    for key, dtype in wanted.items():
+        if arrays[key].dtype.name != dtype or arrays[key].shape != (n,):
+            raise MessageError(
+                f"rollout: {key} is {arrays[key].dtype}{arrays[key].shape}, expected {dtype}({n},)"
+            )
+    for key in ("obs_index", "next_index"):
+        if arrays[key].min() < 0 or arrays[key].max() >= count:
+            raise MessageError(f"rollout: {key} outside the {count} states")
+    action = arrays["action"]
+    if action.min() < 0 or action.max() >= max_viewpoints:
+        raise MessageError("rollout: action outside the action space")
+    if not states["action_mask"][arrays["obs_index"], action].all():
+        raise MessageError("rollout: an action picks a masked viewpoint")
+    reward = arrays["reward"]
+    if not np.isfinite(reward).all() or reward.min() < -1e-3 or reward.max() > 1e3:
+        raise MessageError("rollout: reward outside [0, 1000] m2")
+    if not np.isin(arrays["done"], (0.0, 1.0)).all():
+        raise MessageError("rollout: done must be 0 or 1")
+    finished = m.get("finished", [])
+    if not isinstance(finished, list) or not all(isinstance(f, dict) for f in finished):
+        raise MessageError("rollout: finished must be a list of maps")
+    return Rollout(
+        actor_id=m["actor_id"], episode=m["episode"], policy_version=m["policy_version"], states=states,
+        obs_index=arrays["obs_index"], next_index=arrays["next_index"], action=action, reward=reward,
+        done=arrays["done"], demo=bool(m.get("demo", False)), finished=finished,
+    )  # fmt: skip
+
+
+def rollout_to_batch(rollout: Rollout):
+    """The replay buffer's Batch view of a rollout (states expanded by index)."""
+    from l2e.learner.replay import Batch
+
+    return Batch(
+        obs={k: v[rollout.obs_index] for k, v in rollout.states.items()},
+        action=rollout.action,
+        reward=rollout.reward,
+        next_obs={k: v[rollout.next_index] for k, v in rollout.states.items()},
+        done=rollout.done,
+    )
+
+
+@dataclass
+class WeightsAnnouncement:
+    """Small message: a new weights version is available from the learner's queryable."""
+
+    version: int
+    phase: str
+
+
+def encode_announcement(a: WeightsAnnouncement) -> bytes:
+    return msgpack.packb(
+        {"schema": SCHEMA_VERSION, "kind": "announce", "version": a.version, "phase": a.phase}
+    )
+
+
+def decode_announcement(payload: bytes) -> WeightsAnnouncement:
+    m = _unpack(payload, "announce")
+    if not isinstance(m.get("version"), int) or not isinstance(m.get("phase"), str):
+        raise MessageError("announce: bad version or phase")
+    return WeightsAnnouncement(m["version"], m["phase"])
+
+
+def encode_json(kind: str, body: dict) -> bytes:
+    """Small status and error messages (still msgpack, still versioned)."""
+    return msgpack.packb({"schema": SCHEMA_VERSION, "kind": kind, "body": body})
+
+
+def decode_json(payload: bytes, kind: str) -> dict:
+    body = _unpack(payload, kind).get("body")
+    if not isinstance(body, dict):
+        raise MessageError(f"{kind}: body must be a map")
+    return body

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from l2e.common.transport import TransportConfig
 from l2e.explore.state import StateConfig
 from l2e.learner.learner import LearnerConfig
 from l2e.sim.env import SimConfig
@@ -30,6 +31,45 @@ class ScheduleConfig:
     """start-pose seeds of the greedy evaluation episodes, kept apart from training seeds"""
 
 
+@dataclass(frozen=True)
+class ActorsConfig:
+    """The actor processes."""
+
+    count: int = 1
+    """actor processes `l2e launch` starts (the scaling knob)"""
+    steps_per_rollout: int = 16
+    """env steps per published Rollout"""
+    on_learner_lost: str = "continue"
+    """`continue` stepping (buffering rollouts) or `wait` while the learner is away"""
+    max_unsent_rollouts: int = 64
+    """bounded buffer of rollouts kept while the learner is away; the oldest are dropped"""
+    log_maps_every: int = 1
+    """log the occupancy map, pose and viewpoints to MCAP every N steps (1: every step)"""
+    max_restarts: int = 5
+    """the launcher restarts a crashed actor this many times, with a doubling back-off"""
+
+    def __post_init__(self) -> None:
+        if self.on_learner_lost not in ("continue", "wait"):
+            raise ValueError(
+                f"actors.on_learner_lost must be continue or wait, got '{self.on_learner_lost}'"
+            )
+        if self.count < 0:
+            raise ValueError(f"actors.count must be >= 0, got {self.count}")
+
+
+@dataclass(frozen=True)
+class LearnerLoopConfig:
+    """The learner process around the Learner object."""
+
+    queue_capacity: int = 4
+    """rollouts waiting in the subscriber's queue; when full, actors' puts block (congestion control
+    Block). Small, because every queued rollout is policy lag"""
+    checkpoint_period_s: float = 30.0
+    status_period_s: float = 1.0
+    max_updates_per_poll: int = 4
+    """updates between two looks at the queue, so the loop stays responsive"""
+
+
 def _training_sim() -> SimConfig:
     return replace(SimConfig(), state=StateConfig(image_size_px=128))
 
@@ -42,5 +82,10 @@ class RunConfig:
     """the env; training renders 128 px images (the paper's 224 costs 3x on a CPU)"""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
     schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
+    actors: ActorsConfig = field(default_factory=ActorsConfig)
+    learner_loop: LearnerLoopConfig = field(default_factory=LearnerLoopConfig)
+    transport: TransportConfig = field(default_factory=TransportConfig)
+    """the learner's section: where it listens; actors connect to `actor_transport`"""
+    actor_transport: TransportConfig = field(default_factory=TransportConfig)
     run_name: str = "l2e"
     seed: int = 0

@@ -1,0 +1,167 @@
+"""MCAP logs: JSON messages with JSON schemas (Foxglove displays them), flushed every second.
+
+Foxglove recognizes the schema names `foxglove.Grid`, `foxglove.PoseInFrame` and
+`foxglove.SceneUpdate` with JSON encoding, so the occupancy map, the robot pose and the viewpoints
+show in its 3D panel; the step and metric channels plot in its Plot panel.
+A kill -9 loses at most the last flush period: each flush closes a chunk, and `read_messages`
+recovers every complete chunk of a truncated file.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Channel, Chunk, Message, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+OPEN_SCHEMA = {"type": "object"}
+GRID_SCHEMA = {
+    "type": "object",
+    "title": "foxglove.Grid",
+    "properties": {
+        "timestamp": {"type": "object"}, "frame_id": {"type": "string"}, "pose": {"type": "object"},
+        "column_count": {"type": "integer"}, "cell_size": {"type": "object"}, "row_stride": {"type": "integer"},
+        "cell_stride": {"type": "integer"}, "fields": {"type": "array"},
+        "data": {"type": "string", "contentEncoding": "base64"},
+    },
+}  # fmt: skip
+
+
+class McapLog:
+    """One process's log file.
+
+    log = McapLog(run_dir / "actor-0.mcap")
+    log.write("/actor/step", {"step": 3, ...}, schema_name="l2e.Step")
+    log.close()   # finalizes the summary; without it the file still reads up to the last flush
+    """
+
+    def __init__(self, path: str | Path, flush_period_s: float = 1.0) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._stream = self.path.open("wb")
+        self._writer = Writer(self._stream, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+        self._writer.start(profile="", library="l2e")
+        self._channels: dict[str, int] = {}
+        self._flush_period_s = flush_period_s
+        self._last_flush = time.monotonic()
+        self.count = 0
+        self.closed = False
+
+    def _channel(self, topic: str, schema_name: str, schema: dict) -> int:
+        if topic not in self._channels:
+            schema_id = self._writer.register_schema(
+                schema_name, "jsonschema", json.dumps(schema).encode()
+            )
+            self._channels[topic] = self._writer.register_channel(topic, "json", schema_id)
+        return self._channels[topic]
+
+    def write(self, topic: str, record: dict, schema_name: str = "l2e.Record", schema: dict | None = None,
+              time_ns: int | None = None) -> None:  # fmt: skip
+        channel = self._channel(topic, schema_name, schema or OPEN_SCHEMA)
+        now = time_ns if time_ns is not None else time.time_ns()
+        self._writer.add_message(channel, now, json.dumps(record, default=_plain).encode(), now)
+        self.count += 1
+        if time.monotonic() - self._last_flush >= self._flush_period_s:
+            self.flush()
+
+    def flush(self) -> None:
+        self._writer.flush()
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        if not self.closed:
+            self._writer.finish()
+            self._stream.close()
+            self.closed = True
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"cannot log {type(value).__name__}")
+
+
+def stamp(time_s: float) -> dict:
+    return {"sec": int(time_s), "nsec": int((time_s % 1) * 1e9)}
+
+
+def pose_msg(x: float, y: float, heading: float) -> dict:
+    return {"position": {"x": x, "y": y, "z": 0.0},
+            "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(heading / 2), "w": math.cos(heading / 2)}}  # fmt: skip
+
+
+def grid_msg(data: np.ndarray, origin_xy_m, cell_size_m: float, time_s: float) -> dict:
+    """foxglove.Grid of an occupancy grid (int8 -1/0/100 as uint8 255/0/100)."""
+    rows, cols = data.shape
+    return {
+        "timestamp": stamp(time_s), "frame_id": "map", "pose": pose_msg(origin_xy_m[0], origin_xy_m[1], 0.0),
+        "column_count": cols, "cell_size": {"x": cell_size_m, "y": cell_size_m},
+        "row_stride": cols, "cell_stride": 1, "fields": [{"name": "occupancy", "offset": 0, "type": 1}],
+        "data": base64.b64encode(np.ascontiguousarray(data).view(np.uint8).tobytes()).decode(),
+    }  # fmt: skip
+
+
+def viewpoints_msg(viewpoints, time_s: float) -> dict:
+    """foxglove.SceneUpdate: one blue sphere per candidate viewpoint."""
+    spheres = [{"pose": pose_msg(v.xy_m[0], v.xy_m[1], 0.0), "size": {"x": 0.2, "y": 0.2, "z": 0.2},
+                "color": {"r": 0.0, "g": 0.0, "b": 1.0, "a": 1.0}} for v in viewpoints]  # fmt: skip
+    entity = {"timestamp": stamp(time_s), "frame_id": "map", "id": "viewpoints", "lifetime": stamp(0),
+              "frame_locked": False, "spheres": spheres}  # fmt: skip
+    return {"deletions": [], "entities": [entity]}
+
+
+@dataclass
+class ReadResult:
+    messages: list[tuple[str, int, dict]]
+    """(topic, log_time_ns, record)"""
+    complete: bool
+    """False when the file was truncated (a killed process): `messages` is what was recovered"""
+    recovered_bytes: int
+    total_bytes: int
+
+
+def read_messages(path: str | Path, topics: set[str] | None = None) -> ReadResult:
+    """Every message of every complete chunk, in file order; tolerant of a truncated file."""
+    path = Path(path)
+    data = path.read_bytes()
+    channels: dict[int, str] = {}
+    messages: list[tuple[str, int, dict]] = []
+    complete, position = False, 0
+    import io
+
+    stream = io.BytesIO(data)
+    try:
+        for record in StreamReader(stream, skip_magic=False).records:
+            for inner in _expand(record):
+                if isinstance(inner, Channel):
+                    channels[inner.id] = inner.topic
+                elif isinstance(inner, Message):
+                    topic = channels.get(inner.channel_id, "?")
+                    if topics is None or topic in topics:
+                        messages.append((topic, inner.log_time, json.loads(inner.data)))
+            position = stream.tell()
+        complete = True
+    except (McapError, EOFError, ValueError, KeyError, OSError, Exception):  # truncated tail
+        complete = False
+    return ReadResult(messages, complete, position if not complete else len(data), len(data))
+
+
+def _expand(record) -> Iterator:
+    if isinstance(record, Chunk):
+        from mcap.data_stream import ReadDataStream  # noqa: F401
+        from mcap.reader import breakup_chunk
+
+        yield from breakup_chunk(record, validate_crc=False)
+    elif isinstance(record, (Schema, Channel, Message)):
+        yield record

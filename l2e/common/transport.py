@@ -1,0 +1,108 @@
+"""Zenoh sessions and key expressions. Loopback only unless a config says otherwise.
+
+Keys under `l2e/<run>/`: `transitions/<actor>` (Rollout), `weights` (queryable: the current
+Weights), `weights/announce` (a new version exists), `alive/<role>/<id>` (liveliness tokens),
+`status` (learner progress), `errors/<actor>` (an actor's traceback before it dies).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import zenoh
+
+
+@dataclass(frozen=True)
+class TransportConfig:
+    """How a process joins the zenoh network."""
+
+    mode: str = "peer"
+    """`peer` (no router needed) or `client` (through a router, `l2e router`)"""
+    listen: tuple[str, ...] = ()
+    """endpoints this process listens on, e.g. tcp/127.0.0.1:7447 (the learner in local.yaml)"""
+    connect: tuple[str, ...] = ()
+    """endpoints to connect to (the learner's or a router's); retried until they answer"""
+    multicast_scouting: bool = False
+    """off by default: discovery goes through the listed endpoints only"""
+    tls_root_ca: str | None = None
+    """for tls/ endpoints: the CA that signed the peers' certificates"""
+    tls_certificate: str | None = None
+    tls_private_key: str | None = None
+    user: str | None = None
+    """user/password authentication (both sides must set the same pair)"""
+    password: str | None = None
+    run: str = "default"
+    """the run's name: every key starts with l2e/<run>/"""
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("peer", "client", "router"):
+            raise ValueError(f"transport mode must be peer, client or router, got '{self.mode}'")
+        if (self.user is None) != (self.password is None):
+            raise ValueError("transport user and password must be given together")
+
+
+def zenoh_config(config: TransportConfig) -> zenoh.Config:
+    zconfig = zenoh.Config()
+    zconfig.insert_json5("mode", json.dumps(config.mode))
+    zconfig.insert_json5("listen/endpoints", json.dumps(list(config.listen)))
+    zconfig.insert_json5("connect/endpoints", json.dumps(list(config.connect)))
+    zconfig.insert_json5("scouting/multicast/enabled", json.dumps(config.multicast_scouting))
+    if config.mode == "peer" and not config.multicast_scouting:
+        # peers learn about each other through the endpoints above (gossip), never by broadcast
+        zconfig.insert_json5("scouting/gossip/enabled", "true")
+    if config.tls_root_ca:
+        tls = {"root_ca_certificate": config.tls_root_ca}
+        if config.tls_certificate:
+            tls |= {
+                "listen_certificate": config.tls_certificate,
+                "connect_certificate": config.tls_certificate,
+            }
+        if config.tls_private_key:
+            tls |= {
+                "listen_private_key": config.tls_private_key,
+                "connect_private_key": config.tls_private_key,
+            }
+        zconfig.insert_json5("transport/link/tls", json.dumps(tls))
+    if config.user is not None:
+        zconfig.insert_json5(
+            "transport/auth/usrpwd",
+            json.dumps({"user": config.user, "password": config.password, "dictionary_file": None}),
+        )
+    return zconfig
+
+
+def open_session(config: TransportConfig) -> zenoh.Session:
+    """Open a session; the caller must close() it (an open session keeps the interpreter alive)."""
+    return zenoh.open(zenoh_config(config))
+
+
+def close_session(session: zenoh.Session) -> None:
+    """Close, tolerating zenoh's close timeout (a peer that vanished mid-transfer)."""
+    try:
+        session.close()
+    except zenoh.ZError:
+        pass
+
+
+class Keys:
+    """Key expressions of one run."""
+
+    def __init__(self, run: str) -> None:
+        self.prefix = f"l2e/{run}"
+        self.transitions_all = f"{self.prefix}/transitions/*"
+        self.weights = f"{self.prefix}/weights"
+        self.announce = f"{self.prefix}/weights/announce"
+        self.status = f"{self.prefix}/status"
+        self.errors_all = f"{self.prefix}/errors/*"
+        self.alive_actors = f"{self.prefix}/alive/actor/*"
+        self.alive_learner = f"{self.prefix}/alive/learner"
+
+    def transitions(self, actor_id: int) -> str:
+        return f"{self.prefix}/transitions/{actor_id}"
+
+    def errors(self, actor_id: int) -> str:
+        return f"{self.prefix}/errors/{actor_id}"
+
+    def alive_actor(self, actor_id: int) -> str:
+        return f"{self.prefix}/alive/actor/{actor_id}"

@@ -1,0 +1,172 @@
+"""`l2e inspect`: what a run's MCAP logs hold: channels, episodes, training metrics, plots, CSV."""
+
+from __future__ import annotations
+
+import csv
+from collections import Counter, defaultdict
+from pathlib import Path
+
+from l2e.common.mcaplog import ReadResult, read_messages
+
+
+def _files(path: Path) -> list[Path]:
+    if path.is_file():
+        return [path]
+    if path.is_dir():
+        files = sorted(path.glob("*.mcap"))
+        if files:
+            return files
+        raise ValueError(f"{path}: no .mcap files in this folder")
+    raise ValueError(f"{path}: no such file or folder")
+
+
+def load_run(path: str | Path) -> dict[Path, ReadResult]:
+    return {f: read_messages(f) for f in _files(Path(path))}
+
+
+def episodes_of(results: dict[Path, ReadResult]) -> list[dict]:
+    """One entry per (actor, episode): home, versions, steps, explored m2 over sim time."""
+    groups: dict[tuple[int, int], list[dict]] = defaultdict(list)
+    for result in results.values():
+        for topic, _, record in result.messages:
+            if topic == "/actor/step":
+                groups[(record["actor_id"], record["episode"])].append(record)
+    episodes = []
+    for (actor_id, episode), steps in sorted(groups.items()):
+        episodes.append({
+            "index": len(episodes), "actor_id": actor_id, "episode": episode, "home": steps[-1]["home"],
+            "policy_versions": sorted({s["policy_version"] for s in steps}), "steps": len(steps),
+            "explored_m2": steps[-1]["explored_m2"], "collisions": steps[-1]["collisions"],
+            "curve": [(s["sim_time_s"], s["explored_m2"]) for s in steps],
+        })  # fmt: skip
+    return episodes
+
+
+def inspect_path(
+    path: str, episode: int | None = None, export: str | None = None, plot: str | None = None
+) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    results = load_run(path)
+    table = Table(title=f"l2e inspect {path}")
+    for column in ("file", "channel", "messages", "time span s", "state"):
+        table.add_column(column)
+    for file, result in results.items():
+        counts = Counter(topic for topic, _, _ in result.messages)
+        times = [t for _, t, _ in result.messages]
+        span = (max(times) - min(times)) / 1e9 if times else 0.0
+        state = (
+            "complete"
+            if result.complete
+            else (
+                f"truncated: recovered {result.recovered_bytes}/{result.total_bytes} bytes, {len(result.messages)} messages"
+            )
+        )
+        for k, (topic, count) in enumerate(sorted(counts.items())):
+            table.add_row(file.name if k == 0 else "", topic, str(count), f"{span:.1f}" if k == 0 else "",
+                          state if k == 0 else "")  # fmt: skip
+        if not counts:
+            table.add_row(file.name, "-", "0", "0", state)
+    console.print(table)
+
+    episodes = episodes_of(results)
+    if episode is not None:
+        chosen = [e for e in episodes if e["index"] == episode]
+        if not chosen:
+            raise ValueError(f"--episode {episode}: the run has episodes 0..{len(episodes) - 1}")
+        e = chosen[0]
+        console.print(f"episode {episode}: actor {e['actor_id']} episode {e['episode']} in {e['home']}, "
+                      f"policy versions {e['policy_versions']}, {e['steps']} steps, {e['collisions']} collisions")  # fmt: skip
+        for t, area in e["curve"][:: max(1, len(e["curve"]) // 20)]:
+            console.print(f"  t = {t:6.1f} s  explored {area:7.2f} m2")
+    else:
+        ep_table = Table(title="episodes")
+        for column in (
+            "#",
+            "actor",
+            "episode",
+            "home",
+            "policy versions",
+            "steps",
+            "explored m2",
+            "collisions",
+        ):
+            ep_table.add_column(column)
+        for e in episodes:
+            versions = e["policy_versions"]
+            ep_table.add_row(str(e["index"]), str(e["actor_id"]), str(e["episode"]), e["home"],
+                             f"{versions[0]}..{versions[-1]}", str(e["steps"]), f"{e['explored_m2']:.1f}",
+                             str(e["collisions"]))  # fmt: skip
+        console.print(ep_table)
+    metrics = [r for res in results.values() for t, _, r in res.messages if t == "/learner/metrics"]
+    if metrics:
+        last = metrics[-1]
+        keys = [k for k in last if k.startswith("losses/") or k in ("phase", "sac_updates", "updates_per_s", "replay",
+                "weights_version", "rejected", "received")]  # fmt: skip
+        console.print("training metrics (last): " + ", ".join(f"{k}={_fmt(last[k])}" for k in keys))
+    if export == "csv":
+        for name, rows in (("steps", [r for res in results.values() for t, _, r in res.messages if t == "/actor/step"]),
+                           ("metrics", metrics)):  # fmt: skip
+            out = _out_dir(path) / f"{name}.csv"
+            _write_csv(out, rows)
+            console.print(f"wrote {out}")
+    if plot:
+        console.print(f"wrote {plot_run(episodes, metrics, plot)}")
+    return 0
+
+
+def _fmt(value) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def _out_dir(path: str) -> Path:
+    p = Path(path)
+    return p if p.is_dir() else p.parent
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    fields = list(
+        dict.fromkeys(k for r in rows for k, v in r.items() if not isinstance(v, dict | list))
+    )
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def plot_run(
+    episodes: list[dict], metrics: list[dict], out: str, baselines: dict[str, float] | None = None
+) -> str:
+    """Left: explored m2 per training episode (Fig. 4), baselines as lines; right: area vs time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), dpi=100)
+    left.plot(
+        [e["index"] for e in episodes],
+        [e["explored_m2"] for e in episodes],
+        "o-",
+        ms=3,
+        label="episodes",
+    )
+    for name, value in (baselines or {}).items():
+        left.axhline(value, ls="--", lw=1, label=name)
+    left.set_xlabel("episode")
+    left.set_ylabel("explored m2 at the budget")
+    left.set_title("training curve")
+    left.legend(fontsize=8)
+    for e in episodes[-8:]:
+        times, areas = zip(*e["curve"], strict=True) if e["curve"] else ((), ())
+        right.plot(times, areas, lw=1, label=f"#{e['index']} v{e['policy_versions'][-1]}")
+    right.set_xlabel("sim time (s)")
+    right.set_ylabel("explored m2")
+    right.set_title("explored area versus time (last episodes)")
+    right.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out

@@ -1,0 +1,186 @@
+"""Start 1 learner + N actors from a deploy config, show live progress, restart crashed actors.
+
+Ctrl-C or SIGTERM stops everything within seconds: children get SIGTERM (they finalize their
+MCAP files and the learner checkpoints), then SIGKILL after a grace period.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+
+import yaml
+
+from l2e.common.config import load_config, to_dict
+from l2e.common.run_config import RunConfig
+
+GRACE_S = 8.0
+
+
+def default_config_path() -> Path:
+    return Path(str(resources.files("l2e") / "deploy_default" / "local.yaml"))
+
+
+def resolve_launch_config(path: str | None, run_id: str | None) -> tuple[RunConfig, str]:
+    config = load_config(RunConfig(), path or default_config_path())
+    run_id = run_id or f"{config.run_name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    return replace(config, run_name=run_id), run_id
+
+
+@dataclass
+class Child:
+    role: str
+    command: list[str]
+    process: subprocess.Popen | None = None
+    restarts: int = 0
+    next_start: float = 0.0
+    exits: list[int] = field(default_factory=list)
+
+    def start(self, log_dir: Path) -> None:
+        out = (log_dir / f"{self.role}.log").open("ab")
+        self.process = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT)
+
+
+def launch(config_path: str | None, runs: str = "runs", run_id: str | None = None, resume: bool = False,
+           progress: bool = True, max_seconds: float | None = None, stop: threading.Event | None = None) -> dict:  # fmt: skip
+    config, run_id = resolve_launch_config(config_path, run_id)
+    run_dir = Path(runs) / run_id
+    run_dir.mkdir(parents=True, exist_ok=True)
+    resolved = run_dir / "config.yaml"
+    resolved.write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
+    stop = stop or threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())
+        signal.signal(signal.SIGINT, lambda *_: stop.set())
+    base = [sys.executable, "-m", "l2e.cli"]
+    learner = Child(
+        "learner",
+        [
+            *base,
+            "learner",
+            str(resolved),
+            "--run-dir",
+            str(run_dir),
+            *(["--resume"] if resume else []),
+        ],
+    )
+    actors = [Child(f"actor-{k}", [*base, "actor", str(resolved), "--id", str(k), "--run-dir", str(run_dir)])
+              for k in range(config.actors.count)]  # fmt: skip
+    learner.start(run_dir)
+    for actor in actors:
+        actor.start(run_dir)
+    status: dict = {}
+    session, subscriber = _status_listener(config, status)
+    started = time.monotonic()
+    summary = {"run_dir": str(run_dir), "restarts": {}}
+    try:
+        with _progress(progress) as show:
+            while not stop.is_set():
+                if learner.process.poll() is not None:
+                    summary["learner_exit"] = learner.process.returncode
+                    break
+                for actor in actors:
+                    _supervise(actor, config.actors.max_restarts, run_dir)
+                show(status, actors, time.monotonic() - started)
+                if max_seconds is not None and time.monotonic() - started > max_seconds:
+                    break
+                time.sleep(0.2)
+    finally:
+        _stop_all([learner, *actors])
+        subscriber.undeclare()
+        session.close()
+    summary["restarts"] = {a.role: a.restarts for a in actors}
+    summary["status"] = status
+    (run_dir / "launch_summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _supervise(actor: Child, max_restarts: int, run_dir: Path) -> None:
+    """Restart a crashed actor with a doubling back-off, up to `max_restarts` times."""
+    code = actor.process.poll() if actor.process else None
+    if actor.process is not None and code is not None:
+        actor.exits.append(code)
+        actor.process = None
+        if actor.restarts < max_restarts:
+            actor.next_start = time.monotonic() + min(2.0**actor.restarts, 30.0)
+        else:
+            actor.next_start = float("inf")
+    if actor.process is None and time.monotonic() >= actor.next_start:
+        actor.restarts += 1
+        actor.start(run_dir)
+
+
+def _stop_all(children: list[Child]) -> None:
+    running = [c for c in children if c.process is not None and c.process.poll() is None]
+    for child in running:
+        child.process.send_signal(signal.SIGTERM)
+    deadline = time.monotonic() + GRACE_S
+    for child in running:
+        try:
+            child.process.wait(timeout=max(deadline - time.monotonic(), 0.1))
+        except subprocess.TimeoutExpired:
+            child.process.kill()
+            child.process.wait(timeout=5)
+
+
+def _status_listener(config: RunConfig, status: dict):
+
+    from l2e.common.messages import MessageError, decode_json
+    from l2e.common.transport import Keys, open_session
+
+    session = open_session(replace(config.actor_transport, listen=()))
+
+    def on_status(sample) -> None:
+        try:
+            status.clear()
+            status.update(decode_json(sample.payload.to_bytes(), "status"))
+        except MessageError:
+            pass
+
+    return session, session.declare_subscriber(Keys(config.run_name).status, on_status)
+
+
+class _progress:
+    """A rich Live table of the learner's status and the actors' processes."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.live = None
+
+    def __enter__(self):
+        if self.enabled:
+            from rich.live import Live
+
+            self.live = Live(refresh_per_second=2, transient=False)
+            self.live.__enter__()
+        return self.show
+
+    def show(self, status: dict, actors: list[Child], elapsed_s: float) -> None:
+        if self.live is None:
+            return
+        from rich.table import Table
+
+        table = Table(title=f"l2e launch — {elapsed_s:.0f} s")
+        table.add_column("figure")
+        table.add_column("value")
+        for key in ("phase", "transitions_per_s", "updates_per_s", "sac_env_steps", "sac_updates", "replay",
+                    "weights_version", "alive_actors", "rejected", "recent_explored_m2"):  # fmt: skip
+            value = status.get(key, "-")
+            table.add_row(key, f"{value:.1f}" if isinstance(value, float) else str(value))
+        for actor in actors:
+            version = status.get("actor_versions", {}).get(actor.role.split("-")[1], "-")
+            state = "running" if actor.process and actor.process.poll() is None else "restarting"
+            table.add_row(actor.role, f"{state}, weights v{version}, restarts {actor.restarts}")
+        self.live.update(table)
+
+    def __exit__(self, *exc):
+        if self.live is not None:
+            self.live.__exit__(*exc)
+        return False
