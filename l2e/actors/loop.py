@@ -22,6 +22,7 @@ from l2e.common.mcaplog import McapLog, grid_msg, pose_msg, stamp, viewpoints_ms
 from l2e.common.messages import (
     MessageError,
     decode_announcement,
+    decode_json,
     decode_weights,
     encode_json,
     encode_rollout,
@@ -77,6 +78,26 @@ def run_actor(
             keys.transitions(actor_id), congestion_control=zenoh.CongestionControl.BLOCK
         )
         announcements = session.declare_subscriber(keys.announce, zenoh.handlers.RingChannel(8))
+        credits = session.declare_subscriber(keys.credits, zenoh.handlers.RingChannel(64))
+        flow = {"epoch": None, "sent": 0, "acked": 0}
+
+        def read_credits() -> None:
+            while (sample := credits.try_recv()) is not None:
+                try:
+                    body = decode_json(sample.payload.to_bytes(), "credits")
+                    taken = int(body["consumed"].get(str(actor_id), 0))
+                    if (
+                        body["epoch"] != flow["epoch"]
+                    ):  # a new learner: nothing of ours is in flight
+                        flow.update(epoch=body["epoch"], sent=taken, acked=taken)
+                    flow["acked"] = max(flow["acked"], taken)
+                except (MessageError, KeyError, TypeError, ValueError, AttributeError):
+                    pass
+
+        def may_send() -> bool:
+            read_credits()
+            return flow["epoch"] is not None and flow["sent"] - flow["acked"] < config.actors.window
+
         learner_presence = session.liveliness().declare_subscriber(keys.alive_learner, zenoh.handlers.RingChannel(64),
                                                                    history=True)  # fmt: skip
         actor, expert = (
@@ -135,8 +156,14 @@ def run_actor(
             unsent.append(encode_rollout(rollout))
             for episode in finished:
                 log.write("/actor/episode", vars(episode), schema_name="l2e.Episode")
-            while learner_up and unsent:
-                publisher.put(unsent.popleft())  # blocks while the learner's queue is full
+            while learner_up and unsent and not stop.is_set():
+                if not may_send():
+                    time.sleep(0.005)  # the learner has not taken our last rollouts yet: wait
+                    while (sample := learner_presence.try_recv()) is not None:
+                        learner_up = sample.kind == zenoh.SampleKind.PUT
+                    continue
+                publisher.put(unsent.popleft())
+                flow["sent"] += 1
         log.write(
             "/actor/shutdown", {"steps": steps, "dropped_rollouts": dropped, "unsent": len(unsent)}
         )

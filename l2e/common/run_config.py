@@ -37,8 +37,10 @@ class ActorsConfig:
 
     count: int = 1
     """actor processes `l2e launch` starts (the scaling knob)"""
-    steps_per_rollout: int = 16
+    steps_per_rollout: int = 8
     """env steps per published Rollout"""
+    window: int = 2
+    """rollouts in flight per actor (sent, not yet taken by the learner): the back-pressure"""
     on_learner_lost: str = "continue"
     """`continue` stepping (buffering rollouts) or `wait` while the learner is away"""
     max_unsent_rollouts: int = 64
@@ -61,9 +63,9 @@ class ActorsConfig:
 class LearnerLoopConfig:
     """The learner process around the Learner object."""
 
-    queue_capacity: int = 4
-    """rollouts waiting in the subscriber's queue; when full, actors' puts block (congestion control
-    Block). Small, because every queued rollout is policy lag"""
+    queue_capacity: int = 64
+    """bounded subscriber queue; the actors' credit windows keep it from filling (when full, zenoh
+    blocks: congestion control Block, nothing dropped)"""
     checkpoint_period_s: float = 30.0
     status_period_s: float = 1.0
     max_updates_per_poll: int = 4

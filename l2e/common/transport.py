@@ -1,8 +1,13 @@
 """Zenoh sessions and key expressions. Loopback only unless a config says otherwise.
 
 Keys under `l2e/<run>/`: `transitions/<actor>` (Rollout), `weights` (queryable: the current
-Weights), `weights/announce` (a new version exists), `alive/<role>/<id>` (liveliness tokens),
-`status` (learner progress), `errors/<actor>` (an actor's traceback before it dies).
+Weights), `weights/announce` (a new version exists), `credits` (rollouts the learner has taken,
+per actor), `alive/<role>/<id>` (liveliness tokens), `status` (learner progress),
+`errors/<actor>` (an actor's traceback before it dies).
+
+Back-pressure is end to end: an actor keeps at most `window` rollouts in flight (sent, not yet
+taken by the learner), so a slow learner slows the actors without ever stalling zenoh's link
+(queries and announcements share it); puts use congestion control Block, so zenoh never drops.
 """
 
 from __future__ import annotations
@@ -32,8 +37,9 @@ class TransportConfig:
     user: str | None = None
     """user/password authentication (both sides must set the same pair)"""
     password: str | None = None
-    run: str = "default"
-    """the run's name: every key starts with l2e/<run>/"""
+    lease_ms: int = 30_000
+    """a link silent this long is closed; above zenoh's 10 s because a learner busy with a long
+    update burst may hold its receive thread (the Block back-pressure) for seconds"""
 
     def __post_init__(self) -> None:
         if self.mode not in ("peer", "client", "router"):
@@ -51,6 +57,7 @@ def zenoh_config(config: TransportConfig) -> zenoh.Config:
     if config.mode == "peer" and not config.multicast_scouting:
         # peers learn about each other through the endpoints above (gossip), never by broadcast
         zconfig.insert_json5("scouting/gossip/enabled", "true")
+    zconfig.insert_json5("transport/link/tx/lease", json.dumps(config.lease_ms))
     if config.tls_root_ca:
         tls = {"root_ca_certificate": config.tls_root_ca}
         if config.tls_certificate:
@@ -93,6 +100,7 @@ class Keys:
         self.transitions_all = f"{self.prefix}/transitions/*"
         self.weights = f"{self.prefix}/weights"
         self.announce = f"{self.prefix}/weights/announce"
+        self.credits = f"{self.prefix}/credits"
         self.status = f"{self.prefix}/status"
         self.errors_all = f"{self.prefix}/errors/*"
         self.alive_actors = f"{self.prefix}/alive/actor/*"

@@ -7,6 +7,7 @@ the actors' Block-congestion puts wait: nothing is dropped. Weights go out from 
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 import time
@@ -107,6 +108,18 @@ def run_learner(
                                                            history=True)  # fmt: skip
         errors = session.declare_subscriber(keys.errors_all, zenoh.handlers.RingChannel(16))
         status_pub = session.declare_publisher(keys.status)
+        credits_pub = session.declare_publisher(keys.credits)
+        epoch = int.from_bytes(os.urandom(6), "little")  # tells actors a new learner started
+        consumed: dict[int, int] = {}
+
+        def send_credits() -> None:
+            credits_pub.put(
+                encode_json(
+                    "credits",
+                    {"epoch": epoch, "consumed": {str(k): v for k, v in consumed.items()}},
+                )
+            )
+
         weights = WeightsPublisher(session, keys)
         if learner.phase == "sac":
             weights.publish(learner.weights())
@@ -125,6 +138,35 @@ def run_learner(
 
         def save() -> None:
             learner.save(run_dir / CHECKPOINT, {"counters": counters, "config": to_dict(config)})
+
+        def ingest(sample) -> None:
+            """Validate one rollout and put it in replay (demonstrations also in the BC set)."""
+            try:
+                rollout = decode_rollout(
+                    sample.payload.to_bytes(),
+                    sim.state.image_size_px,
+                    sim.viewpoints.max_viewpoints,
+                )
+            except MessageError as error:
+                counters["rejected"] += 1
+                log.write("/learner/rejected", {"reason": str(error)[:200]})
+                return
+            counters["received"] += len(rollout)
+            consumed[rollout.actor_id] = consumed.get(rollout.actor_id, 0) + 1
+            send_credits()
+            versions[rollout.actor_id] = rollout.policy_version
+            batch = rollout_to_batch(rollout)
+            if learner.phase == "bc" and rollout.demo:
+                learner.add_demonstrations(batch, holdout=counters["demo_episodes"] >= holdout_from)
+                counters["demo_episodes"] += len(rollout.finished)
+            else:
+                learner.add(batch)
+                if learner.phase == "sac" and not rollout.demo:
+                    counters["sac_env_steps"] += len(rollout)
+            for episode in rollout.finished:
+                counters["episodes"] += 1
+                recent.append(float(episode.get("explored_m2", 0.0)))
+                log.write("/learner/episode", episode)
 
         while not stop.is_set():
             # actors coming and going, and actor errors
@@ -146,38 +188,15 @@ def run_learner(
             )
             sample = queue.try_recv() if caught_up else None
             if sample is not None:
-                try:
-                    rollout = decode_rollout(
-                        sample.payload.to_bytes(),
-                        sim.state.image_size_px,
-                        sim.viewpoints.max_viewpoints,
-                    )
-                except MessageError as error:
-                    counters["rejected"] += 1
-                    log.write("/learner/rejected", {"reason": str(error)[:200]})
-                    rollout = None
-                if rollout is not None:
-                    counters["received"] += len(rollout)
-                    versions[rollout.actor_id] = rollout.policy_version
-                    batch = rollout_to_batch(rollout)
-                    if learner.phase == "bc" and rollout.demo:
-                        learner.add_demonstrations(
-                            batch, holdout=counters["demo_episodes"] >= holdout_from
-                        )
-                        counters["demo_episodes"] += len(rollout.finished)
-                    else:
-                        learner.add(batch)
-                        if learner.phase == "sac" and not rollout.demo:
-                            counters["sac_env_steps"] += len(rollout)
-                    for episode in rollout.finished:
-                        counters["episodes"] += 1
-                        recent.append(float(episode.get("explored_m2", 0.0)))
-                        log.write("/learner/episode", episode)
+                ingest(sample)
 
             # behaviour cloning once the demonstrations are in, then SAC updates
             if learner.phase == "bc" and counters["demo_episodes"] >= bc.demo_episodes:
                 for update in range(bc.updates):
                     metrics = learner.bc_step()
+                    # keep draining: a full queue would stall zenoh's receive thread (and queries)
+                    while (sample := queue.try_recv()) is not None:
+                        ingest(sample)
                     if update % 50 == 0:
                         log.write("/learner/metrics", {"phase": "bc", "update": update, **metrics})
                     if stop.is_set():
@@ -213,6 +232,7 @@ def run_learner(
                     "done": counters["sac_env_steps"] >= schedule.sac_env_steps,
                 }  # fmt: skip
                 status_pub.put(encode_json("status", status))
+                send_credits()
                 log.write(
                     "/learner/metrics", {**status, **metrics}, schema_name="l2e.LearnerMetrics"
                 )
