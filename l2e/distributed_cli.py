@@ -16,20 +16,32 @@ def _config(path: str | None):
     return load_config(RunConfig(), path or default_config_path())
 
 
+def _stop_on_signals() -> threading.Event:
+    """Installed before the heavy imports, so a SIGTERM during start-up still stops cleanly."""
+    import signal
+
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    return stop
+
+
 def cmd_actor(args) -> int:
+    stop = _stop_on_signals()
     from l2e.actors.loop import run_actor
 
     config = _config(args.config)
     run_dir = Path(args.run_dir or f"runs/{config.run_name}")
-    return run_actor(config, args.id, run_dir)
+    return run_actor(config, args.id, run_dir, stop=stop)
 
 
 def cmd_learner(args) -> int:
+    stop = _stop_on_signals()
     from l2e.learner.loop import run_learner
 
     config = _config(args.config)
     run_dir = Path(args.run_dir or f"runs/{config.run_name}")
-    counters = run_learner(config, run_dir, resume=args.resume)
+    counters = run_learner(config, run_dir, resume=args.resume, stop=stop)
     print(json.dumps(counters))
     return 0
 

@@ -46,6 +46,10 @@ class Child:
     def start(self, log_dir: Path) -> None:
         out = (log_dir / f"{self.role}.log").open("ab")
         self.process = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT)
+        pids_path = log_dir / "processes.json"  # for users and tests: who runs where
+        pids = json.loads(pids_path.read_text()) if pids_path.is_file() else {}
+        pids[self.role] = self.process.pid
+        pids_path.write_text(json.dumps(pids))
 
 
 def launch(config_path: str | None, runs: str = "runs", run_id: str | None = None, resume: bool = False,

@@ -60,17 +60,28 @@ def step_logger(log: McapLog, runner: EnvRunner, every: int, version_of):
     return on_step
 
 
+def log_path(run_dir: Path, actor_id: int) -> Path:
+    """actor-<id>.mcap, or actor-<id>.r<n>.mcap for a restarted actor: a crash's log is kept."""
+    path = run_dir / f"actor-{actor_id}.mcap"
+    restart = 0
+    while path.exists():
+        restart += 1
+        path = run_dir / f"actor-{actor_id}.r{restart}.mcap"
+    return path
+
+
 def run_actor(
     config: RunConfig, actor_id: int, run_dir: Path, stop: threading.Event | None = None
 ) -> int:
-    stop = stop or threading.Event()
-    if threading.current_thread() is threading.main_thread():
+    if stop is None and threading.current_thread() is threading.main_thread():
+        stop = threading.Event()
         signal.signal(signal.SIGTERM, lambda *_: stop.set())
         signal.signal(signal.SIGINT, lambda *_: stop.set())
+    stop = stop or threading.Event()
     torch.set_num_threads(1)  # actors share the machine's cores with the learner
     keys = Keys(config.run_name)
     session = open_session(config.actor_transport)
-    log = McapLog(run_dir / f"actor-{actor_id}.mcap")
+    log = McapLog(log_path(run_dir, actor_id))
     try:
         # set up: liveliness, publisher, weights, learner presence
         token = session.liveliness().declare_token(keys.alive_actor(actor_id))

@@ -85,10 +85,11 @@ class WeightsPublisher:
 def run_learner(
     config: RunConfig, run_dir: Path, resume: bool = False, stop: threading.Event | None = None
 ) -> dict:
-    stop = stop or threading.Event()
-    if threading.current_thread() is threading.main_thread():
+    if stop is None and threading.current_thread() is threading.main_thread():
+        stop = threading.Event()
         signal.signal(signal.SIGTERM, lambda *_: stop.set())
         signal.signal(signal.SIGINT, lambda *_: stop.set())
+    stop = stop or threading.Event()
     schedule, sim, loop = config.schedule, config.sim, config.learner_loop
     run_dir.mkdir(parents=True, exist_ok=True)
     keys = Keys(config.run_name)
@@ -184,6 +185,8 @@ def run_learner(
             # take a rollout when the updates have caught up with the data
             caught_up = (
                 learner.phase == "bc"
+                or len(learner.replay)
+                < schedule.min_replay  # after a resume the replay starts empty
                 or learner.sac_updates >= counters["sac_env_steps"] * schedule.updates_per_step
             )
             sample = queue.try_recv() if caught_up else None

@@ -1,0 +1,179 @@
+"""The real actor and learner loops over zenoh on loopback; every wait is bounded."""
+
+import socket
+import threading
+import time
+
+import msgpack
+import numpy as np
+import zenoh
+
+from l2e.actors.loop import run_actor
+from l2e.common.config import apply_overrides
+from l2e.common.mcaplog import read_messages
+from l2e.common.messages import decode_json, decode_weights
+from l2e.common.run_config import RunConfig
+from l2e.common.transport import Keys, TransportConfig, open_session
+from l2e.learner.loop import run_learner
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def tiny_config(run: str, port: int, **schedule) -> RunConfig:
+    return apply_overrides(RunConfig(), {
+        "run_name": run,
+        "sim": {"home": "empty_home_1", "state": {"image_size_px": 32}},
+        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+                              "hidden_dim": 16},
+                    "bc": {"demo_episodes": 1, "updates": 5, "batch_size": 16}, "sac": {"batch_size": 16},
+                    "replay_capacity": 2000, "threads": 1},
+        "schedule": {"sac_env_steps": 160, "min_replay": 16, "weights_every_updates": 5,
+                     "train_homes": ["empty_home_1"], **schedule},
+        "learner_loop": {"status_period_s": 0.2, "checkpoint_period_s": 2.0},
+        "transport": {"listen": [f"tcp/127.0.0.1:{port}"]},
+        "actor_transport": {"connect": [f"tcp/127.0.0.1:{port}"]},
+    })  # fmt: skip
+
+
+class Running:
+    """A thread running a loop function, with its stop event and a bounded join."""
+
+    def __init__(self, target, *args) -> None:
+        self.stop = threading.Event()
+        self.result = None
+        self.error = None
+
+        def body():
+            try:
+                self.result = target(*args, stop=self.stop)
+            except BaseException as error:  # reported by join()
+                self.error = error
+
+        self.thread = threading.Thread(target=body, daemon=True)
+        self.thread.start()
+
+    def join(self, timeout: float = 30.0):
+        self.stop.set()
+        self.thread.join(timeout)
+        assert not self.thread.is_alive(), "loop did not stop in time"
+        if self.error:
+            raise self.error
+        return self.result
+
+
+def wait_for(predicate, timeout: float, what: str):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def test_learner_and_two_actors(tmp_path):
+    config = tiny_config("two", free_port())
+    learner = Running(run_learner, config, tmp_path, False)
+    actors = [Running(run_actor, config, k, tmp_path) for k in (0, 1)]
+    wait_for(lambda: not learner.thread.is_alive(), 240, "the learner to finish its schedule")
+    started = time.monotonic()
+    for actor in actors:
+        actor.join(20)
+    counters = learner.join(5)
+    assert time.monotonic() - started < 10  # clean shutdown
+    learner_log = read_messages(tmp_path / "learner.mcap")
+    versions_seen = {}
+    for k in (0, 1):
+        result = read_messages(tmp_path / f"actor-{k}.mcap")
+        assert result.complete
+        steps = [r for t, _, r in result.messages if t == "/actor/step"]
+        (shutdown,) = [r for t, _, r in result.messages if t == "/actor/shutdown"]
+        assert len(steps) == shutdown["steps"]  # every step the actor took is in its log
+        versions_seen[k] = max(s["policy_version"] for s in steps)
+        assert any(t == "/map" for t, _, _ in result.messages)
+    assert min(versions_seen.values()) >= 2
+    senders = {r["actor_id"] for t, _, r in learner_log.messages if t == "/learner/episode"}
+    assert senders == {0, 1}  # transitions from both arrived
+    assert counters["sac_env_steps"] >= 160 and counters["rejected"] == 0
+    assert (tmp_path / "checkpoint.pt").is_file()
+
+
+def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
+    port = free_port()
+    config = tiny_config("garbage", port, sac_env_steps=100_000)
+    learner = Running(run_learner, config, tmp_path, False)
+    actor = Running(run_actor, config, 0, tmp_path)
+    keys = Keys("garbage")
+    session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
+    statuses = []
+    status_sub = session.declare_subscriber(
+        keys.status, lambda s: statuses.append(decode_json(s.payload.to_bytes(), "status"))
+    )
+    try:
+        wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 120, "SAC updates")
+        publisher = session.declare_publisher(
+            keys.transitions(99), congestion_control=zenoh.CongestionControl.BLOCK
+        )
+        rng = np.random.default_rng(0)
+        for k in range(1000):
+            kind = k % 3
+            if kind == 0:
+                payload = rng.bytes(int(rng.integers(1, 200)))
+            elif kind == 1:
+                payload = msgpack.packb({"schema": 1, "kind": "rollout", "actor_id": 1})[
+                    : int(rng.integers(1, 30))
+                ]
+            else:
+                payload = msgpack.packb({"schema": 0, "kind": "rollout"})
+            publisher.put(payload)
+        updates_before = statuses[-1]["sac_updates"]
+        wait_for(lambda: statuses[-1]["rejected"] >= 1000, 60, "1000 rejections")
+        wait_for(
+            lambda: statuses[-1]["sac_updates"] > updates_before,
+            60,
+            "more updates after the garbage",
+        )
+        assert statuses[-1]["rejected"] == 1000
+    finally:
+        status_sub.undeclare()
+        session.close()
+        actor.join(20)
+        learner.join(20)
+
+
+def test_late_actor_gets_current_weights_at_once(tmp_path):
+    port = free_port()
+    config = tiny_config("late", port, sac_env_steps=100_000)
+    learner = Running(run_learner, config, tmp_path, False)
+    first = Running(run_actor, config, 0, tmp_path)
+    keys = Keys("late")
+    session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
+    try:
+
+        def current_version():
+            replies = list(session.get(keys.weights, timeout=2.0))
+            return (
+                decode_weights(replies[0].ok.payload.to_bytes()).version
+                if replies and replies[0].ok
+                else 0
+            )
+
+        wait_for(lambda: current_version() >= 3, 120, "weights version 3")
+        late = Running(run_actor, config, 1, tmp_path / "late")
+        time.sleep(4.0)
+        late.join(20)
+        steps = [
+            r
+            for t, _, r in read_messages(tmp_path / "late" / "actor-1.mcap").messages
+            if t == "/actor/step"
+        ]
+        assert (
+            steps and steps[0]["policy_version"] >= 3
+        )  # acted with learned weights from its first step
+    finally:
+        session.close()
+        first.join(20)
+        learner.join(20)

@@ -1,0 +1,120 @@
+"""`l2e launch` and `l2e learner` as real processes: crashes, restarts, resume, clean shutdown."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+from l2e.actors.loop import run_actor
+from l2e.common.config import to_dict
+from l2e.common.mcaplog import read_messages
+from l2e.learner.loop import run_learner  # noqa: F401  (imported to fail early if broken)
+from tests.actors.test_distributed import Running, free_port, tiny_config, wait_for
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie is gone for our purposes
+    with open(f"/proc/{pid}/stat") as handle:
+        return handle.read().split()[2] != "Z"
+
+
+def _metrics(path):
+    return [r for t, _, r in read_messages(path).messages if t == "/learner/metrics"]
+
+
+def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
+    config = tiny_config("launch", free_port(), sac_env_steps=100_000)
+    config_path = tmp_path / "config.yaml"
+    config_path.write_text(yaml.safe_dump(to_dict(config)))
+    runs = tmp_path / "runs"
+    launcher = subprocess.Popen([sys.executable, "-m", "l2e.cli", "launch", str(config_path), "--runs", str(runs),
+                                 "--run-id", "r", "--quiet"])  # fmt: skip
+    run_dir = runs / "r"
+    try:
+        pids = lambda: json.loads((run_dir / "processes.json").read_text())  # noqa: E731
+        wait_for(
+            lambda: (
+                (run_dir / "learner.mcap").is_file()
+                and any(m.get("sac_updates", 0) > 0 for m in _metrics(run_dir / "learner.mcap"))
+            ),
+            180,
+            "SAC updates",
+        )
+        first = pids()["actor-0"]
+        os.kill(first, signal.SIGKILL)
+        wait_for(lambda: pids()["actor-0"] != first, 30, "the launcher to restart the actor")
+        updates = max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap"))
+        wait_for(lambda: max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap")) > updates + 5,
+                 120, "training to go on after the crash")  # fmt: skip
+    finally:
+        children = list(pids().values())
+        started = time.monotonic()
+        launcher.send_signal(signal.SIGTERM)
+        launcher.wait(timeout=30)
+        assert time.monotonic() - started < 10
+    assert not any(_alive(pid) for pid in children)
+    for name in ("learner.mcap", "actor-0.r1.mcap"):
+        assert read_messages(run_dir / name).complete  # finalized on shutdown
+    killed = read_messages(run_dir / "actor-0.mcap")  # the killed actor's log is kept and readable
+    assert not killed.complete and any(t == "/actor/step" for t, _, _ in killed.messages)
+    summary = json.loads((run_dir / "launch_summary.json").read_text())
+    assert summary["restarts"]["actor-0"] >= 1
+
+
+def test_killed_learner_resumes_from_its_checkpoint(tmp_path):
+    port = free_port()
+    config = tiny_config("resume", port, sac_env_steps=100_000)
+    config_path = tmp_path / "config.yaml"
+    config_path.write_text(yaml.safe_dump(to_dict(config)))
+    run_dir = tmp_path / "run"
+    actor = Running(run_actor, config, 0, tmp_path / "actor")
+    learner = subprocess.Popen(
+        [sys.executable, "-m", "l2e.cli", "learner", str(config_path), "--run-dir", str(run_dir)]
+    )
+    try:
+        import torch
+
+        def checkpointed_updates():
+            path = run_dir / "checkpoint.pt"
+            try:
+                return torch.load(path, weights_only=True)["sac_updates"] if path.is_file() else 0
+            except Exception:
+                return 0
+
+        wait_for(lambda: checkpointed_updates() >= 10, 180, "a checkpoint with SAC updates")
+        saved = checkpointed_updates()
+        learner.send_signal(signal.SIGKILL)
+        learner.wait(timeout=10)
+        killed = read_messages(run_dir / "learner.mcap")
+        assert not killed.complete and killed.messages  # readable after kill -9
+        (run_dir / "learner.mcap").rename(run_dir / "learner-killed.mcap")
+        resumed = subprocess.Popen([sys.executable, "-m", "l2e.cli", "learner", str(config_path), "--run-dir",
+                                    str(run_dir), "--resume"])  # fmt: skip
+        try:
+            wait_for(
+                lambda: (
+                    (run_dir / "learner.mcap").is_file()
+                    and any(
+                        m.get("sac_updates", 0) > saved for m in _metrics(run_dir / "learner.mcap")
+                    )
+                ),
+                120,
+                "resumed updates",
+            )
+            first = _metrics(run_dir / "learner.mcap")[0]
+            assert first["sac_updates"] >= saved and first["phase"] == "sac"  # no BC again
+        finally:
+            resumed.send_signal(signal.SIGTERM)
+            resumed.wait(timeout=20)
+    finally:
+        if learner.poll() is None:
+            learner.kill()
+        actor.join(30)

@@ -1,0 +1,56 @@
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+from l2e.common.mcaplog import McapLog, read_messages
+
+
+def test_write_and_read_back(tmp_path):
+    log = McapLog(tmp_path / "a.mcap")
+    for i in range(50):
+        log.write("/a", {"i": i})
+        log.write("/b", {"j": -i}, schema_name="l2e.B")
+    log.close()
+    result = read_messages(tmp_path / "a.mcap")
+    assert result.complete
+    assert [r["i"] for t, _, r in result.messages if t == "/a"] == list(range(50))
+    assert len([1 for t, _, _ in result.messages if t == "/b"]) == 50
+
+
+def test_truncated_file_recovers_every_complete_chunk(tmp_path):
+    log = McapLog(tmp_path / "a.mcap", flush_period_s=0.0)  # one chunk per message
+    for i in range(100):
+        log.write("/a", {"i": i})
+    log.close()
+    data = (tmp_path / "a.mcap").read_bytes()
+    (tmp_path / "cut.mcap").write_bytes(data[: int(len(data) * 0.3)])
+    result = read_messages(tmp_path / "cut.mcap")
+    assert not result.complete
+    values = [r["i"] for _, _, r in result.messages]
+    assert values == list(range(len(values))) and 10 <= len(values) < 100
+
+
+def test_kill_9_loses_at_most_about_one_second(tmp_path):
+    path = tmp_path / "killed.mcap"
+    script = textwrap.dedent(f"""
+        import time
+        from l2e.common.mcaplog import McapLog
+        log = McapLog({str(path)!r})
+        i = 0
+        while True:
+            log.write("/tick", {{"i": i, "t": time.time()}})
+            i += 1
+            time.sleep(0.01)
+    """)
+    process = subprocess.Popen([sys.executable, "-c", script])
+    time.sleep(4.0)
+    killed_at = time.time()
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait(timeout=10)
+    result = read_messages(path)
+    assert not result.complete and result.messages
+    last = result.messages[-1][2]["t"]
+    assert killed_at - last <= 1.5

@@ -1,0 +1,96 @@
+from dataclasses import replace
+
+import msgpack
+import numpy as np
+import pytest
+
+from l2e.actors.actor import ExpertActor
+from l2e.actors.rollout import EnvRunner
+from l2e.common.messages import (
+    MessageError,
+    Weights,
+    decode_rollout,
+    decode_weights,
+    encode_rollout,
+    encode_weights,
+    rollout_from_rows,
+    rollout_to_batch,
+)
+from l2e.explore.state import StateConfig
+from l2e.sim.env import SimConfig
+
+
+def _rollout(image_size_px=32, steps=70, home="empty_home_1"):
+    sim = replace(SimConfig(home=home), state=StateConfig(image_size_px=image_size_px))
+    runner = EnvRunner(sim, (home,), seed=0, actor_id=3)
+    rows, finished = runner.collect_rows(steps, ExpertActor().act)
+    return rollout_from_rows(rows["obs"], rows["next_obs"], actor_id=3, episode=runner.episode, policy_version=2,
+                             action=rows["action"], reward=rows["reward"], done=rows["done"], demo=True,
+                             finished=[vars(f) for f in finished]), rows  # fmt: skip
+
+
+def test_rollout_round_trip_and_state_sharing():
+    rollout, rows = _rollout()
+    # 70 steps of a 60 s episode: one reset inside, so 70 + 1 + 1 states
+    assert len(rollout.states["image"]) == 72
+    decoded = decode_rollout(encode_rollout(rollout), 32, 32)
+    batch = rollout_to_batch(decoded)
+    for t in range(70):
+        for key in ("image", "viewpoints", "action_mask"):
+            assert np.array_equal(batch.obs[key][t], rows["obs"][t][key])
+            assert np.array_equal(batch.next_obs[key][t], rows["next_obs"][t][key])
+    assert decoded.actor_id == 3 and decoded.policy_version == 2 and decoded.demo
+    assert decoded.finished and decoded.finished[0]["home"] == "empty_home_1"
+    assert batch.done.sum() == 1
+
+
+def test_bytes_per_transition_at_128_px():
+    rollout, _ = _rollout(image_size_px=128, steps=40, home="furnished_home_2")
+    assert len(encode_rollout(rollout)) / 40 <= 4096
+
+
+def _mutations(payload: bytes, rng):
+    message = msgpack.unpackb(payload)
+    yield b""
+    yield b"\x00" * 10
+    yield payload[: len(payload) // 2]
+    yield msgpack.packb({**message, "schema": 99})
+    yield msgpack.packb({**message, "kind": "weights"})
+    yield msgpack.packb([1, 2, 3])
+    for key in ("actor_id", "action", "reward", "done", "obs_index", "states"):
+        yield msgpack.packb({**message, key: "x"})
+    bad = dict(message)
+    bad["action"] = {
+        **message["action"],
+        "data": np.full(len(message["reward"]["data"]) // 4, 31, np.int64).tobytes(),
+    }
+    yield msgpack.packb(bad)  # masked actions
+    for _ in range(1000):
+        data = bytearray(payload)
+        for _ in range(rng.integers(1, 20)):
+            data[rng.integers(len(data))] = rng.integers(256)
+        yield bytes(data[: rng.integers(1, len(data) + 1)])
+
+
+def test_garbage_truncated_and_wrong_version_messages_are_rejected():
+    rollout, _ = _rollout(steps=10)
+    payload = encode_rollout(rollout)
+    rng = np.random.default_rng(0)
+    accepted = 0
+    for bad in _mutations(payload, rng):
+        try:
+            decode_rollout(bad, 32, 32)
+            accepted += 1  # a flipped byte in float data can still be a valid message
+        except MessageError:
+            pass
+    assert accepted < 200
+
+
+def test_weights_round_trip_and_rejection():
+    weights = Weights(5, {"encoder.w": np.arange(6, dtype=np.float32).reshape(2, 3)})
+    decoded = decode_weights(encode_weights(weights))
+    assert decoded.version == 5 and np.array_equal(
+        decoded.state["encoder.w"], weights.state["encoder.w"]
+    )
+    with pytest.raises(MessageError):
+        decode_weights(encode_weights(weights)[:-5])
