@@ -57,10 +57,14 @@ def cmd_launch(args) -> int:
 
 
 def cmd_router(args) -> int:
+    from dataclasses import replace
+
     from l2e.common.transport import TransportConfig, open_session
 
     listen = tuple(args.listen or ["tcp/127.0.0.1:7447"])
-    session = open_session(TransportConfig(mode="router", listen=listen))
+    # TLS and user/password settings come from the config's transport section, if one is given
+    base = _config(args.config).transport if args.config else TransportConfig()
+    session = open_session(replace(base, mode="router", listen=listen, connect=()))
     print(f"zenoh router listening on {', '.join(listen)} (Ctrl-C stops it)", flush=True)
     stop = threading.Event()
     import signal
@@ -122,6 +126,9 @@ def add_distributed_commands(sub) -> None:
     launch.set_defaults(func=cmd_launch)
 
     router = sub.add_parser("router", help="run a zenoh router (zenohd is not on PyPI)")
+    router.add_argument(
+        "config", nargs="?", help="deploy config: its transport section gives TLS/auth"
+    )
     router.add_argument(
         "--listen", action="append", help="endpoint, e.g. tcp/0.0.0.0:7447 (repeatable)"
     )

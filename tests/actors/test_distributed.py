@@ -177,3 +177,55 @@ def test_late_actor_gets_current_weights_at_once(tmp_path):
         session.close()
         first.join(20)
         learner.join(20)
+
+
+def test_through_a_router_in_client_mode(tmp_path):
+    import subprocess
+    import sys
+
+    port = free_port()
+    router = subprocess.Popen(
+        [sys.executable, "-m", "l2e.cli", "router", "--listen", f"tcp/127.0.0.1:{port}"]
+    )
+
+    def listening() -> bool:
+        with socket.socket() as probe:
+            return probe.connect_ex(("127.0.0.1", port)) == 0
+
+    try:
+        wait_for(listening, 30, "the router to listen")
+        config = apply_overrides(tiny_config("routed", port, sac_env_steps=80), {
+            "transport": {"mode": "client", "listen": [], "connect": [f"tcp/127.0.0.1:{port}"]},
+            "actor_transport": {"mode": "client", "connect": [f"tcp/127.0.0.1:{port}"]},
+        })  # fmt: skip
+        learner = Running(run_learner, config, tmp_path, False)
+        actor = Running(run_actor, config, 0, tmp_path)
+        wait_for(lambda: not learner.thread.is_alive(), 180, "the routed run to finish")
+        actor.join(20)
+        assert learner.join(5)["sac_env_steps"] >= 80
+    finally:
+        router.terminate()
+        router.wait(timeout=20)
+
+
+def test_inspect_summarizes_a_run(tmp_path, capsys):
+    from l2e.cli import main
+
+    config = tiny_config("inspect", free_port(), sac_env_steps=40)
+    learner = Running(run_learner, config, tmp_path, False)
+    actor = Running(run_actor, config, 0, tmp_path)
+    wait_for(lambda: not learner.thread.is_alive(), 180, "the run to finish")
+    actor.join(20)
+    learner.join(5)
+    assert (
+        main(["inspect", str(tmp_path), "--export", "csv", "--plot", str(tmp_path / "curve.png")])
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "/actor/step" in out and "/learner/metrics" in out and "episodes" in out
+    assert (tmp_path / "steps.csv").read_text().count("\n") > 40 and (
+        tmp_path / "curve.png"
+    ).stat().st_size > 0
+    assert main(["inspect", str(tmp_path), "--episode", "0"]) == 0
+    assert "episode 0: actor 0" in capsys.readouterr().out
+    assert main(["inspect", str(tmp_path / "missing")]) == 2

@@ -1,0 +1,26 @@
+# The paper's training run on this 2-core machine (docs/results.md): NF demonstrations and BC in
+# furnished_home_2, then discrete SAC in furnished_home_2 with random start poses.
+# `l2e launch deploy/train_fh2.yaml --run-id train_fh2`
+run_name: train_fh2
+sim:
+  home: furnished_home_2
+learner:
+  threads: 1
+  replay_capacity: 20000
+  bc:
+    demo_episodes: 8
+    updates: 1500
+schedule:
+  sac_env_steps: 4800          # 20 epochs of 240 decisions (about 4 min of sim interaction each)
+  updates_per_step: 1.0
+  weights_every_updates: 50
+  train_homes: [furnished_home_2]
+learner_loop:
+  checkpoint_period_s: 60
+actors:
+  count: 1
+  log_maps_every: 10
+transport:
+  listen: ["tcp/127.0.0.1:7450"]
+actor_transport:
+  connect: ["tcp/127.0.0.1:7450"]
