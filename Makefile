@@ -14,7 +14,7 @@ $(BIN)/l2e: pyproject.toml
 setup: $(BIN)/l2e
 
 run: setup
-	$(BIN)/l2e homes
+	$(BIN)/l2e launch
 
 lint: setup
 	$(BIN)/ruff check l2e tests bench
@@ -24,6 +24,8 @@ test: lint
 	$(BIN)/pytest
 
 bench: setup
+	$(BIN)/python bench/learner_speed.py
+	$(BIN)/python bench/transport_speed.py
 	$(BIN)/python bench/sim_speed.py
 	$(BIN)/python bench/decision_speed.py
 
@@ -32,3 +34,11 @@ docs: setup
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache
+
+# Baseline table and plots of docs/baselines.md
+baselines: setup
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs --seeds 10 --out runs/baselines
+
+# The NF+IG lambda sweep of docs/baselines.md
+lambda-sweep: setup
+	$(BIN)/l2e bench --homes all --planners nfig --lambdas 0.5,1,2,5,10,20,50 --seeds 6 --out runs/lambda_sweep
