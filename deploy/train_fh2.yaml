@@ -10,9 +10,14 @@ learner:
   bc:
     demo_episodes: 8
     updates: 1500
+  sac:
+    # kappa 0.8 (the default) kept the policy near uniform over ~10 viewpoints; sampled afresh each
+    # second, the robot dithered between goals and training episodes fell to 40 m2 (docs/results.md)
+    target_entropy_scale: 0.3
 schedule:
   sac_env_steps: 4800          # 20 epochs of 240 decisions (about 4 min of sim interaction each)
-  updates_per_step: 1.0
+  # half an update per decision: the learner, not the simulator, is the bottleneck on 2 cores
+  updates_per_step: 0.5
   weights_every_updates: 50
   train_homes: [furnished_home_2]
 learner_loop:

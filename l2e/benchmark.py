@@ -26,6 +26,7 @@ _PLANNERS: dict[str, object] = {}
 
 
 def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
+    """One episode in a worker process (envs and planners cached per process)."""
     home, planner_spec, seed, config = task
     if planner_spec not in _PLANNERS:
         _PLANNERS[planner_spec] = make_planner(planner_spec)
@@ -124,7 +125,7 @@ def markdown_table(results: list[EpisodeResult]) -> str:
         cells = [home]
         for p in planners:
             mean, std, n = stats.get((home, p), (float("nan"), float("nan"), 0))
-            cells.append(f"{mean:.1f} ± {std:.1f}")
+            cells.append(f"{mean:.1f} ± {1.96 * std / max(n, 1) ** 0.5:.1f}")
         if learned:
             ours = stats[(home, learned[0])][0]
             improvements = [
@@ -135,6 +136,15 @@ def markdown_table(results: list[EpisodeResult]) -> str:
     seeds = sorted({r.seed for r in results})
     collisions = sum(r.collisions for r in results)
     lines.append("")
+    lines.append("Areas are the mean ± the 95 % confidence half-width (1.96 std / sqrt(seeds)).")
+    if learned and baselines:
+        gains = []
+        for home in homes:
+            best = max(stats[(home, b)][0] for b in baselines)
+            gains.append((stats[(home, learned[0])][0] - best) / best * 100)
+        wins = sum(g > 0 for g in gains)
+        lines.append(f"{learned[0]} against the best baseline of each home: mean improvement "
+                     f"{np.mean(gains):+.1f} %, wins {wins} of {len(gains)} homes ({wins / len(gains):.0%}).")  # fmt: skip
     lines.append(f"{len(seeds)} seeds per home and planner (same start poses for every planner); "
                  f"collisions over all {len(results)} episodes: {collisions}.")  # fmt: skip
     return "\n".join(lines) + "\n"

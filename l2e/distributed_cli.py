@@ -82,7 +82,8 @@ def cmd_router(args) -> int:
 def cmd_inspect(args) -> int:
     from l2e.inspect_logs import inspect_path
 
-    return inspect_path(args.path, episode=args.episode, export=args.export, plot=args.plot)
+    return inspect_path(args.path, episode=args.episode, export=args.export, plot=args.plot,
+                        baselines=args.baselines)  # fmt: skip
 
 
 def add_distributed_commands(sub) -> None:
@@ -138,6 +139,8 @@ def add_distributed_commands(sub) -> None:
         "inspect", help="summarize the MCAP logs of a run (a folder) or one file"
     )
     inspect.add_argument("path", help="runs/<run_id> or a .mcap file")
+    inspect.add_argument("--baselines", metavar="EPISODES_JSON",
+                         help="an `l2e bench` episodes.json: its planners' mean areas become lines on --plot")  # fmt: skip
     inspect.add_argument("--episode", type=int, help="show one episode (its index across actors)")
     inspect.add_argument(
         "--export", choices=["csv"], help="write steps.csv and metrics.csv beside the logs"

@@ -80,7 +80,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from l2e.benchmark import best_lambda, run_bench, write_outputs
     from l2e.sim.home_source import resolve_home
 
-    homes = list(BUILTIN_HOMES) if args.homes == "all" else [h for h in args.homes.split(",") if h]
+    if args.homes == "all":
+        homes = list(BUILTIN_HOMES)
+    elif Path(args.homes).is_dir():
+        homes = sorted(str(p) for p in Path(args.homes).glob("*.json"))
+        if not homes:
+            raise ValueError(f"--homes {args.homes}: no .json floor plans in this folder")
+    else:
+        homes = [h for h in args.homes.split(",") if h]
     for home in homes:
         resolve_home(home)  # a clear error for a bad name before any work
     planners = [p for p in args.planners.split(",") if p]
@@ -131,7 +138,9 @@ def add_explore_commands(sub) -> None:
     explore.set_defaults(func=cmd_explore)
 
     bench = sub.add_parser("bench", help="benchmark planners over homes and seeds (Table I)")
-    bench.add_argument("--homes", default="all", help="'all' or a comma list of homes")
+    bench.add_argument(
+        "--homes", default="all", help="'all', a comma list of homes, or a folder of .json plans"
+    )
     bench.add_argument(
         "--planners", default="nf,ig,nfig,rs", help="comma list: nf,ig,nfig[:L],rs,l2e[:PATH]"
     )

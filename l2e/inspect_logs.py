@@ -42,8 +42,28 @@ def episodes_of(results: dict[Path, ReadResult]) -> list[dict]:
     return episodes
 
 
+def _baseline_lines(path: str | None, episodes: list[dict]) -> dict[str, float]:
+    """Mean explored m2 per planner on the training home, from an `l2e bench` episodes.json."""
+    if not path:
+        return {}
+    import json
+
+    import numpy as np
+
+    homes = {e["home"] for e in episodes}
+    rows = [r for r in json.loads(Path(path).read_text()) if r["home"] in homes]
+    planners = sorted({r["planner"] for r in rows})
+    return {
+        p: float(np.mean([r["explored_m2"] for r in rows if r["planner"] == p])) for p in planners
+    }
+
+
 def inspect_path(
-    path: str, episode: int | None = None, export: str | None = None, plot: str | None = None
+    path: str,
+    episode: int | None = None,
+    export: str | None = None,
+    plot: str | None = None,
+    baselines: str | None = None,
 ) -> int:
     from rich.console import Console
     from rich.table import Table
@@ -113,7 +133,9 @@ def inspect_path(
             _write_csv(out, rows)
             console.print(f"wrote {out}")
     if plot:
-        console.print(f"wrote {plot_run(episodes, metrics, plot)}")
+        console.print(
+            f"wrote {plot_run(episodes, metrics, plot, _baseline_lines(baselines, episodes))}"
+        )
     return 0
 
 

@@ -71,7 +71,35 @@ def add_train_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """A small checkpoint for acting only: model weights and config, no optimizer or target."""
+    import os
+    import tempfile
+
+    import torch
+
+    state = torch.load(args.checkpoint, map_location="cpu", weights_only=True)
+    if not isinstance(state, dict) or "model" not in state:
+        raise ValueError(f"{args.checkpoint}: not an l2e checkpoint")
+    small = {"model": state["model"], "phase": state.get("phase"), "version": state.get("version", 0),
+             "bc_updates": state.get("bc_updates", 0), "sac_updates": state.get("sac_updates", 0),
+             "extra": {"config": state.get("extra", {}).get("config", {})}}  # fmt: skip
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    handle, temp = tempfile.mkstemp(dir=out.parent, suffix=".tmp")
+    os.close(handle)
+    torch.save(small, temp)
+    os.replace(temp, out)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
 def add_train_command(sub) -> None:
+    export = sub.add_parser("export", help="write a small acting-only copy of a checkpoint")
+    export.add_argument("checkpoint")
+    export.add_argument("out")
+    export.set_defaults(func=cmd_export)
+
     train = sub.add_parser(
         "train", help="train L2E: NF demonstrations, behaviour cloning, discrete SAC"
     )
