@@ -120,3 +120,20 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
     again = run_serial(longer, tmp_path / "run", resume=True, progress=False)
     assert "bc" not in again and again["counters"]["sac_env_steps"] >= 240
     assert again["sac_updates"] > summary["sac_updates"]
+
+
+def test_export_writes_a_small_checkpoint_the_planner_loads(tmp_path):
+    from l2e.actors.actor import PolicyPlanner
+    from l2e.cli import main
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    learner = Learner(config, 32, 4)
+    full = learner.save(tmp_path / "full.pt", {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8],
+        "image_feature_dim": 16, "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}})  # fmt: skip
+    assert main(["export", str(full), str(tmp_path / "small.pt")]) == 0
+    assert (tmp_path / "small.pt").stat().st_size < full.stat().st_size
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "small.pt"))
+    assert planner.image_size_px == 32
+    obs = to_tensors(_bandit_batch(1, 4, np.random.default_rng(0))[0])["obs"]
+    observation = {k: v[0].numpy() for k, v in obs.items()}
+    assert planner.select([], observation) in range(4)
