@@ -42,3 +42,24 @@ baselines: setup
 # The NF+IG lambda sweep of docs/baselines.md
 lambda-sweep: setup
 	$(BIN)/l2e bench --homes all --planners nfig --lambdas 0.5,1,2,5,10,20,50 --seeds 6 --out runs/lambda_sweep
+
+# docs/results.md, step by step (see the page for wall-clock times)
+CKPT ?= runs/train_fh2/checkpoint.pt
+train: setup
+	$(BIN)/l2e launch deploy/train_fh2.yaml --run-id train_fh2
+
+table1: setup
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 10 --out runs/table1
+
+fig4: setup
+	$(BIN)/l2e inspect runs/train_fh2 --plot docs/results/fig4.png --baselines runs/table1/episodes.json
+
+floorplans: setup
+	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 1 --out runs/floorplans
+
+table2: setup
+	$(BIN)/l2e train --serial deploy/train_fh2.yaml --name ablation_no_pretrain --no-pretrain --quiet
+	$(BIN)/l2e train --serial deploy/train_fh2.yaml --name ablation_no_entropy --no-entropy --quiet
+	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e:$(CKPT),l2e:runs/ablation_no_pretrain/checkpoint.pt,l2e:runs/ablation_no_entropy/checkpoint.pt
+
+results: train table1 fig4 floorplans table2

@@ -118,7 +118,7 @@ def markdown_table(results: list[EpisodeResult]) -> str:
     learned = [p for p in planners if p.startswith("l2e")]
     baselines = [p for p in planners if p not in learned]
     header = ["home"] + [f"{p} area (m2)" for p in planners]
-    if learned:
+    if learned and baselines:
         header += [f"{learned[0]} vs {b}" for b in baselines] + ["minimum improve"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for home in homes:
@@ -126,7 +126,7 @@ def markdown_table(results: list[EpisodeResult]) -> str:
         for p in planners:
             mean, std, n = stats.get((home, p), (float("nan"), float("nan"), 0))
             cells.append(f"{mean:.1f} ± {1.96 * std / max(n, 1) ** 0.5:.1f}")
-        if learned:
+        if learned and baselines:
             ours = stats[(home, learned[0])][0]
             improvements = [
                 (ours - stats[(home, b)][0]) / stats[(home, b)][0] * 100 for b in baselines

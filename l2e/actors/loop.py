@@ -6,7 +6,6 @@ weights it has; publishes Rollouts over zenoh; logs every step to MCAP.
 
 from __future__ import annotations
 
-import signal
 import threading
 import time
 import traceback
@@ -73,11 +72,7 @@ def log_path(run_dir: Path, actor_id: int) -> Path:
 def run_actor(
     config: RunConfig, actor_id: int, run_dir: Path, stop: threading.Event | None = None
 ) -> int:
-    if stop is None and threading.current_thread() is threading.main_thread():
-        stop = threading.Event()
-        signal.signal(signal.SIGTERM, lambda *_: stop.set())
-        signal.signal(signal.SIGINT, lambda *_: stop.set())
-    stop = stop or threading.Event()
+    stop = stop or threading.Event()  # `l2e actor`/`l2e learner` set it on SIGTERM and Ctrl-C
     torch.set_num_threads(1)  # actors share the machine's cores with the learner
     keys = Keys(config.run_name)
     session = open_session(config.actor_transport)

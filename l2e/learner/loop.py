@@ -8,7 +8,6 @@ the actors' Block-congestion puts wait: nothing is dropped. Weights go out from 
 from __future__ import annotations
 
 import os
-import signal
 import threading
 import time
 from collections import deque
@@ -85,11 +84,7 @@ class WeightsPublisher:
 def run_learner(
     config: RunConfig, run_dir: Path, resume: bool = False, stop: threading.Event | None = None
 ) -> dict:
-    if stop is None and threading.current_thread() is threading.main_thread():
-        stop = threading.Event()
-        signal.signal(signal.SIGTERM, lambda *_: stop.set())
-        signal.signal(signal.SIGINT, lambda *_: stop.set())
-    stop = stop or threading.Event()
+    stop = stop or threading.Event()  # `l2e actor`/`l2e learner` set it on SIGTERM and Ctrl-C
     schedule, sim, loop = config.schedule, config.sim, config.learner_loop
     run_dir.mkdir(parents=True, exist_ok=True)
     keys = Keys(config.run_name)
