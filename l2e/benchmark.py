@@ -79,6 +79,17 @@ def _home_key(result: EpisodeResult, homes: list[str]) -> str:
     )
 
 
+def load_results(path: str | Path) -> list[EpisodeResult]:
+    """The episodes of an earlier `l2e bench` (its episodes.json)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"--include: no such file {path}")
+    return [
+        EpisodeResult(**{**r, "area_curve": [tuple(p) for p in r["area_curve"]]})
+        for r in json.loads(path.read_text())
+    ]
+
+
 def write_outputs(results: list[EpisodeResult], out_dir: Path) -> dict[str, Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {

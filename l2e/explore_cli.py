@@ -77,7 +77,7 @@ def _parse_seeds(text: str) -> list[int]:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from l2e.benchmark import best_lambda, run_bench, write_outputs
+    from l2e.benchmark import best_lambda, load_results, run_bench, write_outputs
     from l2e.sim.home_source import resolve_home
 
     if args.homes == "all":
@@ -102,6 +102,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     seeds = _parse_seeds(args.seeds)
     config = _sim_config(args)
     results = run_bench(homes, planners, seeds, config, workers=args.workers)
+    if args.include:
+        results = [*load_results(args.include), *results]
     paths = write_outputs(results, Path(args.out))
     print(paths["table"].read_text())
     if args.lambdas:
@@ -151,4 +153,6 @@ def add_explore_commands(sub) -> None:
     bench.add_argument("--budget", type=float, help="time budget in s for every home")
     bench.add_argument("--config", help="YAML overrides for SimConfig")
     bench.add_argument("--out", default="runs/bench", help="output folder")
+    bench.add_argument("--include", metavar="EPISODES_JSON",
+                       help="add the episodes of an earlier run (same seeds) to the table, e.g. the baselines")  # fmt: skip
     bench.set_defaults(func=cmd_bench)

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 UNKNOWN, FREE, OCCUPIED = -1, 0, 100
-UNKNOWN_CLEARANCE_CELLS = 2
+UNKNOWN_CLEARANCE_CELLS = 3
 
 
 class OccupancyGrid:
@@ -122,7 +122,7 @@ class OccupancyGrid:
 
     def navigable(self) -> np.ndarray:
         """Known-free cells outside the inflated obstacles and off unknown space: where the robot's
-        centre may go. Unknown cells within two cells count too: an unseen wall end (a door jamb
+        centre may go. Unknown cells within three cells count too: an unseen wall end (a door jamb
         seen edge-on) is unknown, and the robot must not graze it."""
         return _navigable(
             self.data, self.obstacle_distance_m, self.inflation_radius_m, UNKNOWN_CLEARANCE_CELLS

@@ -29,7 +29,7 @@ class NavigationConfig:
     lookahead_m: float = 0.25
     goal_tolerance_m: float = 0.1
     heading_gain: float = 2.5
-    turn_in_place_rad: float = 0.8
+    turn_in_place_rad: float = 0.35
     """rotate on the spot when the path turns more than this"""
 
 
@@ -194,6 +194,14 @@ class PathFollower:
     @property
     def done(self) -> bool:
         return len(self.points) == 0
+
+    def upcoming(self, distance_m: float = 1.0) -> np.ndarray:
+        """The path points from the robot's position to `distance_m` ahead (for safety checks)."""
+        ahead = self.points[self._cursor :]
+        if len(ahead) < 2:
+            return ahead
+        steps = np.hypot(*np.diff(ahead, axis=0).T).cumsum()
+        return ahead[: int(np.searchsorted(steps, distance_m)) + 2]
 
     def command(self, pose, max_speed_mps: float, max_angular_speed_radps: float):
         """(v, w) toward the lookahead point; (0, 0) once the goal and heading are reached."""

@@ -187,12 +187,44 @@ class ExplorationEnv(gym.Env):
             self.world.step(period)
             self._sense()
             self.trajectory.append(self.world.robot.pose)
+            if self._path_ahead_blocked():
+                self._replan()
+
+    def _path_ahead_blocked(self) -> bool:
+        """An obstacle seen since the last decision may now lie on the path: check 1 m ahead."""
+        ahead = self.follower.upcoming(1.0)
+        if len(ahead) == 0:
+            return False
+        grid = self.grid
+        ij = ((ahead - grid.origin_xy_m) // grid.cell_size_m).astype(int)[:, ::-1]
+        return bool((grid.obstacle_distance_m[ij[:, 0], ij[:, 1]] <= grid.inflation_radius_m).any())
+
+    def _replan(self) -> None:
+        """Plan again to the same viewpoint on the updated map; stop if it cannot be reached."""
+        from l2e.explore.navigation import compute_distance_field
+
+        viewpoint = self._viewpoint
+        field = compute_distance_field(
+            self.grid, self.world.robot.pose[:2], self.config.navigation.proximity_weight
+        )
+        path = (
+            extract_path(field, viewpoint.ij)
+            if field is not None and self.grid.navigable()[viewpoint.ij]
+            else None
+        )
+        if path is None:
+            self.follower.set_path(np.zeros((0, 2)))
+            self.world.robot.drive(0.0, 0.0)
+            return
+        self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path])
+        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad)
 
     def _follow(self, viewpoint) -> None:
         path = extract_path(self.decision.field, viewpoint.ij)
         assert path is not None, "viewpoints are reachable by construction"
         self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path])
         self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad)
+        self._viewpoint = viewpoint
         goal = (viewpoint.xy_m, viewpoint.distance_m)
         if (
             self._goal is None

@@ -44,7 +44,9 @@ def test_navigable_needs_known_free_space_away_from_obstacles_and_unknown():
     grid.set_cells(data)
     navigable = grid.navigable()
     assert navigable[5, 5] and not navigable[5, 8] and not navigable[4, 9]
-    assert not navigable[0, 0] and not navigable[2, 2] and navigable[3, 3]
+    assert (
+        not navigable[0, 0] and not navigable[3, 3] and navigable[4, 4]
+    )  # three cells from unknown
 
 
 def test_footprint_is_known_free():
