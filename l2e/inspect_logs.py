@@ -168,15 +168,19 @@ def plot_run(
     import matplotlib.pyplot as plt
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), dpi=100)
-    left.plot(
-        [e["index"] for e in episodes],
-        [e["explored_m2"] for e in episodes],
-        "o-",
-        ms=3,
-        label="episodes",
-    )
+    demo = [e for e in episodes if e["policy_versions"][-1] == 0]
+    learned = [e for e in episodes if e["policy_versions"][-1] > 0]
+    for group, color, label in (
+        (demo, "grey", "NF demonstrations"),
+        (learned, "tab:blue", "policy (SAC)"),
+    ):
+        xs, ys = [e["index"] for e in group], [e["explored_m2"] for e in group]
+        left.plot(xs, ys, "o-", ms=3, lw=0.8, color=color, label=label)
+    colors = iter(["tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink"])
     for name, value in (baselines or {}).items():
-        left.axhline(value, ls="--", lw=1, label=name)
+        left.axhline(
+            value, ls="--", lw=1.2, color=next(colors, "black"), label=f"{name} ({value:.1f})"
+        )
     left.set_xlabel("episode")
     left.set_ylabel("explored m2 at the budget")
     left.set_title("training curve")
