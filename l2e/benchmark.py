@@ -106,7 +106,8 @@ def write_outputs(results: list[EpisodeResult], out_dir: Path) -> dict[str, Path
         json.dumps([{**r.summary(), "area_curve": r.area_curve} for r in results])
     )
     paths["table"].write_text(markdown_table(results))
-    for home in sorted({r.home for r in results}):
+    homes = sorted({r.home for r in results})
+    for home in homes if len(homes) <= 10 else []:  # a folder of floor plans: the table is enough
         paths[f"plot_{home}"] = plot_area_curves(
             [r for r in results if r.home == home], out_dir / f"area_{home}.png"
         )
