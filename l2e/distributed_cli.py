@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import threading
-import time
 from pathlib import Path
 
 
@@ -149,6 +148,3 @@ def add_distributed_commands(sub) -> None:
         "--plot", metavar="OUT_PNG", help="training curve and explored area versus time"
     )
     inspect.set_defaults(func=cmd_inspect)
-
-
-del time

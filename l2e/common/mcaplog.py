@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
@@ -152,14 +151,13 @@ def read_messages(path: str | Path, topics: set[str] | None = None) -> ReadResul
                         messages.append((topic, inner.log_time, json.loads(inner.data)))
             position = stream.tell()
         complete = True
-    except (McapError, EOFError, ValueError, KeyError, OSError, Exception):  # truncated tail
+    except Exception:  # a truncated tail fails in several ways (McapError, EOFError, struct errors)
         complete = False
     return ReadResult(messages, complete, position if not complete else len(data), len(data))
 
 
 def _expand(record) -> Iterator:
     if isinstance(record, Chunk):
-        from mcap.data_stream import ReadDataStream  # noqa: F401
         from mcap.reader import breakup_chunk
 
         yield from breakup_chunk(record, validate_crc=False)

@@ -23,6 +23,12 @@ class BCConfig:
     holdout_fraction: float = 0.2
     """share of demonstration episodes kept out to measure agreement with NF"""
 
+    def first_holdout_episode(self) -> int:
+        """Demonstration episodes from this index on are held out (none with a single episode)."""
+        if self.demo_episodes <= 1:
+            return self.demo_episodes
+        return self.demo_episodes - max(1, round(self.demo_episodes * self.holdout_fraction))
+
 
 def bc_loss(model: L2EModel, obs: dict, expert_action: torch.Tensor):
     """(loss, agreement): masked logits make padded viewpoints impossible choices."""

@@ -70,7 +70,8 @@ class Learner:
         self.bc_updates = 0
         self.sac_updates = 0
         self.phase = "bc" if config.pretrain else "sac"
-        self._start_sac() if not config.pretrain else None
+        if not config.pretrain:
+            self._start_sac()
 
     # --- data ------------------------------------------------------------------------------
     def add(self, batch: Batch) -> None:

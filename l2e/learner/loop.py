@@ -123,11 +123,7 @@ def run_learner(
         versions: dict[int, int] = {}
         recent: deque[float] = deque(maxlen=20)
         bc = config.learner.bc
-        holdout_from = (
-            bc.demo_episodes - max(1, round(bc.demo_episodes * bc.holdout_fraction))
-            if bc.demo_episodes > 1
-            else bc.demo_episodes
-        )
+        holdout_from = bc.first_holdout_episode()
         start = last_status = last_checkpoint = time.monotonic()
         received_at_start, updates_at_start = counters["received"], learner.sac_updates
         metrics: dict = {}

@@ -80,11 +80,7 @@ def run_serial(
         if learner.phase == "bc":
             expert = ExpertActor()
             episodes = config.learner.bc.demo_episodes
-            holdout_from = (
-                episodes - max(1, round(episodes * config.learner.bc.holdout_fraction))
-                if episodes > 1
-                else episodes
-            )
+            holdout_from = config.learner.bc.first_holdout_episode()
             task = bar.add_task("demonstrations (NF)", total=episodes, status="")
             while runner.episode < episodes:
                 holdout = runner.episode >= holdout_from

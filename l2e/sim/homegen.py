@@ -90,9 +90,10 @@ def _partition(rect, config, rng, rooms, splits) -> None:
     if corridor:
         half = float(rng.uniform(0.6, 0.8))
         parts = [(low, cut - half), (cut - half, cut + half), (cut + half, low + side)]
-    for (_, a), (b, _) in zip(parts[:-1], parts[1:], strict=True):
-        splits.append(_Split(vertical, round(a, 2), y0 if vertical else x0, y1 if vertical else x1))
-        del b
+    for _, wall_at in parts[:-1]:  # a wall between each part and the next
+        splits.append(
+            _Split(vertical, round(wall_at, 2), y0 if vertical else x0, y1 if vertical else x1)
+        )
     for k, (a, b) in enumerate(parts):
         child = (a, y0, b, y1) if vertical else (x0, a, x1, b)
         if corridor and k == 1:
