@@ -51,6 +51,15 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
         first = pids()["actor-0"]
         os.kill(first, signal.SIGKILL)
         wait_for(lambda: pids()["actor-0"] != first, 30, "the launcher to restart the actor")
+        restarted = run_dir / "actor-0.r1.mcap"  # the new actor logs and steps before we stop
+        wait_for(
+            lambda: (
+                restarted.is_file()
+                and any(t == "/actor/step" for t, _, _ in read_messages(restarted).messages)
+            ),
+            120,
+            "the restarted actor to step",
+        )
         updates = max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap"))
         wait_for(lambda: max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap")) > updates + 5,
                  120, "training to go on after the crash")  # fmt: skip
