@@ -44,12 +44,18 @@ lambda-sweep: setup
 	$(BIN)/l2e bench --homes all --planners nfig --lambdas 0.5,1,2,5,10,20,50 --seeds 6 --out runs/lambda_sweep
 
 # docs/results.md, step by step (see the page for wall-clock times)
-CKPT ?= runs/train_fh2/checkpoint.pt
+CKPT ?= runs/train_fh2/best.pt
+# the distributed training run, then model selection on furnished_home_2 (seeds 1000-1005)
 train: setup
 	$(BIN)/l2e launch deploy/train_fh2.yaml --run-id train_fh2
+	$(BIN)/l2e pick-epoch runs/train_fh2 --home furnished_home_2 --seeds 6 --last 24
 
 table1: setup
 	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 10 --out runs/table1
+
+# the same comparison with half the budgets, where the baselines leave area unexplored
+table1-tight: setup
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
 
 fig4: setup
 	$(BIN)/l2e inspect runs/train_fh2 --plot docs/results/fig4.png --baselines runs/table1/episodes.json
@@ -57,9 +63,11 @@ fig4: setup
 floorplans: setup
 	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 1 --out runs/floorplans
 
+# Table II was trained with the first config (deploy/train_fh2_v1.yaml): the full run and two ablations
 table2: setup
-	$(BIN)/l2e train --serial deploy/train_fh2.yaml --name ablation_no_pretrain --no-pretrain --quiet
-	$(BIN)/l2e train --serial deploy/train_fh2.yaml --name ablation_no_entropy --no-entropy --quiet
-	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e:$(CKPT),l2e:runs/ablation_no_pretrain/checkpoint.pt,l2e:runs/ablation_no_entropy/checkpoint.pt
+	$(BIN)/l2e launch deploy/train_fh2_v1.yaml --run-id train_fh2_v1
+	$(BIN)/l2e train --serial deploy/train_fh2_v1.yaml --name ablation_no_pretrain --no-pretrain --quiet
+	$(BIN)/l2e train --serial deploy/train_fh2_v1.yaml --name ablation_no_entropy --no-entropy --quiet
+	$(BIN)/l2e bench --homes all --seeds 0-4 --out runs/table2 --planners l2e:runs/train_fh2_v1/checkpoint.pt,l2e:runs/ablation_no_pretrain/checkpoint.pt,l2e:runs/ablation_no_entropy/checkpoint.pt
 
-results: train table1 fig4 floorplans table2
+results: train table1 table1-tight fig4 floorplans table2

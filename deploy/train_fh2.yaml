@@ -4,9 +4,11 @@
 run_name: train_fh2
 sim:
   home: furnished_home_2
+  state:
+    image_size_px: 96         # 1.5x the updates/s of 128 px on 2 cores (bench/learner_speed.py)
 learner:
-  threads: 1
-  replay_capacity: 20000
+  threads: 2                  # the actor waits for credits most of the time: give the learner both cores
+  replay_capacity: 40000
   bc:
     demo_episodes: 8
     updates: 1500
@@ -15,9 +17,8 @@ learner:
     # second, the robot dithered between goals and training episodes fell to 40 m2 (docs/results.md)
     target_entropy_scale: 0.3
 schedule:
-  sac_env_steps: 4800          # 20 epochs of 240 decisions (about 4 min of sim interaction each)
-  # half an update per decision: the learner, not the simulator, is the bottleneck on 2 cores
-  updates_per_step: 0.5
+  sac_env_steps: 11520         # 48 epochs of 240 decisions (about 4 min of sim interaction each)
+  updates_per_step: 1.0        # the actor waits for the learner (credits): one update per decision
   weights_every_updates: 50
   train_homes: [furnished_home_2]
 learner_loop:

@@ -20,6 +20,8 @@ def _sim_config(args) -> object:
         config = replace(config, sensor_profile=args.sensor)
     if getattr(args, "budget", None):
         config = replace(config, time_budget_s=args.budget)
+    if getattr(args, "budget_scale", None):
+        config = replace(config, time_budget_scale=args.budget_scale)
     return config
 
 
@@ -151,6 +153,8 @@ def add_explore_commands(sub) -> None:
     bench.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     bench.add_argument("--sensor", choices=["narrow", "lidar"])
     bench.add_argument("--budget", type=float, help="time budget in s for every home")
+    bench.add_argument("--budget-scale", type=float,
+                       help="multiply every home's budget, e.g. 0.5 where the baselines saturate")  # fmt: skip
     bench.add_argument("--config", help="YAML overrides for SimConfig")
     bench.add_argument("--out", default="runs/bench", help="output folder")
     bench.add_argument("--include", metavar="EPISODES_JSON",

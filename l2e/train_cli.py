@@ -73,28 +73,70 @@ def add_train_args(parser: argparse.ArgumentParser) -> None:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """A small checkpoint for acting only: model weights and config, no optimizer or target."""
-    import os
-    import tempfile
-
     import torch
+
+    from l2e.learner.learner import acting_copy, atomic_save
 
     state = torch.load(args.checkpoint, map_location="cpu", weights_only=True)
     if not isinstance(state, dict) or "model" not in state:
         raise ValueError(f"{args.checkpoint}: not an l2e checkpoint")
-    small = {"model": state["model"], "phase": state.get("phase"), "version": state.get("version", 0),
-             "bc_updates": state.get("bc_updates", 0), "sac_updates": state.get("sac_updates", 0),
-             "extra": {"config": state.get("extra", {}).get("config", {})}}  # fmt: skip
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(dir=out.parent, suffix=".tmp")
-    os.close(handle)
-    torch.save(small, temp)
-    os.replace(temp, out)
+    out = atomic_save(acting_copy(state), args.out)
     print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
 
 
+def cmd_pick_epoch(args: argparse.Namespace) -> int:
+    """Greedy episodes of every epoch snapshot on the training home; the best becomes best.pt."""
+    import shutil
+
+    import numpy as np
+
+    from l2e.benchmark import run_bench
+    from l2e.sim.env import SimConfig
+
+    snapshots = sorted((Path(args.run_dir) / "epochs").glob("epoch-*.pt"))
+    if not snapshots:
+        raise ValueError(
+            f"{args.run_dir}: no epochs/epoch-*.pt snapshots (train with l2e >= this version)"
+        )
+    if args.last:
+        snapshots = snapshots[-args.last :]
+    if args.seeds < 1:
+        raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    specs = [f"l2e:{path}" for path in snapshots]
+    results = run_bench([args.home], specs, seeds, SimConfig(), progress=not args.quiet)
+    means = {
+        spec: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
+        for spec in specs
+    }
+    for spec, mean in means.items():
+        print(f"{Path(spec[4:]).stem}: {mean:.1f} m2")
+    best = max(means, key=means.get)
+    out = Path(args.run_dir) / "best.pt"
+    shutil.copyfile(best[4:], out)
+    summary = {"home": args.home, "seeds": seeds, "means": {Path(k[4:]).stem: v for k, v in means.items()},
+               "best": Path(best[4:]).stem}  # fmt: skip
+    (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
+    print(f"best: {Path(best[4:]).stem} ({means[best]:.1f} m2) -> {out}")
+    return 0
+
+
 def add_train_command(sub) -> None:
+    pick = sub.add_parser(
+        "pick-epoch",
+        help="evaluate a run's epoch snapshots on the training home and keep the best as best.pt",
+        description="Model selection on the training home, with start seeds kept apart from the "
+        "evaluation seeds (Table I uses 0-9): the best snapshot is copied to RUN_DIR/best.pt.",
+    )
+    pick.add_argument("run_dir", help="a training run folder with epochs/epoch-*.pt")
+    pick.add_argument("--home", default="furnished_home_2", help="home to evaluate in")
+    pick.add_argument("--seeds", type=int, default=6, help="greedy episodes per snapshot")
+    pick.add_argument("--first-seed", type=int, default=1000, help="first start seed")
+    pick.add_argument("--last", type=int, help="only the last N snapshots")
+    pick.add_argument("--quiet", action="store_true", help="no progress bar")
+    pick.set_defaults(func=cmd_pick_epoch)
+
     export = sub.add_parser("export", help="write a small acting-only copy of a checkpoint")
     export.add_argument("checkpoint")
     export.add_argument("out")

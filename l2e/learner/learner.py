@@ -148,9 +148,7 @@ class Learner:
         return Weights(self.version, policy_state(self.model))
 
     def save(self, path: str | Path, extra: dict | None = None) -> Path:
-        """Atomic: write a temp file beside `path`, then rename over it."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        """Everything to resume: model, target, optimizers, counters (written atomically)."""
         state = {
             "model": self.model.state_dict(),
             "phase": self.phase,
@@ -167,11 +165,13 @@ class Learner:
                 "actor_optimizer": self.actor_optimizer.state_dict(),
                 "alpha_optimizer": self.alpha_optimizer.state_dict(),
             }
-        handle, temp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        os.close(handle)
-        torch.save(state, temp)
-        os.replace(temp, path)
-        return path
+        return atomic_save(state, path)
+
+    def save_policy(self, path: str | Path, extra: dict | None = None) -> Path:
+        """An acting-only copy (model and config, no optimizers or target): epoch snapshots."""
+        state = {"model": self.model.state_dict(), "phase": self.phase, "version": self.version,
+                 "bc_updates": self.bc_updates, "sac_updates": self.sac_updates, "extra": extra or {}}  # fmt: skip
+        return atomic_save(state, path)
 
     def load(self, path: str | Path) -> dict:
         state = torch.load(path, map_location="cpu", weights_only=True)
@@ -190,3 +190,27 @@ class Learner:
             self.actor_optimizer.load_state_dict(state["actor_optimizer"])
             self.alpha_optimizer.load_state_dict(state["alpha_optimizer"])
         return state["extra"]
+
+
+def atomic_save(state: dict, path: str | Path) -> Path:
+    """torch.save to a temp file beside `path`, then rename over it: a crash leaves the old file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    os.close(handle)
+    torch.save(state, temp)
+    os.replace(temp, path)
+    return path
+
+
+def acting_copy(state: dict) -> dict:
+    """The part of a training checkpoint a PolicyPlanner needs."""
+    keys = ("model", "phase", "version", "bc_updates", "sac_updates")
+    return {k: state[k] for k in keys if k in state} | {
+        "extra": {"config": state.get("extra", {}).get("config", {})}
+    }
+
+
+def epoch_snapshot(run_dir: str | Path, epoch: int) -> Path:
+    """Where the acting-only policy after SAC epoch `epoch` is kept, for `l2e pick-epoch`."""
+    return Path(run_dir) / "epochs" / f"epoch-{epoch:03d}.pt"

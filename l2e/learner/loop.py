@@ -30,7 +30,7 @@ from l2e.common.messages import (
 )
 from l2e.common.run_config import RunConfig
 from l2e.common.transport import Keys, close_session, open_session
-from l2e.learner.learner import Learner
+from l2e.learner.learner import Learner, epoch_snapshot
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -89,7 +89,14 @@ def run_learner(
     run_dir.mkdir(parents=True, exist_ok=True)
     keys = Keys(config.run_name)
     learner = Learner(config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints)
-    counters = {"sac_env_steps": 0, "demo_episodes": 0, "episodes": 0, "received": 0, "rejected": 0}
+    counters = {
+        "sac_env_steps": 0,
+        "epoch": 0,
+        "demo_episodes": 0,
+        "episodes": 0,
+        "received": 0,
+        "rejected": 0,
+    }
     if resume and (run_dir / CHECKPOINT).is_file():
         counters |= learner.load(run_dir / CHECKPOINT).get("counters", {})
     session = open_session(config.transport)
@@ -155,6 +162,12 @@ def run_learner(
                 learner.add(batch)
                 if learner.phase == "sac" and not rollout.demo:
                     counters["sac_env_steps"] += len(rollout)
+                    epoch = counters["sac_env_steps"] // schedule.epoch_env_steps
+                    if epoch > counters["epoch"]:
+                        counters["epoch"] = epoch
+                        learner.save_policy(
+                            epoch_snapshot(run_dir, epoch), {"config": to_dict(config)}
+                        )
             for episode in rollout.finished:
                 counters["episodes"] += 1
                 recent.append(float(episode.get("explored_m2", 0.0)))

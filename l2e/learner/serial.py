@@ -17,7 +17,7 @@ from l2e.actors.rollout import EnvRunner
 from l2e.common.config import to_dict
 from l2e.common.run_config import RunConfig
 from l2e.episode import run_episode
-from l2e.learner.learner import Learner
+from l2e.learner.learner import Learner, epoch_snapshot
 from l2e.sim.env import ExplorationEnv
 
 CHECKPOINT = "checkpoint.pt"
@@ -162,6 +162,9 @@ def run_serial(
                 )
                 summary.setdefault("epochs", []).append(scores)
                 save()
+                learner.save_policy(
+                    epoch_snapshot(run_dir, counters["epoch"]), {"config": to_dict(config)}
+                )
     save()
     log.close()
     summary["counters"] = counters

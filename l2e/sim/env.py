@@ -40,6 +40,8 @@ class SimConfig:
     """`narrow` (70 deg, 4 m) or `lidar` (360 deg)"""
     time_budget_s: float | None = None
     """None uses the home's budget"""
+    time_budget_scale: float = 1.0
+    """multiplies the budget: below 1 the homes are not fully explored in time (headroom to win)"""
     decision_period_s: float = 1.0
     """the paper's 1 Hz decisions"""
     control_period_s: float = 0.1
@@ -60,6 +62,8 @@ class SimConfig:
             raise ValueError(
                 f"unknown sensor_profile '{self.sensor_profile}' (profiles: {', '.join(SENSOR_PROFILES)})"
             )
+        if self.time_budget_scale <= 0:
+            raise ValueError(f"time_budget_scale must be positive, got {self.time_budget_scale}")
         if self.decision_period_s <= 0 or self.control_period_s <= 0:
             raise ValueError("decision_period_s and control_period_s must be positive")
 
@@ -128,7 +132,8 @@ class ExplorationEnv(gym.Env):
             start = sample_start_pose(self.raster, self.np_random)
         else:
             start = self.plan.start_poses[0]
-        self.budget_s = self.config.time_budget_s or self.plan.time_budget_s
+        budget_s = self.config.time_budget_s or self.plan.time_budget_s
+        self.budget_s = budget_s * self.config.time_budget_scale
         self.world = HomeWorld(self.plan, self.config.robot, start)
         robot = self.config.robot
         inflation = robot.radius_m + self.config.navigation.inflation_margin_m

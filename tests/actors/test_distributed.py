@@ -75,7 +75,7 @@ def wait_for(predicate, timeout: float, what: str):
 
 
 def test_learner_and_two_actors(tmp_path):
-    config = tiny_config("two", free_port())
+    config = tiny_config("two", free_port(), epoch_env_steps=80)
     learner = Running(run_learner, config, tmp_path, False)
     actors = [Running(run_actor, config, k, tmp_path) for k in (0, 1)]
     wait_for(lambda: not learner.thread.is_alive(), 240, "the learner to finish its schedule")
@@ -99,6 +99,8 @@ def test_learner_and_two_actors(tmp_path):
     assert senders == {0, 1}  # transitions from both arrived
     assert counters["sac_env_steps"] >= 160 and counters["rejected"] == 0
     assert (tmp_path / "checkpoint.pt").is_file()
+    snapshots = sorted(p.name for p in (tmp_path / "epochs").glob("*.pt"))
+    assert snapshots[:2] == ["epoch-001.pt", "epoch-002.pt"]  # one acting copy per SAC epoch
 
 
 def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):

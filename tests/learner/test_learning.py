@@ -115,6 +115,30 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
         json.loads((tmp_path / "run" / "config.json").read_text())["schedule"]["sac_env_steps"]
         == 200
     )
+    # an acting copy per epoch, and pick-epoch keeps the best of them
+    from l2e.cli import main
+
+    epochs = sorted((tmp_path / "run" / "epochs").glob("epoch-*.pt"))
+    assert [p.name for p in epochs] == ["epoch-001.pt", "epoch-002.pt"]
+    assert (
+        main(
+            [
+                "pick-epoch",
+                str(tmp_path / "run"),
+                "--home",
+                "empty_home_1",
+                "--seeds",
+                "1",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    picked = json.loads((tmp_path / "run" / "pick_epoch.json").read_text())
+    assert set(picked["means"]) == {"epoch-001", "epoch-002"}
+    best = tmp_path / "run" / "epochs" / f"{picked['best']}.pt"
+    assert (tmp_path / "run" / "best.pt").read_bytes() == best.read_bytes()
+    assert picked["means"][picked["best"]] == max(picked["means"].values())
     # resume with a longer schedule: SAC continues from the saved counters, no new BC
     longer = apply_overrides(config, {"schedule": {"sac_env_steps": 240}})
     again = run_serial(longer, tmp_path / "run", resume=True, progress=False)

@@ -102,3 +102,11 @@ def test_full_coverage_with_unlimited_budget(home):
     result = run_episode(env, "nf", seed=1)
     assert result.terminated
     assert result.coverage >= 0.95
+
+
+def test_budget_scale_shortens_the_episode_and_rejects_nonsense():
+    env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL, time_budget_scale=0.25))
+    result = run_episode(env, "nf", seed=0)  # empty_home_1's budget is 60 s
+    assert result.sim_time_s == pytest.approx(15.0) and not result.terminated
+    with pytest.raises(ValueError, match="time_budget_scale must be positive, got -1"):
+        SimConfig(time_budget_scale=-1)
