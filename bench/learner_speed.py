@@ -21,6 +21,7 @@ from common import report  # noqa: E402
 
 from l2e.actors.actor import Actor  # noqa: E402
 from l2e.common.model import ModelConfig  # noqa: E402
+from l2e.explore.state import VIEWPOINT_FEATURES  # noqa: E402
 from l2e.learner.learner import Learner, LearnerConfig  # noqa: E402
 from l2e.learner.replay import Batch  # noqa: E402
 
@@ -33,7 +34,9 @@ def random_batch(n: int, rng) -> Batch:
     obs = {
         "image": rng.integers(0, 6, (n, IMAGE, IMAGE), dtype=np.uint8),
         "robot": rng.normal(size=(n, 8)).astype(np.float32),
-        "viewpoints": (rng.normal(size=(n, K, 12)) * mask[:, :, None]).astype(np.float32),
+        "viewpoints": (rng.normal(size=(n, K, VIEWPOINT_FEATURES)) * mask[:, :, None]).astype(
+            np.float32
+        ),
         "action_mask": mask,
     }
     action = rng.integers(0, VALID, n)

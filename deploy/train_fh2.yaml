@@ -14,10 +14,11 @@ learner:
     updates: 1500
   sac:
     # kappa 0.8 (the default) kept the policy near uniform over ~10 viewpoints; sampled afresh each
-    # second, the robot dithered between goals and training episodes fell to 40 m2 (docs/results.md)
-    target_entropy_scale: 0.3
+    # second, the robot dithered between goals and training episodes fell to 40 m2; 0.3 still
+    # switched goals on most decisions (docs/results.md)
+    target_entropy_scale: 0.15
 schedule:
-  sac_env_steps: 11520         # 48 epochs of 240 decisions (about 4 min of sim interaction each)
+  sac_env_steps: 9600          # 40 epochs of 240 decisions (about 4 min of sim interaction each)
   updates_per_step: 1.0        # the actor waits for the learner (credits): one update per decision
   weights_every_updates: 50
   train_homes: [furnished_home_2]

@@ -38,6 +38,12 @@ def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
     return run_episode(_ENVS[key], planner, seed)
 
 
+def _one_thread() -> None:
+    """A worker per core: torch's own threads would oversubscribe the cores (10x slower policies)."""
+    os.environ["OMP_NUM_THREADS"] = "1"  # read when torch is imported, after this
+    os.environ["MKL_NUM_THREADS"] = "1"
+
+
 def run_bench(
     homes: list[str],
     planners: list[str],
@@ -62,7 +68,7 @@ def run_bench(
                 bar.advance(job)
         else:
             context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(workers, mp_context=context) as pool:
+            with ProcessPoolExecutor(workers, mp_context=context, initializer=_one_thread) as pool:
                 for future in as_completed([pool.submit(_run_one, t) for t in tasks]):
                     results.append(future.result())
                     bar.advance(job)

@@ -13,6 +13,8 @@ import msgpack
 import numpy as np
 import torch
 
+from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES
+
 SCHEMA_VERSION = 1
 ALLOWED_DTYPES = {"uint8", "int8", "int64", "float32"}
 
@@ -209,8 +211,8 @@ def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> R
     count = states["image"].shape[0] if states["image"].ndim == 3 else -1
     expected = {
         "image": (count, image_size_px, image_size_px),
-        "robot": (count, 8),
-        "viewpoints": (count, max_viewpoints, 12),
+        "robot": (count, ROBOT_FEATURES),
+        "viewpoints": (count, max_viewpoints, VIEWPOINT_FEATURES),
         "action_mask": (count, max_viewpoints),
     }
     for key, shape in expected.items():

@@ -31,7 +31,7 @@ PALETTE_RGB = np.array(
 FEATURE_LIMIT = 10.0
 """features are scaled to about [-1, 3] and clipped to +-FEATURE_LIMIT"""
 ROBOT_FEATURES = 8
-VIEWPOINT_FEATURES = 12
+VIEWPOINT_FEATURES = 14
 ROBOT_FEATURE_NAMES = (
     "x/extent", "y/extent", "cos heading", "sin heading", "elapsed fraction",
     "explored m2 / 100", "remaining s / 100", "viewpoints / K_max",
@@ -39,8 +39,11 @@ ROBOT_FEATURE_NAMES = (
 VIEWPOINT_FEATURE_NAMES = (
     "forward m / 5", "left m / 5", "D m / 10", "(D - D_min) m / 5", "I m / 5", "I / I_max",
     "is nearest", "is largest", "cos bearing", "sin bearing", "straight-line m / 10",
-    "unknown m2 near frontier / 9",
+    "unknown m2 near frontier / 9", "is current goal", "m from current goal / 5",
 )  # fmt: skip
+CURRENT_GOAL_RADIUS_M = 0.75
+"""the viewpoint nearest the last chosen goal, within this, is that goal again (its frontier moves a
+little as it is seen): without this the 1 Hz decision cannot tell keeping a goal from switching"""
 
 
 @dataclass(frozen=True)
@@ -131,7 +134,12 @@ def robot_features(grid, pose, elapsed_s, budget_s, n_viewpoints, max_viewpoints
 
 
 def viewpoint_features(
-    grid: OccupancyGrid, pose, viewpoints: list[Viewpoint], max_viewpoints: int, window_m: float
+    grid: OccupancyGrid,
+    pose,
+    viewpoints: list[Viewpoint],
+    max_viewpoints: int,
+    window_m: float,
+    current_goal_xy_m: tuple[float, float] | None = None,
 ) -> np.ndarray:
     """(max_viewpoints, VIEWPOINT_FEATURES), zero rows for padding."""
     out = np.zeros((max_viewpoints, VIEWPOINT_FEATURES), dtype=np.float32)
@@ -143,6 +151,12 @@ def viewpoint_features(
     distances = np.array([v.distance_m for v in viewpoints])
     sizes = np.array([v.frontier_size for v in viewpoints])
     unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], window_m)
+    from_goal = np.zeros(len(viewpoints))
+    current = -1
+    if current_goal_xy_m is not None:
+        from_goal = np.array([math.dist(v.xy_m, current_goal_xy_m) for v in viewpoints])
+        if from_goal.min() <= CURRENT_GOAL_RADIUS_M:
+            current = int(np.argmin(from_goal))
     for k, v in enumerate(viewpoints[:max_viewpoints]):
         dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
         forward, left = cos_h * dx + sin_h * dy, -sin_h * dx + cos_h * dy
@@ -160,6 +174,8 @@ def viewpoint_features(
             math.sin(bearing),
             math.hypot(dx, dy) / 10.0,
             unknown_m2[k] / window_m**2,
+            float(k == current),
+            from_goal[k] / 5.0,
         )
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 

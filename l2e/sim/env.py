@@ -143,6 +143,7 @@ class ExplorationEnv(gym.Env):
         self.path_xy_m = np.zeros((0, 2))
         self.trajectory = [start]
         self._goal = None
+        self._viewpoint = None
         self._sense()
         self._decide(spin_if_empty=True)
         return self._observation(), self._info()
@@ -305,8 +306,13 @@ class ExplorationEnv(gym.Env):
                 self.grid, pose, self.world.time_s, self.budget_s, len(viewpoints), k
             ),
             "viewpoints": viewpoint_features(
-                self.grid, pose, viewpoints, k, self.config.state.unknown_window_m
-            ),
+                self.grid,
+                pose,
+                viewpoints,
+                k,
+                self.config.state.unknown_window_m,
+                self._viewpoint.xy_m if self._viewpoint is not None else None,
+            ),  # fmt: skip
             "action_mask": mask,
         }
 

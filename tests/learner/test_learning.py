@@ -161,3 +161,11 @@ def test_export_writes_a_small_checkpoint_the_planner_loads(tmp_path):
     obs = to_tensors(_bandit_batch(1, 4, np.random.default_rng(0))[0])["obs"]
     observation = {k: v[0].numpy() for k, v in obs.items()}
     assert planner.select([], observation) in range(4)
+
+
+def test_the_shipped_policy_explores_out_of_the_box(capsys):
+    from l2e.cli import main
+
+    assert main(["explore", "--planner", "l2e", "--home", "empty_home_1", "--budget", "20", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["explored_m2"] > 10 and result["collisions"] == 0

@@ -110,3 +110,28 @@ def test_budget_scale_shortens_the_episode_and_rejects_nonsense():
     assert result.sim_time_s == pytest.approx(15.0) and not result.terminated
     with pytest.raises(ValueError, match="time_budget_scale must be positive, got -1"):
         SimConfig(time_budget_scale=-1)
+
+
+def test_the_chosen_goal_is_marked_in_the_next_state():
+    from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
+
+    is_goal = VIEWPOINT_FEATURE_NAMES.index("is current goal")
+    env = ExplorationEnv(SimConfig(home="furnished_home_1", state=SMALL))
+    observation, _ = env.reset(seed=3)
+    assert not observation["viewpoints"][:, is_goal].any()  # nothing chosen yet
+    marked = 0
+    for _ in range(10):
+        n = int(observation["action_mask"].sum())
+        action = n - 1  # the farthest viewpoint: it stays a goal for several decisions
+        chosen = env.decision.viewpoints[action].xy_m
+        observation, _, terminated, truncated, _ = env.step(action)
+        flags = observation["viewpoints"][:, is_goal]
+        assert flags.sum() <= 1
+        if flags.any():
+            marked += 1
+            k = int(flags.argmax())
+            assert np.hypot(*np.subtract(env.decision.viewpoints[k].xy_m, chosen)) <= 0.75
+            assert observation["viewpoints"][k, is_goal + 1] <= 0.75 / 5.0
+        if terminated or truncated:
+            break
+    assert marked >= 5
