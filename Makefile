@@ -45,17 +45,17 @@ lambda-sweep: setup
 
 # docs/results.md, step by step (see the page for wall-clock times)
 CKPT ?= runs/train_fh2/best.pt
-# the distributed training run, then model selection on furnished_home_2 (seeds 1000-1005)
+# the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1005)
 train: setup
 	$(BIN)/l2e launch deploy/train_fh2.yaml --run-id train_fh2
 	$(BIN)/l2e pick-epoch runs/train_fh2 --home furnished_home_2 --seeds 6 --last 24
 
 table1: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 10 --out runs/table1
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --out runs/table1
 
 # the same comparison with half the budgets, where the baselines leave area unexplored
 table1-tight: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
 
 fig4: setup
 	$(BIN)/l2e inspect runs/train_fh2 --plot docs/results/fig4.png --baselines runs/table1/episodes.json

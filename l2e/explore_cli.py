@@ -30,8 +30,8 @@ def cmd_explore(args: argparse.Namespace) -> int:
     from l2e.explore.planners import make_planner
 
     planner_spec = args.planner
-    if planner_spec == "l2e" and args.checkpoint:
-        planner_spec = f"l2e:{args.checkpoint}"
+    if planner_spec in ("l2e", "l2e-greedy") and args.checkpoint:
+        planner_spec = f"{planner_spec}:{args.checkpoint}"
     planner = make_planner(planner_spec)
     planner.name = planner_spec
     env = evaluation_env(args.home, _sim_config(args), planner)
@@ -128,7 +128,9 @@ def add_explore_commands(sub) -> None:
         "--home", default="furnished_home_1", help="built-in name, .json plan, or generated:SEED"
     )
     explore.add_argument(
-        "--planner", default="nf", help="nf, ig, nfig[:LAMBDA], rs, or l2e[:CHECKPOINT]"
+        "--planner",
+        default="nf",
+        help="nf, ig, nfig[:LAMBDA], rs, l2e[:CHECKPOINT] (sampled) or l2e-greedy[:CHECKPOINT]",
     )
     explore.add_argument("--checkpoint", help="checkpoint for --planner l2e")
     explore.add_argument("--seed", type=int, default=0, help="start-pose seed")
@@ -146,7 +148,9 @@ def add_explore_commands(sub) -> None:
         "--homes", default="all", help="'all', a comma list of homes, or a folder of .json plans"
     )
     bench.add_argument(
-        "--planners", default="nf,ig,nfig,rs", help="comma list: nf,ig,nfig[:L],rs,l2e[:PATH]"
+        "--planners",
+        default="nf,ig,nfig,rs",
+        help="comma list: nf,ig,nfig[:L],rs,l2e[:PATH],l2e-greedy[:PATH]",
     )
     bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")
     bench.add_argument("--lambdas", help="NF+IG lambda sweep, e.g. 1,5,10,20,50")

@@ -43,7 +43,7 @@ def episodes_of(results: dict[Path, ReadResult]) -> list[dict]:
 
 
 def _baseline_lines(path: str | None, episodes: list[dict]) -> dict[str, float]:
-    """Mean explored m2 per planner on the training home, from an `l2e bench` episodes.json."""
+    """Mean explored m2 per baseline on the training home, from an `l2e bench` episodes.json."""
     if not path:
         return {}
     import json
@@ -51,7 +51,8 @@ def _baseline_lines(path: str | None, episodes: list[dict]) -> dict[str, float]:
     import numpy as np
 
     homes = {e["home"] for e in episodes}
-    rows = [r for r in json.loads(Path(path).read_text()) if r["home"] in homes]
+    rows = [r for r in json.loads(Path(path).read_text())
+            if r["home"] in homes and not r["planner"].startswith("l2e")]  # fmt: skip
     planners = sorted({r["planner"] for r in rows})
     return {
         p: float(np.mean([r["explored_m2"] for r in rows if r["planner"] == p])) for p in planners

@@ -86,7 +86,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_pick_epoch(args: argparse.Namespace) -> int:
-    """Greedy episodes of every epoch snapshot on the training home; the best becomes best.pt."""
+    """Episodes of every epoch snapshot on the training home; the best becomes best.pt."""
     import shutil
 
     import numpy as np
@@ -104,21 +104,20 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    specs = [f"l2e:{path}" for path in snapshots]
+    prefix = "l2e-greedy" if args.greedy else "l2e"
+    specs = [f"{prefix}:{path}" for path in snapshots]
     results = run_bench([args.home], specs, seeds, SimConfig(), progress=not args.quiet)
-    means = {
-        spec: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
-        for spec in specs
-    }
-    for spec, mean in means.items():
-        print(f"{Path(spec[4:]).stem}: {mean:.1f} m2")
+    means = {path: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
+             for path, spec in zip(snapshots, specs, strict=True)}  # fmt: skip
+    for path, mean in means.items():
+        print(f"{path.stem}: {mean:.1f} m2")
     best = max(means, key=means.get)
     out = Path(args.run_dir) / "best.pt"
-    shutil.copyfile(best[4:], out)
-    summary = {"home": args.home, "seeds": seeds, "means": {Path(k[4:]).stem: v for k, v in means.items()},
-               "best": Path(best[4:]).stem}  # fmt: skip
+    shutil.copyfile(best, out)
+    summary = {"home": args.home, "seeds": seeds, "greedy": args.greedy,
+               "means": {k.stem: v for k, v in means.items()}, "best": best.stem}  # fmt: skip
     (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
-    print(f"best: {Path(best[4:]).stem} ({means[best]:.1f} m2) -> {out}")
+    print(f"best: {best.stem} ({means[best]:.1f} m2) -> {out}")
     return 0
 
 
@@ -134,6 +133,8 @@ def add_train_command(sub) -> None:
     pick.add_argument("--seeds", type=int, default=6, help="greedy episodes per snapshot")
     pick.add_argument("--first-seed", type=int, default=1000, help="first start seed")
     pick.add_argument("--last", type=int, help="only the last N snapshots")
+    pick.add_argument("--greedy", action="store_true",
+                      help="act greedily (argmax) rather than sampling the policy as in training")  # fmt: skip
     pick.add_argument("--quiet", action="store_true", help="no progress bar")
     pick.set_defaults(func=cmd_pick_epoch)
 

@@ -65,21 +65,29 @@ class ExpertActor:
 
 
 class PolicyPlanner(Planner):
-    """The learned policy as a Planner (greedy), for `l2e explore` and `l2e bench`."""
+    """The learned policy as a Planner, for `l2e explore` and `l2e bench`: `sampled` from its
+    distribution as in training (seeded per episode, so runs repeat), or greedy (argmax). Greedy
+    explored less: a deterministic choice can cycle between two goals (docs/results.md)."""
 
     name = "l2e"
 
-    def __init__(self, actor: Actor, image_size_px: int | None = None) -> None:
+    def __init__(
+        self, actor: Actor, image_size_px: int | None = None, sampled: bool = False
+    ) -> None:
         self.actor = actor
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
+        self.sampled = sampled
+
+    def reset(self, seed: int | None = None) -> None:
+        self.actor.rng = np.random.default_rng(seed)
 
     def select(self, viewpoints, observation=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        return self.actor.act(observation, greedy=True)
+        return self.actor.act(observation, greedy=not self.sampled)
 
     @classmethod
-    def from_checkpoint(cls, path: str | None) -> PolicyPlanner:
+    def from_checkpoint(cls, path: str | None, sampled: bool = False) -> PolicyPlanner:
         """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e)."""
         if path is None:
             shipped = resources.files("l2e") / "checkpoints" / DEFAULT_CHECKPOINT
@@ -96,7 +104,7 @@ class PolicyPlanner(Planner):
         actor.model.load_state_dict(state["model"])
         actor.version = int(state.get("version", 0))
         sim = state.get("extra", {}).get("config", {}).get("sim", {})
-        return cls(actor, sim.get("state", {}).get("image_size_px"))
+        return cls(actor, sim.get("state", {}).get("image_size_px"), sampled)
 
 
 def _model_config(state: dict) -> dict:

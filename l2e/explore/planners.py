@@ -92,7 +92,8 @@ BASELINES = {
 
 
 def make_planner(spec: str) -> Planner:
-    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or `l2e[:CHECKPOINT]` (the learned policy)."""
+    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[:CHECKPOINT]` (actions
+    drawn from it as in training, seeded per episode) or `l2e-greedy[:CHECKPOINT]` (argmax)."""
     name, _, argument = spec.partition(":")
     if name == "nfig" and argument:
         try:
@@ -101,14 +102,14 @@ def make_planner(spec: str) -> Planner:
             raise ValueError(
                 f"planner '{spec}': lambda must be a number, got '{argument}'"
             ) from None
-    if name == "l2e":
+    if name in ("l2e", "l2e-greedy"):
         from l2e.actors.actor import PolicyPlanner
 
-        return PolicyPlanner.from_checkpoint(argument or None)
+        return PolicyPlanner.from_checkpoint(argument or None, sampled=name == "l2e")
     if name not in BASELINES:
-        close = difflib.get_close_matches(name, [*BASELINES, "l2e"], n=1)
+        close = difflib.get_close_matches(name, [*BASELINES, "l2e", "l2e-greedy"], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[:PATH])"
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[:PATH], l2e-greedy[:PATH])"
         )
     return BASELINES[name]()
