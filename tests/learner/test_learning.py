@@ -8,7 +8,7 @@ from l2e.actors.actor import ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.config import apply_overrides
 from l2e.common.run_config import RunConfig
-from l2e.explore.state import StateConfig
+from l2e.explore.state import VIEWPOINT_FEATURES, StateConfig
 from l2e.learner.bc import BCConfig
 from l2e.learner.learner import Learner, LearnerConfig, to_tensors
 from l2e.learner.replay import Batch
@@ -36,7 +36,7 @@ def test_bc_agrees_with_nf_on_held_out_demonstrations():
 
 def _bandit_batch(n, k, rng):
     """One-step problems: the viewpoint whose feature 4 is largest pays 1, the others 0."""
-    viewpoints = rng.normal(size=(n, k, 12)).astype(np.float32)
+    viewpoints = rng.normal(size=(n, k, VIEWPOINT_FEATURES)).astype(np.float32)
     action = rng.integers(0, k, size=n)
     best = viewpoints[:, :, 4].argmax(axis=1)
     obs = {
@@ -166,6 +166,9 @@ def test_export_writes_a_small_checkpoint_the_planner_loads(tmp_path):
 def test_the_shipped_policy_explores_out_of_the_box(capsys):
     from l2e.cli import main
 
-    assert main(["explore", "--planner", "l2e", "--home", "empty_home_1", "--budget", "20", "--json"]) == 0
+    assert (
+        main(["explore", "--planner", "l2e", "--home", "empty_home_1", "--budget", "20", "--json"])
+        == 0
+    )
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["explored_m2"] > 10 and result["collisions"] == 0
