@@ -172,3 +172,17 @@ def test_the_shipped_policy_explores_out_of_the_box(capsys):
     )
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["explored_m2"] > 10 and result["collisions"] == 0
+
+
+def test_sampled_policy_repeats_per_seed_and_greedy_is_the_argmax():
+    from l2e.episode import evaluation_env, run_episode
+    from l2e.explore.planners import make_planner
+
+    sampled, greedy = make_planner("l2e"), make_planner("l2e-greedy")
+    assert sampled.sampled and not greedy.sampled
+    env = evaluation_env("empty_home_1", SimConfig(time_budget_s=15), sampled)
+    first, again = (run_episode(env, sampled, seed=4).area_curve for _ in range(2))
+    assert first == again  # seeded per episode: a run repeats
+    observation, _ = env.reset(seed=4)
+    probabilities = greedy.actor.probabilities(observation)
+    assert greedy.select(env.decision.viewpoints, observation) == int(np.argmax(probabilities))
