@@ -1,4 +1,5 @@
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import pytest
 
@@ -43,3 +44,15 @@ def test_load_config_names_the_file(tmp_path):
         load_config(Outer(), path)
     with pytest.raises(ConfigError, match="not found"):
         load_config(Outer(), tmp_path / "missing.yaml")
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(Path(__file__).parents[2].joinpath("deploy").glob("*.yaml")),
+    ids=lambda p: p.name,
+)
+def test_every_deploy_config_loads(path):
+    from l2e.common.run_config import RunConfig
+
+    config = load_config(RunConfig(), str(path))
+    assert config.run_name and config.transport.listen is not None
