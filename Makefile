@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean
+.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans train-mix table1-mix floorplans-mix table2 results
 
 $(BIN)/l2e: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -62,6 +62,17 @@ fig4: setup
 
 floorplans: setup
 	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 1 --out runs/floorplans
+
+# the same training with every other episode in a generated home (docs/results.md)
+train-mix: setup
+	$(BIN)/l2e launch deploy/train_mix.yaml --run-id train_mix
+	$(BIN)/l2e pick-epoch runs/train_mix --home furnished_home_2 --seeds 6 --last 24
+
+table1-mix: setup
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:runs/train_mix/best.pt --seeds 10 --out runs/table1_mix
+
+floorplans-mix: setup
+	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:runs/train_mix/best.pt --seeds 1 --out runs/floorplans_mix
 
 # Table II was trained with the first config (deploy/train_fh2_v1.yaml): the full run and two ablations
 table2: setup
