@@ -27,10 +27,10 @@ def _sim_config(args) -> object:
 
 def cmd_explore(args: argparse.Namespace) -> int:
     from l2e.episode import evaluation_env, run_episode
-    from l2e.explore.planners import make_planner
+    from l2e.explore.planners import LEARNED, make_planner
 
     planner_spec = args.planner
-    if planner_spec in ("l2e", "l2e-greedy") and args.checkpoint:
+    if planner_spec in LEARNED and args.checkpoint:
         planner_spec = f"{planner_spec}:{args.checkpoint}"
     planner = make_planner(planner_spec)
     planner.name = planner_spec

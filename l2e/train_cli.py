@@ -99,10 +99,12 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         raise ValueError(
             f"{args.run_dir}: no epochs/epoch-*.pt snapshots (train with l2e >= this version)"
         )
-    if args.last:
-        snapshots = snapshots[-args.last :]
     if args.seeds < 1:
         raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    if args.last is not None:
+        if args.last < 1:
+            raise ValueError(f"--last must be at least 1, got {args.last}")
+        snapshots = snapshots[-args.last :]
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     prefix = "l2e-greedy" if args.greedy else "l2e"
     specs = [f"{prefix}:{path}" for path in snapshots]
@@ -130,7 +132,7 @@ def add_train_command(sub) -> None:
     )
     pick.add_argument("run_dir", help="a training run folder with epochs/epoch-*.pt")
     pick.add_argument("--home", default="furnished_home_2", help="home to evaluate in")
-    pick.add_argument("--seeds", type=int, default=6, help="greedy episodes per snapshot")
+    pick.add_argument("--seeds", type=int, default=6, help="episodes per snapshot")
     pick.add_argument("--first-seed", type=int, default=1000, help="first start seed")
     pick.add_argument("--last", type=int, help="only the last N snapshots")
     pick.add_argument("--greedy", action="store_true",

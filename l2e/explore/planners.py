@@ -91,6 +91,10 @@ BASELINES = {
 }
 
 
+LEARNED = ("l2e", "l2e-greedy")
+"""the learned policy's planner names: sampled as in training, or argmax"""
+
+
 def make_planner(spec: str) -> Planner:
     """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[:CHECKPOINT]` (actions
     drawn from it as in training, seeded per episode) or `l2e-greedy[:CHECKPOINT]` (argmax)."""
@@ -102,12 +106,12 @@ def make_planner(spec: str) -> Planner:
             raise ValueError(
                 f"planner '{spec}': lambda must be a number, got '{argument}'"
             ) from None
-    if name in ("l2e", "l2e-greedy"):
+    if name in LEARNED:
         from l2e.actors.actor import PolicyPlanner
 
         return PolicyPlanner.from_checkpoint(argument or None, sampled=name == "l2e")
     if name not in BASELINES:
-        close = difflib.get_close_matches(name, [*BASELINES, "l2e", "l2e-greedy"], n=1)
+        close = difflib.get_close_matches(name, [*BASELINES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
             f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[:PATH], l2e-greedy[:PATH])"

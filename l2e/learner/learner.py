@@ -149,14 +149,7 @@ class Learner:
 
     def save(self, path: str | Path, extra: dict | None = None) -> Path:
         """Everything to resume: model, target, optimizers, counters (written atomically)."""
-        state = {
-            "model": self.model.state_dict(),
-            "phase": self.phase,
-            "version": self.version,
-            "bc_updates": self.bc_updates,
-            "sac_updates": self.sac_updates,
-            "extra": extra or {},
-        }
+        state = self._acting_state(extra)
         if self.phase == "sac":
             state |= {
                 "target": self.target.state_dict(),
@@ -169,9 +162,13 @@ class Learner:
 
     def save_policy(self, path: str | Path, extra: dict | None = None) -> Path:
         """An acting-only copy (model and config, no optimizers or target): epoch snapshots."""
-        state = {"model": self.model.state_dict(), "phase": self.phase, "version": self.version,
-                 "bc_updates": self.bc_updates, "sac_updates": self.sac_updates, "extra": extra or {}}  # fmt: skip
-        return atomic_save(state, path)
+        return atomic_save(self._acting_state(extra), path)
+
+    def _acting_state(self, extra: dict | None) -> dict:
+        return {key: getattr(self, key) for key in ACTING_KEYS[1:]} | {
+            "model": self.model.state_dict(),
+            "extra": extra or {},
+        }
 
     def load(self, path: str | Path) -> dict:
         state = torch.load(path, map_location="cpu", weights_only=True)
@@ -203,10 +200,13 @@ def atomic_save(state: dict, path: str | Path) -> Path:
     return path
 
 
+ACTING_KEYS = ("model", "phase", "version", "bc_updates", "sac_updates")
+"""what a PolicyPlanner reads from a checkpoint, besides the config in `extra`"""
+
+
 def acting_copy(state: dict) -> dict:
     """The part of a training checkpoint a PolicyPlanner needs."""
-    keys = ("model", "phase", "version", "bc_updates", "sac_updates")
-    return {k: state[k] for k in keys if k in state} | {
+    return {k: state[k] for k in ACTING_KEYS if k in state} | {
         "extra": {"config": state.get("extra", {}).get("config", {})}
     }
 

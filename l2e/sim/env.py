@@ -222,14 +222,12 @@ class ExplorationEnv(gym.Env):
             self.follower.set_path(np.zeros((0, 2)))
             self.world.robot.drive(0.0, 0.0)
             return
-        self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path])
-        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad)
+        self._set_path(path, viewpoint)
 
     def _follow(self, viewpoint) -> None:
         path = extract_path(self.decision.field, viewpoint.ij)
         assert path is not None, "viewpoints are reachable by construction"
-        self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path])
-        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad)
+        self._set_path(path, viewpoint)
         self._viewpoint = viewpoint
         goal = (viewpoint.xy_m, viewpoint.distance_m)
         if (
@@ -241,6 +239,10 @@ class ExplorationEnv(gym.Env):
                 goal[1],
                 self.world.time_s,
             )  # a new goal restarts the stuck clock
+
+    def _set_path(self, path_ij, viewpoint) -> None:
+        self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path_ij])
+        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad)
 
     def _check_progress(self, explored_before: float) -> None:
         """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
