@@ -1,5 +1,6 @@
 """The real actor and learner loops over zenoh on loopback; every wait is bounded."""
 
+import json
 import socket
 import threading
 import time
@@ -231,3 +232,18 @@ def test_inspect_summarizes_a_run(tmp_path, capsys):
     assert main(["inspect", str(tmp_path), "--episode", "0"]) == 0
     assert "episode 0: actor 0" in capsys.readouterr().out
     assert main(["inspect", str(tmp_path / "missing")]) == 2
+
+
+def test_fig4_baseline_lines_are_the_baselines_on_the_training_home(tmp_path):
+    from l2e.inspect_logs import _baseline_lines
+
+    rows = [
+        {"home": "furnished_home_2", "planner": "nf", "explored_m2": 80.0},
+        {"home": "furnished_home_2", "planner": "nf", "explored_m2": 90.0},
+        {"home": "furnished_home_2", "planner": "l2e:best.pt", "explored_m2": 99.0},
+        {"home": "empty_home_1", "planner": "ig", "explored_m2": 40.0},
+    ]
+    path = tmp_path / "episodes.json"
+    path.write_text(json.dumps(rows))
+    lines = _baseline_lines(str(path), [{"home": "furnished_home_2"}])
+    assert lines == {"nf": 85.0}  # other homes and learned planners are not baselines
