@@ -21,6 +21,8 @@ class EpisodeResult:
     decisions: int
     terminated: bool
     wall_s: float
+    goal_switches: int = 0
+    """decisions that left a goal that was still a viewpoint (dithering shows here)"""
     area_curve: list[tuple[float, float]] = field(default_factory=list)
     """(sim time s, explored m2) after every decision"""
 
@@ -63,6 +65,7 @@ def run_episode(
         decisions=decisions,
         terminated=terminated,
         wall_s=time.perf_counter() - start,
+        goal_switches=info["goal_switches"],
         area_curve=curve,
     )
 

@@ -31,6 +31,10 @@ class Weights:
     state: dict[str, np.ndarray]
 
 
+MAX_ABS_REWARD = 1000.0
+"""no decision explores or costs more m2 than this"""
+
+
 def policy_state(model) -> dict[str, np.ndarray]:
     """Encoder and policy-head parameters as float32 numpy arrays (the actor needs nothing else)."""
     return {
@@ -254,8 +258,9 @@ def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> R
     if not states["action_mask"][arrays["obs_index"], action].all():
         raise MessageError("rollout: an action picks a masked viewpoint")
     reward = arrays["reward"]
-    if not np.isfinite(reward).all() or reward.min() < -1e-3 or reward.max() > 1e3:
-        raise MessageError("rollout: reward outside [0, 1000] m2")
+    # explored m2 less any goal-switch penalty (SimConfig.switch_penalty_m2)
+    if not np.isfinite(reward).all() or np.abs(reward).max() > MAX_ABS_REWARD:
+        raise MessageError(f"rollout: reward outside [-{MAX_ABS_REWARD:g}, {MAX_ABS_REWARD:g}]")
     if not np.isin(arrays["done"], (0.0, 1.0)).all():
         raise MessageError("rollout: done must be 0 or 1")
     finished = m.get("finished", [])

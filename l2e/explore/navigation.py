@@ -185,11 +185,21 @@ class PathFollower:
         self.points: np.ndarray = np.zeros((0, 2))
         self.final_heading_rad: float | None = None
         self._cursor = 0
+        self._approaching = False
 
-    def set_path(self, points_xy_m: np.ndarray, final_heading_rad: float | None = None) -> None:
+    def set_path(
+        self,
+        points_xy_m: np.ndarray,
+        final_heading_rad: float | None = None,
+        approach_first: bool = False,
+    ) -> None:
+        """`approach_first`: the robot stands closer to an obstacle than a path may go, and the
+        path starts at the nearest cell that is clear: drive to that first point before looking
+        ahead, since a chord to a later point can cut through the obstacle's margin."""
         self.points = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
         self.final_heading_rad = final_heading_rad
         self._cursor = 0
+        self._approaching = approach_first and len(self.points) > 1
 
     @property
     def done(self) -> bool:
@@ -222,14 +232,19 @@ class PathFollower:
             return 0.0, float(
                 np.clip(c.heading_gain * error, -max_angular_speed_radps, max_angular_speed_radps)
             )
-        # advance the cursor to the closest point, then look ahead along the path
-        remaining = self.points[self._cursor :]
-        self._cursor += int(np.argmin(np.hypot(remaining[:, 0] - x, remaining[:, 1] - y)))
-        target = goal
-        for point in self.points[self._cursor :]:
-            if math.hypot(point[0] - x, point[1] - y) >= c.lookahead_m:
-                target = point
-                break
+        if self._approaching and math.hypot(*(self.points[0] - (x, y))) <= APPROACHED_M:
+            self._approaching = False
+        if self._approaching:
+            target = self.points[0]
+        else:
+            # advance the cursor to the closest point, then look ahead along the path
+            remaining = self.points[self._cursor :]
+            self._cursor += int(np.argmin(np.hypot(remaining[:, 0] - x, remaining[:, 1] - y)))
+            target = goal
+            for point in self.points[self._cursor :]:
+                if math.hypot(point[0] - x, point[1] - y) >= c.lookahead_m:
+                    target = point
+                    break
         alpha = _wrap(math.atan2(target[1] - y, target[0] - x) - heading)
         if abs(alpha) > c.turn_in_place_rad:
             w = float(
@@ -244,6 +259,10 @@ class PathFollower:
         if abs(curvature) * v > max_angular_speed_radps:
             v = max_angular_speed_radps / abs(curvature)
         return v, v * curvature
+
+
+APPROACHED_M = 0.03
+"""close enough to a path's first point to start looking ahead (less than a cell)"""
 
 
 def _wrap(angle_rad: float) -> float:

@@ -152,11 +152,9 @@ def viewpoint_features(
     sizes = np.array([v.frontier_size for v in viewpoints])
     unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], window_m)
     from_goal = np.zeros(len(viewpoints))
-    current = -1
     if current_goal_xy_m is not None:
         from_goal = np.array([math.dist(v.xy_m, current_goal_xy_m) for v in viewpoints])
-        if from_goal.min() <= CURRENT_GOAL_RADIUS_M:
-            current = int(np.argmin(from_goal))
+    current = current_goal_index(viewpoints, current_goal_xy_m)
     for k, v in enumerate(viewpoints[:max_viewpoints]):
         dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
         forward, left = cos_h * dx + sin_h * dy, -sin_h * dx + cos_h * dy
@@ -178,6 +176,17 @@ def viewpoint_features(
             from_goal[k] / 5.0,
         )
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
+
+
+def current_goal_index(
+    viewpoints: list[Viewpoint], current_goal_xy_m: tuple[float, float] | None
+) -> int:
+    """The index of the viewpoint that is the last chosen goal again, or -1 where none is."""
+    if current_goal_xy_m is None or not viewpoints:
+        return -1
+    from_goal = [math.dist(v.xy_m, current_goal_xy_m) for v in viewpoints]
+    nearest = int(np.argmin(from_goal))
+    return nearest if from_goal[nearest] <= CURRENT_GOAL_RADIUS_M else -1
 
 
 def _unknown_near(grid: OccupancyGrid, midpoints_ij, window_m: float) -> np.ndarray:

@@ -16,6 +16,7 @@ from l2e.explore.state import (
     ROBOT_FEATURES,
     VIEWPOINT_FEATURES,
     StateConfig,
+    current_goal_index,
     render_image,
     robot_features,
     viewpoint_features,
@@ -48,6 +49,10 @@ class SimConfig:
     """path-follower and sensor period (the sensor's 10 Hz)"""
     stuck_timeout_s: float = 4.0
     """a goal that brings no progress (no new area, no approach) for this long is blacklisted"""
+    switch_penalty_m2: float = 0.0
+    """subtracted from the reward when a decision leaves a goal that is still a viewpoint: the
+    1 Hz decisions otherwise barely tell keeping a goal from switching, and a learned policy
+    dithers between goals (docs/results.md). Evaluation reads explored_m2, never the reward"""
     random_start: bool = True
     """sample a start pose per seed; False uses the plan's first listed start"""
     cell_size_m: float = 0.05
@@ -64,6 +69,8 @@ class SimConfig:
             )
         if self.time_budget_scale <= 0:
             raise ValueError(f"time_budget_scale must be positive, got {self.time_budget_scale}")
+        if self.switch_penalty_m2 < 0:
+            raise ValueError(f"switch_penalty_m2 must be >= 0, got {self.switch_penalty_m2}")
         if self.decision_period_s <= 0 or self.control_period_s <= 0:
             raise ValueError("decision_period_s and control_period_s must be positive")
 
@@ -82,7 +89,8 @@ class ExplorationEnv(gym.Env):
     Viewpoints are sorted by navigation distance, nearest first.
 
     ## Reward
-    The explored area (m2) gained between two decisions.
+    The explored area (m2) gained between two decisions, less `switch_penalty_m2` (default 0)
+    when the decision left a goal that is still a viewpoint.
 
     ## Episode end
     `terminated` when no viewpoint remains (exploration complete); `truncated` at the time budget.
@@ -144,6 +152,7 @@ class ExplorationEnv(gym.Env):
         self.trajectory = [start]
         self._goal = None
         self._viewpoint = None
+        self.goal_switches = 0
         self._sense()
         self._decide(spin_if_empty=True)
         return self._observation(), self._info()
@@ -158,11 +167,18 @@ class ExplorationEnv(gym.Env):
                 f"(indices 0..{len(viewpoints) - 1}); use observation['action_mask']"
             )
         explored_before = self.grid.explored_m2
+        current = current_goal_index(
+            viewpoints, self._viewpoint.xy_m if self._viewpoint is not None else None
+        )
+        switched = 0 <= current != action
         self._follow(viewpoints[action])
         self._drive(self.config.decision_period_s)
         self._check_progress(explored_before)
         self._decide(spin_if_empty=False)
         reward = self.grid.explored_m2 - explored_before
+        if switched:
+            reward -= self.config.switch_penalty_m2
+            self.goal_switches += 1
         terminated = len(self.decision.viewpoints) == 0
         truncated = self.world.time_s >= self.budget_s - 1e-9 and not terminated
         return self._observation(), float(reward), terminated, truncated, self._info()
@@ -242,7 +258,9 @@ class ExplorationEnv(gym.Env):
 
     def _set_path(self, path_ij, viewpoint) -> None:
         self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path_ij])
-        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad)
+        grid, (x, y, _) = self.grid, self.world.robot.pose
+        inside_margin = grid.obstacle_distance_m[grid.xy_to_ij(x, y)] <= grid.inflation_radius_m
+        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad, inside_margin)
 
     def _check_progress(self, explored_before: float) -> None:
         """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
@@ -329,6 +347,7 @@ class ExplorationEnv(gym.Env):
             "collisions": self.world.collisions,
             "sim_time_s": self.world.time_s,
             "num_viewpoints": len(self.decision.viewpoints),
+            "goal_switches": self.goal_switches,
             "home": self.plan.name,
         }
 

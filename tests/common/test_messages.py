@@ -94,3 +94,13 @@ def test_weights_round_trip_and_rejection():
     )
     with pytest.raises(MessageError):
         decode_weights(encode_weights(weights)[:-5])
+
+
+def test_penalized_rewards_pass_and_absurd_ones_are_rejected():
+    rollout, _ = _rollout(steps=10)
+    penalized = replace(rollout, reward=rollout.reward - 0.5)  # a goal-switch penalty
+    assert (decode_rollout(encode_rollout(penalized), 32, 32).reward < 0).any()
+    for absurd in (np.inf, -5e3, 5e3):
+        bad = replace(rollout, reward=np.full_like(rollout.reward, absurd))
+        with pytest.raises(MessageError, match="reward"):
+            decode_rollout(encode_rollout(bad), 32, 32)

@@ -60,3 +60,32 @@ def test_distance_is_the_path_length(two_rooms):
     field = compute_distance_field(grid, (1.0, 1.5))
     # straight along the row through the door: about 4 m from x = 1 to x = 5
     assert field.distance_to(*grid.xy_to_ij(5.0, 1.5)) == pytest.approx(4.0, abs=0.15)
+
+
+def _drive_kinematic(follower, pose, seconds=10.0, dt=0.05):
+    """Unicycle kinematics: the poses the follower's commands lead to."""
+    x, y, heading = pose
+    poses = [pose]
+    for _ in range(int(seconds / dt)):
+        v, w = follower.command((x, y, heading), 0.25, 1.0)
+        heading += w * dt
+        x, y = x + v * np.cos(heading) * dt, y + v * np.sin(heading) * dt
+        poses.append((x, y, heading))
+    return np.array(poses)
+
+
+@pytest.mark.parametrize("approach_first", [False, True])
+def test_robot_inside_the_margin_reaches_the_first_path_point_before_cutting_ahead(approach_first):
+    # the robot stands 10 cm below a path along y = 0.1 (as when it is closer to an obstacle than
+    # a path may go, and the path starts at the nearest clear cell): looking ahead at once would
+    # drive a chord that stays low for a while, toward whatever made the margin
+    path = np.array([(0.05 * k, 0.1) for k in range(21)])
+    follower = PathFollower(NavigationConfig())
+    follower.set_path(path, None, approach_first=approach_first)
+    poses = _drive_kinematic(follower, (0.0, 0.0, 0.0))
+    low = poses[poses[:, 1] < 0.07]
+    if approach_first:
+        assert low[:, 0].max() < 0.03  # it climbed to the first point before moving along
+    else:
+        assert low[:, 0].max() > 0.05  # the chord: forward while still low
+    assert np.hypot(*(poses[-1, :2] - path[-1])) < 0.15  # both reach the goal

@@ -135,3 +135,29 @@ def test_the_chosen_goal_is_marked_in_the_next_state():
         if terminated or truncated:
             break
     assert marked >= 5
+
+
+def test_switch_penalty_is_paid_only_for_leaving_a_live_goal():
+    from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
+
+    is_goal = VIEWPOINT_FEATURE_NAMES.index("is current goal")
+    config = SimConfig(home="furnished_home_1", state=SMALL, switch_penalty_m2=0.5)
+    env = ExplorationEnv(config)
+    observation, info = env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    kept = switched = 0
+    for _ in range(40):
+        n = int(observation["action_mask"].sum())
+        action = int(rng.integers(n))
+        goal = np.flatnonzero(observation["viewpoints"][:, is_goal])
+        explored, switches = info["explored_m2"], info["goal_switches"]
+        observation, reward, terminated, truncated, info = env.step(action)
+        leaves = len(goal) == 1 and goal[0] != action
+        assert reward == pytest.approx(info["explored_m2"] - explored - 0.5 * leaves, abs=1e-9)
+        assert info["goal_switches"] == switches + leaves
+        kept, switched = kept + (len(goal) == 1 and not leaves), switched + leaves
+        if terminated or truncated:
+            break
+    assert kept and switched  # both cases were seen
+    with pytest.raises(ValueError, match="switch_penalty_m2"):
+        SimConfig(switch_penalty_m2=-1.0)
