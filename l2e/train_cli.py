@@ -101,6 +101,8 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         )
     if args.seeds < 1:
         raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    if args.smooth < 0:
+        raise ValueError(f"--smooth must be >= 0, got {args.smooth}")
     if args.last is not None:
         if args.last < 1:
             raise ValueError(f"--last must be at least 1, got {args.last}")
@@ -111,16 +113,30 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
     results = run_bench([args.home], specs, seeds, SimConfig(), progress=not args.quiet)
     means = {path: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
              for path, spec in zip(snapshots, specs, strict=True)}  # fmt: skip
+    scores = dict(zip(means, smoothed(list(means.values()), args.smooth), strict=True))
     for path, mean in means.items():
-        print(f"{path.stem}: {mean:.1f} m2")
-    best = max(means, key=means.get)
+        print(f"{path.stem}: {mean:.1f} m2 (with neighbours {scores[path]:.1f})")
+    best = max(scores, key=scores.get)
     out = Path(args.run_dir) / "best.pt"
     shutil.copyfile(best, out)
-    summary = {"home": args.home, "seeds": seeds, "greedy": args.greedy,
-               "means": {k.stem: v for k, v in means.items()}, "best": best.stem}  # fmt: skip
+    summary = {"home": args.home, "seeds": seeds, "greedy": args.greedy, "smooth": args.smooth,
+               "means": {k.stem: v for k, v in means.items()},
+               "scores": {k.stem: v for k, v in scores.items()}, "best": best.stem}  # fmt: skip
     (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
-    print(f"best: {best.stem} ({means[best]:.1f} m2) -> {out}")
+    print(f"best: {best.stem} ({means[best]:.1f} m2, {scores[best]:.1f} with neighbours) -> {out}")
     return 0
+
+
+def smoothed(values: list[float], half_width: int) -> list[float]:
+    """Each value averaged with up to `half_width` neighbours on each side: a few episodes per
+    snapshot rank snapshots poorly, and a snapshot whose neighbours also score well is a plateau
+    of the training run rather than a lucky draw."""
+    n = len(values)
+    return [
+        sum(values[max(k - half_width, 0) : k + half_width + 1])
+        / len(values[max(k - half_width, 0) : k + half_width + 1])
+        for k in range(n)
+    ]
 
 
 def add_train_command(sub) -> None:
@@ -135,6 +151,8 @@ def add_train_command(sub) -> None:
     pick.add_argument("--seeds", type=int, default=6, help="episodes per snapshot")
     pick.add_argument("--first-seed", type=int, default=1000, help="first start seed")
     pick.add_argument("--last", type=int, help="only the last N snapshots")
+    pick.add_argument("--smooth", type=int, default=1, metavar="N",
+                      help="rank each snapshot by its mean with N neighbours on each side (0: alone)")  # fmt: skip
     pick.add_argument("--greedy", action="store_true",
                       help="act greedily (argmax) rather than sampling the policy as in training")  # fmt: skip
     pick.add_argument("--quiet", action="store_true", help="no progress bar")

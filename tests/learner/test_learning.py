@@ -138,7 +138,8 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
     assert set(picked["means"]) == {"epoch-001", "epoch-002"}
     best = tmp_path / "run" / "epochs" / f"{picked['best']}.pt"
     assert (tmp_path / "run" / "best.pt").read_bytes() == best.read_bytes()
-    assert picked["means"][picked["best"]] == max(picked["means"].values())
+    assert picked["scores"][picked["best"]] == max(picked["scores"].values())
+    assert picked["smooth"] == 1 and len(picked["scores"]) == 2
     # resume with a longer schedule: SAC continues from the saved counters, no new BC
     longer = apply_overrides(config, {"schedule": {"sac_env_steps": 240}})
     again = run_serial(longer, tmp_path / "run", resume=True, progress=False)
@@ -186,3 +187,13 @@ def test_sampled_policy_repeats_per_seed_and_greedy_is_the_argmax():
     observation, _ = env.reset(seed=4)
     probabilities = greedy.actor.probabilities(observation)
     assert greedy.select(env.decision.viewpoints, observation) == int(np.argmax(probabilities))
+
+
+def test_pick_epoch_ranks_a_plateau_over_a_lucky_snapshot():
+    from l2e.train_cli import smoothed
+
+    means = [80.0, 95.0, 78.0, 90.0, 91.0, 89.0]
+    assert smoothed(means, 0) == means
+    scores = smoothed(means, 1)
+    assert scores[0] == (80 + 95) / 2 and scores[-1] == (91 + 89) / 2  # edges: the neighbours there
+    assert max(range(6), key=scores.__getitem__) == 4  # the plateau, not the 95 between 80 and 78
