@@ -44,11 +44,12 @@ lambda-sweep: setup
 	$(BIN)/l2e bench --homes all --planners nfig --lambdas 0.5,1,2,5,10,20,50 --seeds 6 --out runs/lambda_sweep
 
 # docs/results.md, step by step (see the page for wall-clock times)
-CKPT ?= runs/train_fh2/best.pt
-# the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1005)
+CKPT ?= runs/train_fh2_switch/best.pt
+# the distributed training run (goal switches priced), then model selection on furnished_home_2
+# (sampled, seeds 1000-1007, each snapshot ranked with its neighbours)
 train: setup
-	$(BIN)/l2e launch deploy/train_fh2.yaml --run-id train_fh2
-	$(BIN)/l2e pick-epoch runs/train_fh2 --home furnished_home_2 --seeds 6 --last 24
+	$(BIN)/l2e launch deploy/train_fh2_switch.yaml --run-id train_fh2_switch
+	$(BIN)/l2e pick-epoch runs/train_fh2_switch --home furnished_home_2 --seeds 8 --last 24
 
 table1: setup
 	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --out runs/table1
@@ -58,21 +59,22 @@ table1-tight: setup
 	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
 
 fig4: setup
-	$(BIN)/l2e inspect runs/train_fh2 --plot docs/results/fig4.png --baselines runs/table1/episodes.json
+	$(BIN)/l2e inspect runs/train_fh2_switch --plot docs/results/fig4.png --baselines runs/table1/episodes.json
 
 floorplans: setup
-	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT) --seeds 1 --out runs/floorplans
+	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
 
 # the same training with every other episode in a generated home (docs/results.md)
+MIX ?= runs/train_mix_switch/best.pt
 train-mix: setup
-	$(BIN)/l2e launch deploy/train_mix.yaml --run-id train_mix
-	$(BIN)/l2e pick-epoch runs/train_mix --home furnished_home_2 --seeds 6 --last 24
+	$(BIN)/l2e launch deploy/train_mix_switch.yaml --run-id train_mix_switch
+	$(BIN)/l2e pick-epoch runs/train_mix_switch --home furnished_home_2 --seeds 8 --last 24
 
 table1-mix: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:runs/train_mix/best.pt --seeds 10 --out runs/table1_mix
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(MIX),l2e-greedy:$(MIX) --seeds 10 --out runs/table1_mix
 
 floorplans-mix: setup
-	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:runs/train_mix/best.pt --seeds 1 --out runs/floorplans_mix
+	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(MIX),l2e-greedy:$(MIX) --seeds 1 --out runs/floorplans_mix
 
 # Table II was trained with the first config (deploy/train_fh2_v1.yaml): the full run and two ablations
 table2: setup
