@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans train-mix table1-mix floorplans-mix table2 results
+.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans train-mix table1-mix floorplans-mix train-mix2 table1-mix2 floorplans-mix2 table2 results
 
 $(BIN)/l2e: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -75,6 +75,18 @@ table1-mix: setup
 
 floorplans-mix: setup
 	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(MIX),l2e-greedy:$(MIX) --seeds 1 --out runs/floorplans_mix
+
+# two episodes of three in generated homes (docs/results.md: better floor plans, worse homes)
+MIX2 ?= runs/train_mix2_switch/best.pt
+train-mix2: setup
+	$(BIN)/l2e launch deploy/train_mix2_switch.yaml --run-id train_mix2_switch
+	$(BIN)/l2e pick-epoch runs/train_mix2_switch --home furnished_home_2 --seeds 8 --last 24
+
+table1-mix2: setup
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(MIX2),l2e-greedy:$(MIX2) --seeds 10 --out runs/table1_mix2
+
+floorplans-mix2: setup
+	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(MIX2) --seeds 1 --out runs/floorplans_mix2
 
 # Table II was trained with the first config (deploy/train_fh2_v1.yaml): the full run and two ablations
 table2: setup
