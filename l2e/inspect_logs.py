@@ -7,6 +7,7 @@ from collections import Counter, defaultdict
 from pathlib import Path
 
 from l2e.common.mcaplog import ReadResult, read_messages
+from l2e.explore.planners import LEARNED
 
 
 def _files(path: Path) -> list[Path]:
@@ -52,7 +53,7 @@ def _baseline_lines(path: str | None, episodes: list[dict]) -> dict[str, float]:
 
     homes = {e["home"] for e in episodes}
     rows = [r for r in json.loads(Path(path).read_text())
-            if r["home"] in homes and not r["planner"].startswith("l2e")]  # fmt: skip
+            if r["home"] in homes and r["planner"].partition(":")[0] not in LEARNED]  # fmt: skip
     planners = sorted({r["planner"] for r in rows})
     return {
         p: float(np.mean([r["explored_m2"] for r in rows if r["planner"] == p])) for p in planners

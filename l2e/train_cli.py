@@ -131,12 +131,8 @@ def smoothed(values: list[float], half_width: int) -> list[float]:
     """Each value averaged with up to `half_width` neighbours on each side: a few episodes per
     snapshot rank snapshots poorly, and a snapshot whose neighbours also score well is a plateau
     of the training run rather than a lucky draw."""
-    n = len(values)
-    return [
-        sum(values[max(k - half_width, 0) : k + half_width + 1])
-        / len(values[max(k - half_width, 0) : k + half_width + 1])
-        for k in range(n)
-    ]
+    windows = [values[max(k - half_width, 0) : k + half_width + 1] for k in range(len(values))]
+    return [sum(window) / len(window) for window in windows]
 
 
 def add_train_command(sub) -> None:

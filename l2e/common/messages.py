@@ -17,6 +17,8 @@ from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES
 
 SCHEMA_VERSION = 1
 ALLOWED_DTYPES = {"uint8", "int8", "int64", "float32"}
+MAX_ABS_REWARD = 1000.0
+"""no decision explores or costs more m2 than this (rewards are m2, less any switch penalty)"""
 
 
 class MessageError(ValueError):
@@ -29,10 +31,6 @@ class Weights:
 
     version: int
     state: dict[str, np.ndarray]
-
-
-MAX_ABS_REWARD = 1000.0
-"""no decision explores or costs more m2 than this"""
 
 
 def policy_state(model) -> dict[str, np.ndarray]:

@@ -151,10 +151,9 @@ def viewpoint_features(
     distances = np.array([v.distance_m for v in viewpoints])
     sizes = np.array([v.frontier_size for v in viewpoints])
     unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], window_m)
-    from_goal = np.zeros(len(viewpoints))
-    if current_goal_xy_m is not None:
-        from_goal = np.array([math.dist(v.xy_m, current_goal_xy_m) for v in viewpoints])
-    current = current_goal_index(viewpoints, current_goal_xy_m)
+    from_goal = _distances_from(viewpoints, current_goal_xy_m)
+    current = _nearest_within(from_goal, CURRENT_GOAL_RADIUS_M)
+    from_goal = np.zeros(len(viewpoints)) if from_goal is None else from_goal
     for k, v in enumerate(viewpoints[:max_viewpoints]):
         dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
         forward, left = cos_h * dx + sin_h * dy, -sin_h * dx + cos_h * dy
@@ -182,11 +181,20 @@ def current_goal_index(
     viewpoints: list[Viewpoint], current_goal_xy_m: tuple[float, float] | None
 ) -> int:
     """The index of the viewpoint that is the last chosen goal again, or -1 where none is."""
-    if current_goal_xy_m is None or not viewpoints:
+    return _nearest_within(_distances_from(viewpoints, current_goal_xy_m), CURRENT_GOAL_RADIUS_M)
+
+
+def _distances_from(viewpoints: list[Viewpoint], xy_m) -> np.ndarray | None:
+    if xy_m is None or not viewpoints:
+        return None
+    return np.array([math.dist(v.xy_m, xy_m) for v in viewpoints])
+
+
+def _nearest_within(distances: np.ndarray | None, radius_m: float) -> int:
+    if distances is None:
         return -1
-    from_goal = [math.dist(v.xy_m, current_goal_xy_m) for v in viewpoints]
-    nearest = int(np.argmin(from_goal))
-    return nearest if from_goal[nearest] <= CURRENT_GOAL_RADIUS_M else -1
+    nearest = int(np.argmin(distances))
+    return nearest if distances[nearest] <= radius_m else -1
 
 
 def _unknown_near(grid: OccupancyGrid, midpoints_ij, window_m: float) -> np.ndarray:

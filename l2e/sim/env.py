@@ -167,9 +167,7 @@ class ExplorationEnv(gym.Env):
                 f"(indices 0..{len(viewpoints) - 1}); use observation['action_mask']"
             )
         explored_before = self.grid.explored_m2
-        current = current_goal_index(
-            viewpoints, self._viewpoint.xy_m if self._viewpoint is not None else None
-        )
+        current = current_goal_index(viewpoints, self._goal_xy_m)
         switched = 0 <= current != action
         self._follow(viewpoints[action])
         self._drive(self.config.decision_period_s)
@@ -256,6 +254,11 @@ class ExplorationEnv(gym.Env):
                 self.world.time_s,
             )  # a new goal restarts the stuck clock
 
+    @property
+    def _goal_xy_m(self) -> tuple[float, float] | None:
+        """where the last chosen viewpoint stands (None before the first decision)"""
+        return self._viewpoint.xy_m if self._viewpoint is not None else None
+
     def _set_path(self, path_ij, viewpoint) -> None:
         self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path_ij])
         grid, (x, y, _) = self.grid, self.world.robot.pose
@@ -331,7 +334,7 @@ class ExplorationEnv(gym.Env):
                 viewpoints,
                 k,
                 self.config.state.unknown_window_m,
-                self._viewpoint.xy_m if self._viewpoint is not None else None,
+                self._goal_xy_m,
             ),  # fmt: skip
             "action_mask": mask,
         }
