@@ -101,10 +101,21 @@ class PolicyPlanner(Planner):
             raise ValueError(f"{path}: not an l2e checkpoint")
         model_config = ModelConfig(**_model_config(state))
         actor = Actor(model_config)
-        actor.model.load_state_dict(state["model"])
+        try:
+            actor.model.load_state_dict(state["model"])
+        except RuntimeError as error:  # layer shapes: trained with another feature set
+            raise ValueError(
+                f"{path}: does not fit this l2e's network ({_first_line(error)}); it was trained "
+                "with other state features: retrain it (`l2e train`) or use a matching l2e version"
+            ) from None
         actor.version = int(state.get("version", 0))
         sim = state.get("extra", {}).get("config", {}).get("sim", {})
         return cls(actor, sim.get("state", {}).get("image_size_px"), sampled)
+
+
+def _first_line(error: Exception) -> str:
+    lines = [line.strip() for line in str(error).splitlines() if "size mismatch" in line]
+    return lines[0] if lines else str(error).splitlines()[0]
 
 
 def _model_config(state: dict) -> dict:

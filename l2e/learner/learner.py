@@ -23,6 +23,7 @@ import torch
 from l2e.common.messages import Weights, policy_state
 from l2e.common.model import L2EModel, ModelConfig
 from l2e.learner.bc import BCConfig, bc_agreement, bc_loss
+from l2e.learner.nstep import NStepWindow
 from l2e.learner.replay import Batch, ReplayBuffer
 from l2e.learner.sac import SACConfig, polyak_update, sac_losses
 
@@ -52,6 +53,7 @@ def to_tensors(batch: Batch) -> dict:
         "action": torch.from_numpy(batch.action),
         "reward": torch.from_numpy(batch.reward),
         "done": torch.from_numpy(batch.done),
+        **({} if batch.horizon is None else {"horizon": torch.from_numpy(batch.horizon)}),
     }
 
 
@@ -65,6 +67,7 @@ class Learner:
         self.replay = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.demos = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.holdout = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
+        self._windows: dict[int, NStepWindow] = {}
         self.bc_optimizer = torch.optim.Adam(self.model.parameters(), lr=config.bc.lr)
         self.version = 0
         self.bc_updates = 0
@@ -74,13 +77,21 @@ class Learner:
             self._start_sac()
 
     # --- data ------------------------------------------------------------------------------
-    def add(self, batch: Batch) -> None:
-        self.replay.add_batch(batch)
+    def add(self, batch: Batch, source: int = 0) -> None:
+        """Transitions of one actor (`source`), in the order it stepped them."""
+        self.replay.add_batch(batch, self._window(source))
 
-    def add_demonstrations(self, batch: Batch, holdout: bool = False) -> None:
+    def add_demonstrations(self, batch: Batch, holdout: bool = False, source: int = 0) -> None:
         """Expert transitions: cloned in the BC phase, and kept in replay for SAC."""
         (self.holdout if holdout else self.demos).add_batch(batch)
-        self.replay.add_batch(batch)
+        self.replay.add_batch(batch, self._window(source))
+
+    def _window(self, source: int) -> NStepWindow | None:
+        if self.config.sac.n_step == 1:
+            return None
+        if source not in self._windows:
+            self._windows[source] = NStepWindow(self.config.sac.n_step, self.config.sac.gamma)
+        return self._windows[source]
 
     # --- behaviour cloning -----------------------------------------------------------------
     def bc_step(self) -> dict:

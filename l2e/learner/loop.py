@@ -156,10 +156,11 @@ def run_learner(
             versions[rollout.actor_id] = rollout.policy_version
             batch = rollout_to_batch(rollout)
             if learner.phase == "bc" and rollout.demo:
-                learner.add_demonstrations(batch, holdout=counters["demo_episodes"] >= holdout_from)
+                holdout = counters["demo_episodes"] >= holdout_from
+                learner.add_demonstrations(batch, holdout=holdout, source=rollout.actor_id)
                 counters["demo_episodes"] += len(rollout.finished)
             else:
-                learner.add(batch)
+                learner.add(batch, source=rollout.actor_id)
                 if learner.phase == "sac" and not rollout.demo:
                     counters["sac_env_steps"] += len(rollout)
                     epoch = counters["sac_env_steps"] // schedule.epoch_env_steps

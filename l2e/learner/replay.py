@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES
+from l2e.learner.nstep import NStepWindow, Transition
 
 OBS_KEYS = ("image", "robot", "viewpoints", "action_mask")
 
@@ -24,6 +25,8 @@ class Batch:
     next_obs: dict[str, np.ndarray]
     done: np.ndarray
     """1.0 where the episode ended (terminated or at the time budget): no bootstrap"""
+    horizon: np.ndarray | None = None
+    """decisions from obs to next_obs (n-step returns); None means 1 everywhere"""
 
 
 class ReplayBuffer:
@@ -50,35 +53,34 @@ class ReplayBuffer:
         self.action = np.zeros(capacity, np.int64)
         self.reward = np.zeros(capacity, np.float32)
         self.done = np.zeros(capacity, np.float32)
+        self.horizon = np.ones(capacity, np.float32)
         self.size = 0
         self._cursor = 0
 
     @property
     def nbytes(self) -> int:
         arrays = [*self.obs.values(), *self.next_obs.values(), self.action, self.reward, self.done]
+        arrays.append(self.horizon)
         return sum(a.nbytes for a in arrays)
 
     def __len__(self) -> int:
         return self.size
 
-    def add(self, obs, action: int, reward: float, next_obs, done: bool) -> None:
+    def add(self, obs, action: int, reward: float, next_obs, done: bool, horizon: int = 1) -> None:
         k = self._cursor
         for key in OBS_KEYS:
             self.obs[key][k] = obs[key]
             self.next_obs[key][k] = next_obs[key]
         self.action[k], self.reward[k], self.done[k] = action, reward, float(done)
+        self.horizon[k] = horizon
         self._cursor = (k + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def add_batch(self, batch: Batch) -> None:
-        for n in range(len(batch.action)):
-            self.add(
-                {k: v[n] for k, v in batch.obs.items()},
-                int(batch.action[n]),
-                float(batch.reward[n]),
-                {k: v[n] for k, v in batch.next_obs.items()},
-                bool(batch.done[n]),
-            )
+    def add_batch(self, batch: Batch, window: NStepWindow | None = None) -> None:
+        """Add a batch in order; through `window` (one per actor) as n-step transitions."""
+        for step in transitions(batch):
+            for t in window.push(step) if window is not None else [step]:
+                self.add(t.obs, t.action, t.reward, t.next_obs, t.done, t.horizon)
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
         assert self.size > 0, "sample() from an empty replay buffer"
@@ -89,4 +91,17 @@ class ReplayBuffer:
             reward=self.reward[index],
             next_obs={k: v[index] for k, v in self.next_obs.items()},
             done=self.done[index],
+            horizon=self.horizon[index],
+        )
+
+
+def transitions(batch: Batch):
+    """The batch's rows as 1-step Transitions, in order."""
+    for n in range(len(batch.action)):
+        yield Transition(
+            {k: v[n] for k, v in batch.obs.items()},
+            int(batch.action[n]),
+            float(batch.reward[n]),
+            {k: v[n] for k, v in batch.next_obs.items()},
+            bool(batch.done[n]),
         )

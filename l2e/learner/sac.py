@@ -25,6 +25,8 @@ class SACConfig:
     """discount per decision (1 s): a horizon of about 50 s"""
     reward_scale: float = 0.5
     """rewards are explored m2 per decision (0 to about 4) times this"""
+    n_step: int = 1
+    """decisions per TD target: rewards summed over n decisions, then gamma ** n bootstrapping"""
     tau: float = 0.005
     """Polyak factor of the target networks"""
     critic_lr: float = 3e-4
@@ -36,6 +38,10 @@ class SACConfig:
     entropy: bool = True
     """False fixes alpha at 0 (Table II's `no entropy` ablation)"""
 
+    def __post_init__(self) -> None:
+        if self.n_step < 1:
+            raise ValueError(f"sac.n_step must be at least 1, got {self.n_step}")
+
 
 def sac_losses(
     model: L2EModel, target: L2EModel, log_alpha: torch.Tensor, batch, config: SACConfig
@@ -45,6 +51,7 @@ def sac_losses(
     obs, next_obs = batch["obs"], batch["next_obs"]
     reward = batch["reward"] * config.reward_scale
     done = batch["done"]
+    discount = config.gamma ** batch["horizon"] if "horizon" in batch else config.gamma
 
     with torch.no_grad():
         next_world = model.world(next_obs)
@@ -56,7 +63,7 @@ def sac_losses(
             torch.min(qf1_next_target, qf2_next_target) - alpha * next_log_pi
         )
         # masked entries have probability 0, so only viewpoints valid in the next state count
-        next_q_value = reward + (1.0 - done) * config.gamma * min_qf_next_target.sum(dim=1)
+        next_q_value = reward + (1.0 - done) * discount * min_qf_next_target.sum(dim=1)
 
     world = model.world(obs)
     qf1_values, qf2_values = model.q_values(world, obs)

@@ -2,6 +2,7 @@ import json
 from dataclasses import replace
 
 import numpy as np
+import pytest
 import torch
 
 from l2e.actors.actor import ExpertActor
@@ -197,3 +198,41 @@ def test_pick_epoch_ranks_a_plateau_over_a_lucky_snapshot():
     scores = smoothed(means, 1)
     assert scores[0] == (80 + 95) / 2 and scores[-1] == (91 + 89) / 2  # edges: the neighbours there
     assert max(range(6), key=scores.__getitem__) == 4  # the plateau, not the 95 between 80 and 78
+
+
+def test_a_checkpoint_from_another_feature_set_is_refused_with_a_clear_message(tmp_path):
+    from l2e.actors.actor import PolicyPlanner
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    learner = Learner(config, 32, 4)
+    model_config = {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+        "hidden_dim": 16}  # fmt: skip
+    path = learner.save(tmp_path / "full.pt", {"config": {"learner": {"model": model_config}}})
+    state = torch.load(path, weights_only=True)
+    first = state["model"]["policy.net.0.weight"]
+    state["model"]["policy.net.0.weight"] = first[:, :-1]  # one viewpoint feature fewer
+    torch.save(state, path)
+    with pytest.raises(ValueError, match="trained with other state features"):
+        PolicyPlanner.from_checkpoint(str(path))
+
+
+def test_n_step_replay_holds_discounted_returns_of_a_real_episode_stream():
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=500, threads=1,
+                           sac=SACConfig(batch_size=16, n_step=3, gamma=0.9))  # fmt: skip
+    learner = Learner(config, 32, SIM.viewpoints.max_viewpoints)
+    runner = EnvRunner(replace(SIM, time_budget_s=20.0), ("empty_home_1",), seed=2)
+    expert, rewards, dones = ExpertActor(), [], []
+    for _ in range(5):  # several messages per episode, and an episode end
+        batch, _ = runner.collect(6, expert.act)
+        learner.add(batch, source=7)
+        rewards += batch.reward.tolist()
+        dones += batch.done.tolist()
+    replay, n = learner.replay, len(learner.replay)
+    assert n == len(rewards) - 2 * (not dones[-1])  # the last two wait for more steps
+    end = dones.index(1.0)
+    for t in range(end + 1):
+        horizon = min(3, end + 1 - t)
+        assert replay.horizon[t] == horizon and replay.done[t] == (t + horizon > end)
+        expected = sum(0.9**k * rewards[t + k] for k in range(horizon))
+        assert replay.reward[t] == pytest.approx(expected, rel=1e-5)
+    assert np.isfinite(learner.sac_step()["losses/qf_loss"])
