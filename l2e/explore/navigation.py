@@ -213,8 +213,14 @@ class PathFollower:
         steps = np.hypot(*np.diff(ahead, axis=0).T).cumsum()
         return ahead[: int(np.searchsorted(steps, distance_m)) + 2]
 
-    def command(self, pose, max_speed_mps: float, max_angular_speed_radps: float):
-        """(v, w) toward the lookahead point; (0, 0) once the goal and heading are reached."""
+    def command(
+        self, pose, max_speed_mps: float, max_angular_speed_radps: float, careful: bool = False
+    ):
+        """(v, w) toward the lookahead point; (0, 0) once the goal and heading are reached.
+
+        `careful` (the robot is about to come closer to an obstacle than its radius plus a little):
+        aim at the next path point and turn on the spot first, so the robot follows the path
+        itself, not a pure-pursuit arc that cuts the inside of a bend."""
         c = self.config
         x, y, heading = pose
         if len(self.points) == 0:
@@ -234,8 +240,13 @@ class PathFollower:
             )
         if self._approaching and math.hypot(*(self.points[0] - (x, y))) <= APPROACHED_M:
             self._approaching = False
+        turn_in_place_rad = CAREFUL_TURN_RAD if careful else c.turn_in_place_rad
         if self._approaching:
             target = self.points[0]
+        elif careful:
+            remaining = self.points[self._cursor :]
+            self._cursor += int(np.argmin(np.hypot(remaining[:, 0] - x, remaining[:, 1] - y)))
+            target = self.points[min(self._cursor + 1, len(self.points) - 1)]
         else:
             # advance the cursor to the closest point, then look ahead along the path
             remaining = self.points[self._cursor :]
@@ -246,7 +257,7 @@ class PathFollower:
                     target = point
                     break
         alpha = _wrap(math.atan2(target[1] - y, target[0] - x) - heading)
-        if abs(alpha) > c.turn_in_place_rad:
+        if abs(alpha) > turn_in_place_rad:
             w = float(
                 np.clip(c.heading_gain * alpha, -max_angular_speed_radps, max_angular_speed_radps)
             )
@@ -261,6 +272,8 @@ class PathFollower:
         return v, v * curvature
 
 
+CAREFUL_TURN_RAD = 0.15
+"""in careful mode, rotate on the spot when the next path point is off by more than this"""
 APPROACHED_M = 0.03
 """close enough to a path's first point to start looking ahead (less than a cell)"""
 

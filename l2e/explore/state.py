@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from l2e.explore.grid import FREE, OCCUPIED, OccupancyGrid
+from l2e.explore.planners import NFIG_LAMBDA_M
 from l2e.explore.viewpoints import Viewpoint
 
 UNKNOWN_PX, FREE_PX, OBSTACLE_PX, FRONTIER_PX, ROBOT_PX, VIEWPOINT_PX = range(6)
@@ -31,7 +32,7 @@ PALETTE_RGB = np.array(
 FEATURE_LIMIT = 10.0
 """features are scaled to about [-1, 3] and clipped to +-FEATURE_LIMIT"""
 ROBOT_FEATURES = 8
-VIEWPOINT_FEATURES = 14
+VIEWPOINT_FEATURES = 17
 ROBOT_FEATURE_NAMES = (
     "x/extent", "y/extent", "cos heading", "sin heading", "elapsed fraction",
     "explored m2 / 100", "remaining s / 100", "viewpoints / K_max",
@@ -40,7 +41,10 @@ VIEWPOINT_FEATURE_NAMES = (
     "forward m / 5", "left m / 5", "D m / 10", "(D - D_min) m / 5", "I m / 5", "I / I_max",
     "is nearest", "is largest", "cos bearing", "sin bearing", "straight-line m / 10",
     "unknown m2 near frontier / 9", "is current goal", "m from current goal / 5",
+    "NF+IG score m / 10", "(NF+IG score - best) m / 5", "is NF+IG pick",
 )  # fmt: skip
+"""the last three carry the tuned NF+IG rule (lambda I - D, planners.NFIG_LAMBDA_M): a trade-off
+the policy would otherwise have to rediscover from a linear mix of D and I in every new layout"""
 CURRENT_GOAL_RADIUS_M = 0.75
 """the viewpoint nearest the last chosen goal, within this, is that goal again (its frontier moves a
 little as it is seen): without this the 1 Hz decision cannot tell keeping a goal from switching"""
@@ -150,6 +154,7 @@ def viewpoint_features(
     cos_h, sin_h = math.cos(heading), math.sin(heading)
     distances = np.array([v.distance_m for v in viewpoints])
     sizes = np.array([v.frontier_size for v in viewpoints])
+    nfig_m = NFIG_LAMBDA_M * sizes * c - distances
     unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], window_m)
     from_goal = _distances_from(viewpoints, current_goal_xy_m)
     current = _nearest_within(from_goal, CURRENT_GOAL_RADIUS_M)
@@ -173,6 +178,9 @@ def viewpoint_features(
             unknown_m2[k] / window_m**2,
             float(k == current),
             from_goal[k] / 5.0,
+            nfig_m[k] / 10.0,
+            (nfig_m[k] - nfig_m.max()) / 5.0,
+            float(k == int(np.argmax(nfig_m))),
         )
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 

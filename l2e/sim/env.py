@@ -30,6 +30,10 @@ from l2e.sim.raster import rasterize, sample_start_pose
 from l2e.sim.robot import RobotConfig
 from l2e.sim.world import HomeWorld
 
+CLOSE_MARGIN_M = 0.03
+"""the driving guard's clearance beyond the robot radius (the map is within about a cell of the
+walls, and paths keep the inflation margin, 0.05 m, so the guard acts only in a tight spot)"""
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -200,15 +204,35 @@ class ExplorationEnv(gym.Env):
         robot = self.config.robot
         end = min(self.world.time_s + seconds, self.budget_s)
         while self.world.time_s < end - 1e-9:
-            v, w = self.follower.command(
-                self.world.robot.pose, robot.max_speed_mps, robot.max_angular_speed_radps
-            )
+            pose = self.world.robot.pose
+            v, w = self.follower.command(pose, robot.max_speed_mps, robot.max_angular_speed_radps)
+            if v > 0 and self._closes_in(pose, v, w):
+                v, w = self.follower.command(
+                    pose, robot.max_speed_mps, robot.max_angular_speed_radps, careful=True
+                )
+                if v > 0 and self._closes_in(pose, v, w):
+                    v = 0.0
             self.world.robot.drive(v, w)
             self.world.step(period)
             self._sense()
             self.trajectory.append(self.world.robot.pose)
             if self._path_ahead_blocked():
                 self._replan()
+
+    def _closes_in(self, pose, v: float, w: float) -> bool:
+        """Would (v, w), held for two control periods, bring the robot nearer than its radius plus
+        CLOSE_MARGIN_M to a mapped obstacle, and nearer than it is now? An obstacle first seen
+        beside the robot (outside the narrow view) can leave it closer to a wall than any path
+        goes, and a pure-pursuit arc then cuts the inside of the next bend."""
+        grid, (x, y, heading) = self.grid, pose
+        dt = 2 * self.config.control_period_s
+        heading_mid = heading + 0.5 * w * dt
+        ahead = (x + v * dt * math.cos(heading_mid), y + v * dt * math.sin(heading_mid))
+        here, there = grid.xy_to_ij(x, y), grid.xy_to_ij(*ahead)
+        if not (grid.contains(*here) and grid.contains(*there)):
+            return False
+        now, then = grid.obstacle_distance_m[here], grid.obstacle_distance_m[there]
+        return bool(then < self.config.robot.radius_m + CLOSE_MARGIN_M and then < now)
 
     def _path_ahead_blocked(self) -> bool:
         """An obstacle seen since the last decision may now lie on the path: check 1 m ahead."""

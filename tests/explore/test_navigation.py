@@ -89,3 +89,30 @@ def test_robot_inside_the_margin_reaches_the_first_path_point_before_cutting_ahe
     else:
         assert low[:, 0].max() > 0.05  # the chord: forward while still low
     assert np.hypot(*(poses[-1, :2] - path[-1])) < 0.15  # both reach the goal
+
+
+def _deviation_m(poses, path):
+    dense = np.concatenate([np.linspace(a, b, 10) for a, b in zip(path[:-1], path[1:])])
+    return max(np.hypot(*(dense - p[:2]).T).min() for p in poses)
+
+
+@pytest.mark.parametrize("careful", [False, True])
+def test_careful_following_keeps_to_the_inside_of_a_bend(careful):
+    # the path goes north, then bends east; the robot faces east (as after turning toward a
+    # lookahead point): a pure-pursuit arc cuts the bend, where a wall corner would be
+    path = np.array([(0.0, 0.05 * k) for k in range(5)] + [(0.05 * k, 0.2) for k in range(1, 13)])
+    follower = PathFollower(NavigationConfig())
+    follower.set_path(path)
+    poses, pose = [], (0.0, 0.0, 0.3)
+    for _ in range(200):
+        v, w = follower.command(pose, 0.25, 1.0, careful=careful)
+        x, y, heading = pose
+        heading += w * 0.05
+        pose = (x + v * np.cos(heading) * 0.05, y + v * np.sin(heading) * 0.05, heading)
+        poses.append(pose)
+    deviation = _deviation_m(poses, path)
+    if careful:
+        assert deviation < 0.03
+    else:
+        assert deviation > 0.05
+    assert np.hypot(*(np.array(poses[-1][:2]) - path[-1])) < 0.15

@@ -161,3 +161,23 @@ def test_switch_penalty_is_paid_only_for_leaving_a_live_goal():
     assert kept and switched  # both cases were seen
     with pytest.raises(ValueError, match="switch_penalty_m2"):
         SimConfig(switch_penalty_m2=-1.0)
+
+
+def test_the_nfig_pick_is_marked_in_the_state():
+    from l2e.explore.planners import NearestFrontierInformationGain
+    from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
+
+    is_pick = VIEWPOINT_FEATURE_NAMES.index("is NF+IG pick")
+    gap = VIEWPOINT_FEATURE_NAMES.index("(NF+IG score - best) m / 5")
+    env = ExplorationEnv(SimConfig(home="furnished_home_2", state=SMALL))
+    nfig = NearestFrontierInformationGain(cell_size_m=env.config.cell_size_m)
+    observation, _ = env.reset(seed=1)
+    for _ in range(8):
+        n = int(observation["action_mask"].sum())
+        pick = nfig.select(env.decision.viewpoints)
+        features = observation["viewpoints"][:n]
+        assert np.flatnonzero(features[:, is_pick]).tolist() == [pick]
+        assert features[pick, gap] == 0 and (features[:, gap] <= 0).all()
+        observation, _, terminated, truncated, _ = env.step(0)  # nearest: NF, not NF+IG
+        if terminated or truncated:
+            break
