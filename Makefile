@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans train-mix table1-mix floorplans-mix train-mix2 table1-mix2 floorplans-mix2 table2 results
+.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans table2 results
 
 $(BIN)/l2e: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -43,13 +43,16 @@ baselines: setup
 lambda-sweep: setup
 	$(BIN)/l2e bench --homes all --planners nfig --lambdas 0.5,1,2,5,10,20,50 --seeds 6 --out runs/lambda_sweep
 
-# docs/results.md, step by step (see the page for wall-clock times)
-CKPT ?= runs/train_fh2_switch/best.pt
-# the distributed training run (goal switches priced), then model selection on furnished_home_2
-# (sampled, seeds 1000-1007, each snapshot ranked with its neighbours)
+# docs/results.md, step by step (wall-clock times there). RUN is the shipped policy's training run
+# (deploy/$(RUN).yaml); CKPT the checkpoint that model selection picks from it.
+RUN ?= train_mix_switch
+CKPT ?= runs/$(RUN)/best.pt
+PICK = --home furnished_home_2 --seeds 8 --last 24
+# the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1007,
+# each snapshot ranked with its neighbours)
 train: setup
-	$(BIN)/l2e launch deploy/train_fh2_switch.yaml --run-id train_fh2_switch
-	$(BIN)/l2e pick-epoch runs/train_fh2_switch --home furnished_home_2 --seeds 8 --last 24
+	$(BIN)/l2e launch deploy/$(RUN).yaml --run-id $(RUN)
+	$(BIN)/l2e pick-epoch runs/$(RUN) $(PICK)
 
 table1: setup
 	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --out runs/table1
@@ -59,40 +62,21 @@ table1-tight: setup
 	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
 
 fig4: setup
-	$(BIN)/l2e inspect runs/train_fh2_switch --plot docs/results/fig4.png --baselines runs/table1/episodes.json
+	$(BIN)/l2e inspect runs/$(RUN) --plot docs/results/fig4.png --baselines runs/table1/episodes.json
 
 floorplans: setup
 	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
 
-# the same training with every other episode in a generated home (docs/results.md)
-MIX ?= runs/train_mix_switch/best.pt
-train-mix: setup
-	$(BIN)/l2e launch deploy/train_mix_switch.yaml --run-id train_mix_switch
-	$(BIN)/l2e pick-epoch runs/train_mix_switch --home furnished_home_2 --seeds 8 --last 24
-
-table1-mix: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(MIX),l2e-greedy:$(MIX) --seeds 10 --out runs/table1_mix
-
-floorplans-mix: setup
-	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(MIX),l2e-greedy:$(MIX) --seeds 1 --out runs/floorplans_mix
-
-# two episodes of three in generated homes (docs/results.md: better floor plans, worse homes)
-MIX2 ?= runs/train_mix2_switch/best.pt
-train-mix2: setup
-	$(BIN)/l2e launch deploy/train_mix2_switch.yaml --run-id train_mix2_switch
-	$(BIN)/l2e pick-epoch runs/train_mix2_switch --home furnished_home_2 --seeds 8 --last 24
-
-table1-mix2: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(MIX2),l2e-greedy:$(MIX2) --seeds 10 --out runs/table1_mix2
-
-floorplans-mix2: setup
-	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(MIX2) --seeds 1 --out runs/floorplans_mix2
-
-# Table II was trained with the first config (deploy/train_fh2_v1.yaml): the full run and two ablations
+# Table II: the shipped config without pretraining and without entropy, trained and selected the same
+# way, against the full run (make train first)
 table2: setup
-	$(BIN)/l2e launch deploy/train_fh2_v1.yaml --run-id train_fh2_v1
-	$(BIN)/l2e train --serial deploy/train_fh2_v1.yaml --name ablation_no_pretrain --no-pretrain --quiet
-	$(BIN)/l2e train --serial deploy/train_fh2_v1.yaml --name ablation_no_entropy --no-entropy --quiet
-	$(BIN)/l2e bench --homes all --seeds 0-4 --out runs/table2 --planners l2e:runs/train_fh2_v1/checkpoint.pt,l2e:runs/ablation_no_pretrain/checkpoint.pt,l2e:runs/ablation_no_entropy/checkpoint.pt
+	$(BIN)/l2e launch deploy/train_mix_no_pretrain.yaml --run-id train_mix_no_pretrain --quiet
+	$(BIN)/l2e pick-epoch runs/train_mix_no_pretrain $(PICK)
+	$(BIN)/l2e launch deploy/train_mix_no_entropy.yaml --run-id train_mix_no_entropy --quiet
+	$(BIN)/l2e pick-epoch runs/train_mix_no_entropy $(PICK)
+	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e:$(CKPT),l2e:runs/train_mix_no_pretrain/best.pt,l2e:runs/train_mix_no_entropy/best.pt
+
+# the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
+# make table1 floorplans RUN=train_fh2_switch
 
 results: train table1 table1-tight fig4 floorplans table2

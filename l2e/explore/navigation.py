@@ -22,8 +22,10 @@ NO_PARENT = -1
 class NavigationConfig:
     """Costmap and path-follower settings."""
 
-    inflation_margin_m: float = 0.05
-    """clearance beyond the robot radius that a path keeps from every known obstacle"""
+    inflation_margin_m: float = 0.08
+    """clearance beyond the robot radius that a path keeps from every known obstacle (map distances
+    run between cell centres and overstate a wall's clearance by up to about 3 cm; 5 cm let a robot
+    that a newly seen wall had squeezed graze it)"""
     proximity_weight: float = 2.0
     """extra step cost next to an obstacle, decaying to 0 at the grid's soft radius"""
     lookahead_m: float = 0.25

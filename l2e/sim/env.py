@@ -32,7 +32,7 @@ from l2e.sim.world import HomeWorld
 
 CLOSE_MARGIN_M = 0.03
 """the driving guard's clearance beyond the robot radius (the map is within about a cell of the
-walls, and paths keep the inflation margin, 0.05 m, so the guard acts only in a tight spot)"""
+walls, and paths keep the inflation margin, 0.08 m, so the guard acts only in a tight spot)"""
 
 
 @dataclass(frozen=True)

@@ -92,7 +92,9 @@ def test_robot_inside_the_margin_reaches_the_first_path_point_before_cutting_ahe
 
 
 def _deviation_m(poses, path):
-    dense = np.concatenate([np.linspace(a, b, 10) for a, b in zip(path[:-1], path[1:])])
+    dense = np.concatenate(
+        [np.linspace(a, b, 10) for a, b in zip(path[:-1], path[1:], strict=True)]
+    )
     return max(np.hypot(*(dense - p[:2]).T).min() for p in poses)
 
 
