@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans table2 results
+.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans table2 table2-eval results
 
 $(BIN)/l2e: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -74,6 +74,9 @@ table2: setup
 	$(BIN)/l2e pick-epoch runs/train_mix_no_pretrain $(PICK)
 	$(BIN)/l2e launch deploy/train_mix_no_entropy.yaml --run-id train_mix_no_entropy --quiet
 	$(BIN)/l2e pick-epoch runs/train_mix_no_entropy $(PICK)
+	$(MAKE) table2-eval RUN=$(RUN)
+
+table2-eval: setup
 	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e:$(CKPT),l2e:runs/train_mix_no_pretrain/best.pt,l2e:runs/train_mix_no_entropy/best.pt
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
