@@ -245,19 +245,19 @@ class PathFollower:
         turn_in_place_rad = CAREFUL_TURN_RAD if careful else c.turn_in_place_rad
         if self._approaching:
             target = self.points[0]
-        elif careful:
-            remaining = self.points[self._cursor :]
-            self._cursor += int(np.argmin(np.hypot(remaining[:, 0] - x, remaining[:, 1] - y)))
-            target = self.points[min(self._cursor + 1, len(self.points) - 1)]
         else:
-            # advance the cursor to the closest point, then look ahead along the path
+            # advance the cursor to the closest point, then look ahead along the path (careful:
+            # the next point only)
             remaining = self.points[self._cursor :]
             self._cursor += int(np.argmin(np.hypot(remaining[:, 0] - x, remaining[:, 1] - y)))
             target = goal
-            for point in self.points[self._cursor :]:
-                if math.hypot(point[0] - x, point[1] - y) >= c.lookahead_m:
-                    target = point
-                    break
+            if careful:
+                target = self.points[min(self._cursor + 1, len(self.points) - 1)]
+            else:
+                for point in self.points[self._cursor :]:
+                    if math.hypot(point[0] - x, point[1] - y) >= c.lookahead_m:
+                        target = point
+                        break
         alpha = _wrap(math.atan2(target[1] - y, target[0] - x) - heading)
         if abs(alpha) > turn_in_place_rad:
             w = float(

@@ -62,10 +62,13 @@ class NearestFrontierInformationGain(Planner):
     name = "nfig"
 
     def select(self, viewpoints, observation=None) -> int:
-        scores = [
-            self.lambda_m * v.frontier_size * self.cell_size_m - v.distance_m for v in viewpoints
-        ]
-        return int(np.argmax(scores))
+        return int(np.argmax(nfig_scores(viewpoints, self.lambda_m, self.cell_size_m)))
+
+
+def nfig_scores(viewpoints: list[Viewpoint], lambda_m: float, cell_size_m: float) -> np.ndarray:
+    """NF+IG's lambda * I(v) - D(v) per viewpoint, in metres (the planner's and a state feature)."""
+    sizes = np.array([v.frontier_size for v in viewpoints], dtype=np.float64)
+    return lambda_m * sizes * cell_size_m - np.array([v.distance_m for v in viewpoints])
 
 
 class RandomSample(Planner):

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from l2e.explore.grid import FREE, OCCUPIED, OccupancyGrid
-from l2e.explore.planners import NFIG_LAMBDA_M
+from l2e.explore.planners import NFIG_LAMBDA_M, nfig_scores
 from l2e.explore.viewpoints import Viewpoint
 
 UNKNOWN_PX, FREE_PX, OBSTACLE_PX, FRONTIER_PX, ROBOT_PX, VIEWPOINT_PX = range(6)
@@ -154,7 +154,8 @@ def viewpoint_features(
     cos_h, sin_h = math.cos(heading), math.sin(heading)
     distances = np.array([v.distance_m for v in viewpoints])
     sizes = np.array([v.frontier_size for v in viewpoints])
-    nfig_m = NFIG_LAMBDA_M * sizes * c - distances
+    nfig_m = nfig_scores(viewpoints, NFIG_LAMBDA_M, c)
+    nearest, largest, nfig_pick = np.argmin(distances), np.argmax(sizes), np.argmax(nfig_m)
     unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], window_m)
     from_goal = _distances_from(viewpoints, current_goal_xy_m)
     current = _nearest_within(from_goal, CURRENT_GOAL_RADIUS_M)
@@ -170,8 +171,8 @@ def viewpoint_features(
             (v.distance_m - distances.min()) / 5.0,
             v.frontier_size * c / 5.0,
             v.frontier_size / sizes.max(),
-            float(k == int(np.argmin(distances))),
-            float(k == int(np.argmax(sizes))),
+            float(k == nearest),
+            float(k == largest),
             math.cos(bearing),
             math.sin(bearing),
             math.hypot(dx, dy) / 10.0,
@@ -179,8 +180,8 @@ def viewpoint_features(
             float(k == current),
             from_goal[k] / 5.0,
             nfig_m[k] / 10.0,
-            (nfig_m[k] - nfig_m.max()) / 5.0,
-            float(k == int(np.argmax(nfig_m))),
+            (nfig_m[k] - nfig_m[nfig_pick]) / 5.0,
+            float(k == nfig_pick),
         )
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 
