@@ -107,6 +107,11 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         if args.last < 1:
             raise ValueError(f"--last must be at least 1, got {args.last}")
         snapshots = snapshots[-args.last :]
+    temperatures = parse_temperatures(args.temperatures)
+    if len(temperatures) > 1 and args.greedy:
+        raise ValueError("--temperatures is for the sampled policy: drop --greedy")
+    if args.temperature_seeds < 1:
+        raise ValueError(f"--temperature-seeds must be at least 1, got {args.temperature_seeds}")
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     prefix = "l2e-greedy" if args.greedy else "l2e"
     specs = [f"{prefix}:{path}" for path in snapshots]
@@ -122,9 +127,52 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
     summary = {"home": args.home, "seeds": seeds, "greedy": args.greedy, "smooth": args.smooth,
                "means": {k.stem: v for k, v in means.items()},
                "scores": {k.stem: v for k, v in scores.items()}, "best": best.stem}  # fmt: skip
-    (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
     print(f"best: {best.stem} ({means[best]:.1f} m2, {scores[best]:.1f} with neighbours) -> {out}")
+    if len(temperatures) > 1:
+        summary |= pick_temperature(out, temperatures, args, first_seed=seeds[-1] + 1)
+    (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
     return 0
+
+
+def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_seed: int) -> dict:
+    """The sampling temperature with the best mean on fresh seeds of the training home (the ones
+    that picked the snapshot would favour the temperature it was picked at), recorded in the
+    checkpoint for `--planner l2e`."""
+    import numpy as np
+    import torch
+
+    from l2e.actors.actor import TEMPERATURE_KEY
+    from l2e.benchmark import run_bench
+    from l2e.learner.learner import atomic_save
+    from l2e.sim.env import SimConfig
+
+    seeds = list(range(first_seed, first_seed + args.temperature_seeds))
+    specs = {t: f"l2e@{t:g}:{checkpoint}" for t in temperatures}
+    results = run_bench(
+        [args.home], list(specs.values()), seeds, SimConfig(), progress=not args.quiet
+    )
+    means = {t: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
+             for t, spec in specs.items()}  # fmt: skip
+    for t, mean in means.items():
+        print(f"temperature {t:g}: {mean:.1f} m2")
+    best = max(means, key=means.get)
+    state = torch.load(checkpoint, map_location="cpu", weights_only=True)
+    state.setdefault("extra", {})[TEMPERATURE_KEY] = best
+    atomic_save(state, checkpoint)
+    print(f"temperature: {best:g} -> {checkpoint}")
+    return {"temperature_seeds": seeds, "temperature_means": {f"{t:g}": m for t, m in means.items()},
+            "temperature": best}  # fmt: skip
+
+
+def parse_temperatures(text: str) -> list[float]:
+    """`--temperatures 1,0.5`: positive numbers, each once."""
+    try:
+        values = [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        values = []
+    if not values or not all(v > 0 for v in values):
+        raise ValueError(f"--temperatures must be numbers > 0 separated by commas, got '{text}'")
+    return list(dict.fromkeys(values))
 
 
 def smoothed(values: list[float], half_width: int) -> list[float]:
@@ -151,6 +199,11 @@ def add_train_command(sub) -> None:
                       help="rank each snapshot by its mean with N neighbours on each side (0: alone)")  # fmt: skip
     pick.add_argument("--greedy", action="store_true",
                       help="act greedily (argmax) rather than sampling the policy as in training")  # fmt: skip
+    pick.add_argument("--temperatures", default="1", metavar="T,T,...",
+                      help="then sample the best snapshot at each temperature (below 1: sharper) on "
+                      "fresh seeds and record the best in best.pt (default 1: no second stage)")  # fmt: skip
+    pick.add_argument("--temperature-seeds", type=int, default=16,
+                      help="episodes per temperature (default 16)")  # fmt: skip
     pick.add_argument("--quiet", action="store_true", help="no progress bar")
     pick.set_defaults(func=cmd_pick_epoch)
 

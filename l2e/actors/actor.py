@@ -13,6 +13,8 @@ from l2e.common.model import L2EModel, ModelConfig, masked_policy, obs_to_torch
 from l2e.explore.planners import NearestFrontier, Planner
 
 DEFAULT_CHECKPOINT = "l2e_default.pt"
+TEMPERATURE_KEY = "temperature"
+"""where a checkpoint's `extra` records the sampling temperature model selection chose"""
 
 
 class Actor:
@@ -33,13 +35,15 @@ class Actor:
         self.version = weights.version
 
     @torch.no_grad()
-    def probabilities(self, observation: dict) -> np.ndarray:
+    def probabilities(self, observation: dict, temperature: float = 1.0) -> np.ndarray:
+        """The policy's distribution over viewpoints, sharpened (temperature < 1) or not."""
         obs = obs_to_torch(observation)
-        probs, _ = masked_policy(self.model.policy_logits(self.model.world(obs), obs))
+        logits = self.model.policy_logits(self.model.world(obs), obs)
+        probs, _ = masked_policy(logits / temperature)
         return probs[0].numpy()
 
-    def act(self, observation: dict, greedy: bool = False) -> int:
-        probs = self.probabilities(observation)
+    def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
+        probs = self.probabilities(observation, temperature)
         if greedy:
             return int(np.argmax(probs))
         probs = probs * (observation["action_mask"] > 0)
@@ -66,29 +70,39 @@ class ExpertActor:
 
 class PolicyPlanner(Planner):
     """The learned policy as a Planner, for `l2e explore` and `l2e bench`: `sampled` from its
-    distribution as in training (seeded per episode, so runs repeat), or greedy (argmax). Greedy
-    explored less: a deterministic choice can cycle between two goals (docs/results.md)."""
+    distribution (seeded per episode, so runs repeat), or greedy (argmax). Greedy explored less: a
+    deterministic choice can cycle between two goals (docs/results.md). `temperature` below 1
+    samples from a sharpened distribution, between the two; `l2e pick-epoch --temperatures`
+    chooses it on the training home and records it in best.pt."""
 
     name = "l2e"
 
     def __init__(
-        self, actor: Actor, image_size_px: int | None = None, sampled: bool = False
+        self,
+        actor: Actor,
+        image_size_px: int | None = None,
+        sampled: bool = False,
+        temperature: float = 1.0,
     ) -> None:
         self.actor = actor
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
         self.sampled = sampled
+        self.temperature = temperature
 
     def reset(self, seed: int | None = None) -> None:
         self.actor.rng = np.random.default_rng(seed)
 
     def select(self, viewpoints, observation=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        return self.actor.act(observation, greedy=not self.sampled)
+        return self.actor.act(observation, greedy=not self.sampled, temperature=self.temperature)
 
     @classmethod
-    def from_checkpoint(cls, path: str | None, sampled: bool = False) -> PolicyPlanner:
-        """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e)."""
+    def from_checkpoint(
+        cls, path: str | None, sampled: bool = False, temperature: float | None = None
+    ) -> PolicyPlanner:
+        """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e); with no
+        `temperature`, sample at the one the checkpoint records (1 if none)."""
         if path is None:
             shipped = resources.files("l2e") / "checkpoints" / DEFAULT_CHECKPOINT
             if not shipped.is_file():
@@ -109,8 +123,11 @@ class PolicyPlanner(Planner):
                 "with other state features: retrain it (`l2e train`) or use a matching l2e version"
             ) from None
         actor.version = int(state.get("version", 0))
-        sim = state.get("extra", {}).get("config", {}).get("sim", {})
-        return cls(actor, sim.get("state", {}).get("image_size_px"), sampled)
+        extra = state.get("extra", {})
+        sim = extra.get("config", {}).get("sim", {})
+        if temperature is None:
+            temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
+        return cls(actor, sim.get("state", {}).get("image_size_px"), sampled, temperature)
 
 
 def _first_line(error: Exception) -> str:

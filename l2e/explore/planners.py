@@ -99,8 +99,9 @@ LEARNED = ("l2e", "l2e-greedy")
 
 
 def make_planner(spec: str) -> Planner:
-    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[:CHECKPOINT]` (actions
-    drawn from it as in training, seeded per episode) or `l2e-greedy[:CHECKPOINT]` (argmax)."""
+    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[@T][:CHECKPOINT]`
+    (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records)
+    or `l2e-greedy[:CHECKPOINT]` (argmax)."""
     name, _, argument = spec.partition(":")
     if name == "nfig" and argument:
         try:
@@ -109,14 +110,32 @@ def make_planner(spec: str) -> Planner:
             raise ValueError(
                 f"planner '{spec}': lambda must be a number, got '{argument}'"
             ) from None
+    name, at, temperature = name.partition("@")
+    if at and name != "l2e":
+        raise ValueError(f"planner '{spec}': only the sampled policy has a temperature (l2e@T)")
     if name in LEARNED:
         from l2e.actors.actor import PolicyPlanner
 
-        return PolicyPlanner.from_checkpoint(argument or None, sampled=name == "l2e")
+        return PolicyPlanner.from_checkpoint(
+            argument or None, sampled=name == "l2e", temperature=_temperature(spec, temperature)
+        )
     if name not in BASELINES:
         close = difflib.get_close_matches(name, [*BASELINES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[:PATH], l2e-greedy[:PATH])"
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[@T][:PATH], l2e-greedy[:PATH])"
         )
     return BASELINES[name]()
+
+
+def _temperature(spec: str, text: str) -> float | None:
+    """The T of `l2e@T`: a positive number (None when the spec names none)."""
+    if not text:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0:
+        raise ValueError(f"planner '{spec}': temperature must be a number > 0, got '{text}'")
+    return value

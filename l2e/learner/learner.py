@@ -213,12 +213,16 @@ def atomic_save(state: dict, path: str | Path) -> Path:
 
 ACTING_KEYS = ("model", "phase", "version", "bc_updates", "sac_updates")
 """what a PolicyPlanner reads from a checkpoint, besides the config in `extra`"""
+ACTING_EXTRA_KEYS = ("temperature",)
+"""what else of `extra` it reads: the sampling temperature model selection chose"""
 
 
 def acting_copy(state: dict) -> dict:
     """The part of a training checkpoint a PolicyPlanner needs."""
+    extra = state.get("extra", {})
+    kept = {k: extra[k] for k in ACTING_EXTRA_KEYS if k in extra}
     return {k: state[k] for k in ACTING_KEYS if k in state} | {
-        "extra": {"config": state.get("extra", {}).get("config", {})}
+        "extra": {"config": extra.get("config", {})} | kept
     }
 
 

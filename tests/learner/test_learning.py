@@ -130,6 +130,10 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
                 "empty_home_1",
                 "--seeds",
                 "1",
+                "--temperatures",
+                "1,0.5",
+                "--temperature-seeds",
+                "1",
                 "--quiet",
             ]
         )
@@ -137,10 +141,19 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
     )
     picked = json.loads((tmp_path / "run" / "pick_epoch.json").read_text())
     assert set(picked["means"]) == {"epoch-001", "epoch-002"}
-    best = tmp_path / "run" / "epochs" / f"{picked['best']}.pt"
-    assert (tmp_path / "run" / "best.pt").read_bytes() == best.read_bytes()
+    best = torch.load(tmp_path / "run" / "epochs" / f"{picked['best']}.pt", weights_only=True)
+    kept = torch.load(tmp_path / "run" / "best.pt", weights_only=True)
+    assert all(torch.equal(kept["model"][k], v) for k, v in best["model"].items())
     assert picked["scores"][picked["best"]] == max(picked["scores"].values())
     assert picked["smooth"] == 1 and len(picked["scores"]) == 2
+    # the second stage: each temperature on a fresh seed, the best recorded for --planner l2e
+    from l2e.actors.actor import PolicyPlanner
+
+    means = picked["temperature_means"]
+    assert set(means) == {"1", "0.5"} and picked["temperature_seeds"] == [1001]
+    assert means[f"{picked['temperature']:g}"] == max(means.values())
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "run" / "best.pt"), sampled=True)
+    assert planner.temperature == picked["temperature"]
     # resume with a longer schedule: SAC continues from the saved counters, no new BC
     longer = apply_overrides(config, {"schedule": {"sac_env_steps": 240}})
     again = run_serial(longer, tmp_path / "run", resume=True, progress=False)
@@ -188,6 +201,38 @@ def test_sampled_policy_repeats_per_seed_and_greedy_is_the_argmax():
     observation, _ = env.reset(seed=4)
     probabilities = greedy.actor.probabilities(observation)
     assert greedy.select(env.decision.viewpoints, observation) == int(np.argmax(probabilities))
+
+
+def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
+    from l2e.episode import evaluation_env
+    from l2e.explore.planners import make_planner
+
+    planner = make_planner("l2e@0.25")
+    assert planner.sampled and planner.temperature == 0.25
+    assert make_planner("l2e").temperature == 1.0  # the shipped checkpoint records none
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=15), planner)
+    observation, _ = env.reset(seed=2)
+    valid = observation["action_mask"] > 0
+    assert valid.sum() >= 2
+    plain = planner.actor.probabilities(observation)
+    sharp = planner.actor.probabilities(observation, temperature=0.25)
+    assert np.argmax(sharp) == np.argmax(plain) and sharp.max() > plain.max()
+    assert np.allclose(sharp.sum(), 1) and np.all(sharp[~valid] == 0)
+    order = np.argsort(-plain[valid], kind="stable")
+    assert np.all(np.diff(sharp[valid][order]) <= 1e-9)  # the same order, only sharper
+    for spec, message in [("l2e@0", "temperature must be a number > 0, got '0'"),
+                          ("l2e@warm", "got 'warm'"), ("l2e-greedy@0.5", "only the sampled")]:  # fmt: skip
+        with pytest.raises(ValueError, match=message):
+            make_planner(spec)
+
+
+def test_export_keeps_the_recorded_temperature(tmp_path):
+    from l2e.actors.actor import TEMPERATURE_KEY
+    from l2e.learner.learner import acting_copy
+
+    state = {"model": {}, "version": 3, "critic": {}, "extra": {"config": {}, TEMPERATURE_KEY: 0.5}}
+    assert acting_copy(state) == {"model": {}, "version": 3,
+                                  "extra": {"config": {}, TEMPERATURE_KEY: 0.5}}  # fmt: skip
 
 
 def test_pick_epoch_ranks_a_plateau_over_a_lucky_snapshot():
