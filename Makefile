@@ -47,25 +47,25 @@ lambda-sweep: setup
 # (deploy/$(RUN).yaml); CKPT the checkpoint that model selection picks from it.
 RUN ?= train_mix_switch
 CKPT ?= runs/$(RUN)/best.pt
-PICK = --home furnished_home_2 --seeds 8 --last 24
+PICK = --home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3
 # the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1007,
-# each snapshot ranked with its neighbours)
+# each snapshot ranked with its neighbours), then its sampling temperature (seeds 1008-1023)
 train: setup
 	$(BIN)/l2e launch deploy/$(RUN).yaml --run-id $(RUN)
 	$(BIN)/l2e pick-epoch runs/$(RUN) $(PICK)
 
 table1: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --out runs/table1
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --out runs/table1
 
 # the same comparison with half the budgets, where the baselines leave area unexplored
 table1-tight: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
 
 fig4: setup
 	$(BIN)/l2e inspect runs/$(RUN) --plot docs/results/fig4.png --baselines runs/table1/episodes.json
 
 floorplans: setup
-	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
+	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
 
 # Table II: the shipped config without pretraining and without entropy, trained and selected the same
 # way, against the full run (make train first)
@@ -77,7 +77,7 @@ table2: setup
 	$(MAKE) table2-eval RUN=$(RUN)
 
 table2-eval: setup
-	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e:$(CKPT),l2e:runs/train_mix_no_pretrain/best.pt,l2e:runs/train_mix_no_entropy/best.pt
+	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e@1:$(CKPT),l2e@1:runs/train_mix_no_pretrain/best.pt,l2e@1:runs/train_mix_no_entropy/best.pt
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch

@@ -130,7 +130,8 @@ def add_explore_commands(sub) -> None:
     explore.add_argument(
         "--planner",
         default="nf",
-        help="nf, ig, nfig[:LAMBDA], rs, l2e[:CHECKPOINT] (sampled) or l2e-greedy[:CHECKPOINT]",
+        help="nf, ig, nfig[:LAMBDA], rs, l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
+        "checkpoint's) or l2e-greedy[:CHECKPOINT]",
     )
     explore.add_argument("--checkpoint", help="checkpoint for --planner l2e")
     explore.add_argument("--seed", type=int, default=0, help="start-pose seed")
@@ -150,7 +151,7 @@ def add_explore_commands(sub) -> None:
     bench.add_argument(
         "--planners",
         default="nf,ig,nfig,rs",
-        help="comma list: nf,ig,nfig[:L],rs,l2e[:PATH],l2e-greedy[:PATH]",
+        help="comma list: nf,ig,nfig[:L],rs,l2e[@T][:PATH],l2e-greedy[:PATH]",
     )
     bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")
     bench.add_argument("--lambdas", help="NF+IG lambda sweep, e.g. 1,5,10,20,50")
