@@ -89,11 +89,6 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
     """Episodes of every epoch snapshot on the training home; the best becomes best.pt."""
     import shutil
 
-    import numpy as np
-
-    from l2e.benchmark import run_bench
-    from l2e.sim.env import SimConfig
-
     snapshots = sorted((Path(args.run_dir) / "epochs").glob("epoch-*.pt"))
     if not snapshots:
         raise ValueError(
@@ -114,10 +109,8 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         raise ValueError(f"--temperature-seeds must be at least 1, got {args.temperature_seeds}")
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     prefix = "l2e-greedy" if args.greedy else "l2e"
-    specs = [f"{prefix}:{path}" for path in snapshots]
-    results = run_bench([args.home], specs, seeds, SimConfig(), progress=not args.quiet)
-    means = {path: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
-             for path, spec in zip(snapshots, specs, strict=True)}  # fmt: skip
+    areas = mean_areas(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet)
+    means = dict(zip(snapshots, areas.values(), strict=True))
     scores = dict(zip(means, smoothed(list(means.values()), args.smooth), strict=True))
     for path, mean in means.items():
         print(f"{path.stem}: {mean:.1f} m2 (with neighbours {scores[path]:.1f})")
@@ -138,21 +131,16 @@ def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_se
     """The sampling temperature with the best mean on fresh seeds of the training home (the ones
     that picked the snapshot would favour the temperature it was picked at), recorded in the
     checkpoint for `--planner l2e`."""
-    import numpy as np
     import torch
 
     from l2e.actors.actor import TEMPERATURE_KEY
-    from l2e.benchmark import run_bench
     from l2e.learner.learner import atomic_save
-    from l2e.sim.env import SimConfig
 
     seeds = list(range(first_seed, first_seed + args.temperature_seeds))
-    specs = {t: f"l2e@{t:g}:{checkpoint}" for t in temperatures}
-    results = run_bench(
-        [args.home], list(specs.values()), seeds, SimConfig(), progress=not args.quiet
+    specs = [f"l2e@{t}:{checkpoint}" for t in temperatures]  # exact: distinct T, distinct spec
+    means = dict(
+        zip(temperatures, mean_areas(args.home, specs, seeds, args.quiet).values(), strict=True)
     )
-    means = {t: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
-             for t, spec in specs.items()}  # fmt: skip
     for t, mean in means.items():
         print(f"temperature {t:g}: {mean:.1f} m2")
     best = max(means, key=means.get)
@@ -162,6 +150,18 @@ def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_se
     print(f"temperature: {best:g} -> {checkpoint}")
     return {"temperature_seeds": seeds, "temperature_means": {f"{t:g}": m for t, m in means.items()},
             "temperature": best}  # fmt: skip
+
+
+def mean_areas(home: str, specs: list[str], seeds: list[int], quiet: bool) -> dict[str, float]:
+    """Mean explored m2 of each planner spec over `seeds` of `home`, in the order of `specs`."""
+    import numpy as np
+
+    from l2e.benchmark import run_bench
+    from l2e.sim.env import SimConfig
+
+    results = run_bench([home], specs, seeds, SimConfig(), progress=not quiet)
+    return {spec: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
+            for spec in specs}  # fmt: skip
 
 
 def parse_temperatures(text: str) -> list[float]:

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from l2e.actors.actor import TEMPERATURE_KEY
 from l2e.common.messages import Weights, policy_state
 from l2e.common.model import L2EModel, ModelConfig
 from l2e.learner.bc import BCConfig, bc_agreement, bc_loss
@@ -213,7 +214,7 @@ def atomic_save(state: dict, path: str | Path) -> Path:
 
 ACTING_KEYS = ("model", "phase", "version", "bc_updates", "sac_updates")
 """what a PolicyPlanner reads from a checkpoint, besides the config in `extra`"""
-ACTING_EXTRA_KEYS = ("temperature",)
+ACTING_EXTRA_KEYS = (TEMPERATURE_KEY,)
 """what else of `extra` it reads: the sampling temperature model selection chose"""
 
 

@@ -209,9 +209,8 @@ def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
 
     planner = make_planner("l2e@0.25")
     assert planner.sampled and planner.temperature == 0.25
-    assert (
-        make_planner("l2e").temperature == 0.5
-    )  # what model selection recorded in the shipped one
+    # what model selection recorded in the shipped checkpoint
+    assert make_planner("l2e").temperature == 0.5
     assert make_planner("l2e@1").temperature == 1.0  # the policy as trained
     env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=15), planner)
     observation, _ = env.reset(seed=2)
