@@ -173,7 +173,7 @@ def plot_run(
     demo = [e for e in episodes if e["policy_versions"][-1] == 0]
     learned = [e for e in episodes if e["policy_versions"][-1] > 0]
     for group, color, label in (
-        (demo, "grey", "NF demonstrations"),
+        (demo, "grey", "expert demonstrations"),
         (learned, "tab:blue", "policy (SAC)"),
     ):
         xs, ys = [e["index"] for e in group], [e["explored_m2"] for e in group]

@@ -213,7 +213,7 @@ def add_train_command(sub) -> None:
     export.set_defaults(func=cmd_export)
 
     train = sub.add_parser(
-        "train", help="train L2E: NF demonstrations, behaviour cloning, discrete SAC"
+        "train", help="train L2E: expert (NF) demonstrations, behaviour cloning, discrete SAC"
     )
     train.add_argument("--serial", action="store_true", help="actor and learner in one process")
     add_train_args(train)

@@ -1,4 +1,5 @@
-"""Actor: chooses viewpoints with the latest weights it has (or the NF expert while demonstrating)."""
+"""Actor: chooses viewpoints with the latest weights it has (or a rule-based expert while
+demonstrating)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import torch
 
 from l2e.common.messages import Weights, load_policy_state
 from l2e.common.model import L2EModel, ModelConfig, masked_policy, obs_to_torch
-from l2e.explore.planners import NearestFrontier, Planner
+from l2e.explore.planners import BASELINES, NearestFrontier, Planner
 
 DEFAULT_CHECKPOINT = "l2e_default.pt"
 TEMPERATURE_KEY = "temperature"
@@ -51,17 +52,21 @@ class Actor:
 
 
 class ExpertActor:
-    """The NF expert behind the Actor interface, for the demonstration phase."""
+    """A rule-based expert behind the Actor interface, for the demonstration phase: NF (the
+    paper's) unless `expert` names another baseline (learner.bc.expert)."""
 
     version = 0
 
-    def __init__(self) -> None:
-        self.expert = NearestFrontier()
+    def __init__(self, expert: str = "nf") -> None:
+        self.expert = BASELINES[expert]()
 
     def act(self, observation: dict, env=None) -> int:
-        # viewpoints are sorted by distance, so NF's choice is slot 0; ask NF when the env is known
+        # viewpoints are sorted by distance, so NF's choice is slot 0; ask the rule when the env
+        # is known (the others need the viewpoints themselves)
         if env is not None and env.decision.viewpoints:
             return self.expert.select(env.decision.viewpoints)
+        if not isinstance(self.expert, NearestFrontier):
+            raise ValueError(f"the {self.expert.name} expert needs the env to choose")
         return 0
 
     def load(self, weights: Weights) -> None:  # the expert ignores weights

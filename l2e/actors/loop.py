@@ -1,6 +1,6 @@
 """run_actor: the actor process, top to bottom (set up, loop, shut down).
 
-Acts with the NF expert until the learner publishes its first weights, then with the latest
+Acts with the rule-based expert (NF unless learner.bc.expert says otherwise) until the learner publishes its first weights, then with the latest
 weights it has; publishes Rollouts over zenoh; logs every step to MCAP.
 """
 
@@ -108,7 +108,7 @@ def run_actor(
                                                                    history=True)  # fmt: skip
         actor, expert = (
             Actor(config.learner.model, seed=config.seed * 7919 + actor_id),
-            ExpertActor(),
+            ExpertActor(config.learner.bc.expert),
         )
         runner = EnvRunner(config.sim, config.schedule.train_homes, config.seed, actor_id)
         runner.on_step = step_logger(

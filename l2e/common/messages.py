@@ -138,7 +138,7 @@ class Rollout:
     reward: np.ndarray
     done: np.ndarray
     demo: bool = False
-    """True when the NF expert acted (behaviour-cloning data)"""
+    """True when the rule-based expert acted (behaviour-cloning data)"""
     finished: list[dict] | None = None
     """summaries of episodes that ended in this batch: episode, home, explored_m2, collisions, steps"""
 

@@ -155,11 +155,13 @@ class L2EModel(nn.Module):
             world_BW, obs["viewpoints"], mask
         )
 
-    def reset_heads(self) -> None:
-        """Sec. II-E: after behaviour cloning only the encoder is kept; heads start afresh."""
+    def reset_heads(self, policy: bool = True) -> None:
+        """Sec. II-E: after behaviour cloning only the encoder is kept; heads start afresh (the
+        critics always, the policy unless `policy` is False)."""
         dim, hidden = self.encoder.out_dim, self.config.hidden_dim
         device = next(self.parameters()).device
-        self.policy = ScoringHead(dim, hidden).to(device)
+        if policy:
+            self.policy = ScoringHead(dim, hidden).to(device)
         self.qf1 = ScoringHead(dim, hidden).to(device)
         self.qf2 = ScoringHead(dim, hidden).to(device)
 

@@ -1,4 +1,5 @@
-"""Behaviour cloning from the NF expert: cross-entropy over the valid viewpoints (Sec. II-E)."""
+"""Behaviour cloning from a rule-based expert (NF in the paper): cross-entropy over the valid
+viewpoints (Sec. II-E)."""
 
 from __future__ import annotations
 
@@ -9,19 +10,33 @@ from torch.nn import functional as F
 
 from l2e.common.model import L2EModel
 
+EXPERTS = ("nf", "ig", "nfig")
+"""the baselines that may demonstrate (RS is no expert)"""
+
 
 @dataclass(frozen=True)
 class BCConfig:
     """Demonstrations and the behaviour-cloning fit."""
 
     demo_episodes: int = 8
-    """NF episodes collected before training"""
+    """expert episodes collected before training"""
+    expert: str = "nf"
+    """the rule that demonstrates: `nf` (the paper's), `ig` or `nfig` (the strongest baseline)"""
+    keep_policy_head: bool = False
+    """False re-initializes every head after cloning (Sec. II-E: only the encoder is kept); True
+    keeps the cloned policy head, so SAC starts from the expert's behaviour instead of a random one"""
     updates: int = 1500
     """gradient steps on the demonstrations"""
     batch_size: int = 64
     lr: float = 1e-3
     holdout_fraction: float = 0.2
-    """share of demonstration episodes kept out to measure agreement with NF"""
+    """share of demonstration episodes kept out to measure agreement with the expert"""
+
+    def __post_init__(self) -> None:
+        if self.expert not in EXPERTS:
+            raise ValueError(
+                f"learner.bc.expert must be one of {', '.join(EXPERTS)}, got '{self.expert}'"
+            )
 
     def first_holdout_episode(self) -> int:
         """Demonstration episodes from this index on are held out (none with a single episode)."""

@@ -113,8 +113,9 @@ class Learner:
         return bc_agreement(self.model, obs, torch.from_numpy(self.holdout.action[:n]))
 
     def finish_bc(self) -> None:
-        """Keep the pretrained encoder, re-initialize the heads (Sec. II-E), start SAC."""
-        self.model.reset_heads()
+        """Keep the pretrained encoder, re-initialize the heads (Sec. II-E; the policy head is
+        kept with bc.keep_policy_head), start SAC."""
+        self.model.reset_heads(policy=not self.config.bc.keep_policy_head)
         self._start_sac()
 
     # --- SAC -------------------------------------------------------------------------------
@@ -142,10 +143,13 @@ class Learner:
         self.critic_optimizer.zero_grad()
         qf_loss.backward()
         self.critic_optimizer.step()
-        self.actor_optimizer.zero_grad()
-        actor_loss.backward()
-        self.actor_optimizer.step()
-        if alpha_loss is not None:
+        warming_up = self.sac_updates < c.critic_warmup_updates
+        metrics["losses/critic_warmup"] = float(warming_up)
+        if not warming_up:
+            self.actor_optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor_optimizer.step()
+        if alpha_loss is not None and not warming_up:
             self.alpha_optimizer.zero_grad()
             alpha_loss.backward()
             self.alpha_optimizer.step()

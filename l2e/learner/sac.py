@@ -37,10 +37,18 @@ class SACConfig:
     """kappa: target entropy = kappa * log(valid viewpoints in the state)"""
     entropy: bool = True
     """False fixes alpha at 0 (Table II's `no entropy` ablation)"""
+    critic_warmup_updates: int = 0
+    """the first updates train the critics only, with the policy and alpha held: with a cloned
+    policy head (bc.keep_policy_head) the critics first learn its values, so the first policy
+    steps follow a Q that means something instead of a random one"""
 
     def __post_init__(self) -> None:
         if self.n_step < 1:
             raise ValueError(f"sac.n_step must be at least 1, got {self.n_step}")
+        if self.critic_warmup_updates < 0:
+            raise ValueError(
+                f"sac.critic_warmup_updates must be 0 or more, got {self.critic_warmup_updates}"
+            )
 
 
 def sac_losses(

@@ -1,6 +1,6 @@
 """`l2e train --serial`: the actor and learner objects taking turns in one process (no network).
 
-Demonstrations from NF, behaviour cloning, then discrete SAC with an evaluation every epoch.
+Demonstrations from the expert (NF by default), behaviour cloning, then discrete SAC with an evaluation every epoch.
 """
 
 from __future__ import annotations
@@ -78,10 +78,11 @@ def run_serial(
     with Progress(*columns, disable=not progress) as bar:
         # demonstrations and behaviour cloning
         if learner.phase == "bc":
-            expert = ExpertActor()
+            expert = ExpertActor(config.learner.bc.expert)
             episodes = config.learner.bc.demo_episodes
             holdout_from = config.learner.bc.first_holdout_episode()
-            task = bar.add_task("demonstrations (NF)", total=episodes, status="")
+            label = f"demonstrations ({config.learner.bc.expert.upper()})"
+            task = bar.add_task(label, total=episodes, status="")
             while runner.episode < episodes:
                 holdout = runner.episode >= holdout_from
                 batch, finished = runner.collect(1, expert.act)
@@ -107,7 +108,7 @@ def run_serial(
             summary["bc"] = {"holdout_agreement": agreement, "eval_explored_m2": bc_eval}
             log.write({"phase": "bc_done", "bc/holdout_agreement": agreement, "eval": bc_eval})
             print(
-                f"BC: agreement with NF on held-out demonstrations {agreement}, explored {bc_eval}"
+                f"BC: agreement with {config.learner.bc.expert.upper()} on held-out demonstrations {agreement}, explored {bc_eval}"
             )
             learner.finish_bc()
             runner.episode = 0
