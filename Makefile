@@ -45,7 +45,7 @@ lambda-sweep: setup
 
 # docs/results.md, step by step (wall-clock times there). RUN is the shipped policy's training run
 # (deploy/$(RUN).yaml); CKPT the checkpoint that model selection picks from it.
-RUN ?= train_mix_switch
+RUN ?= train_mix_from_nfig
 CKPT ?= runs/$(RUN)/best.pt
 PICK = --home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3
 # the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1007,
@@ -67,17 +67,20 @@ fig4: setup
 floorplans: setup
 	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
 
-# Table II: the shipped config without pretraining and without entropy, trained and selected the same
-# way, against the full run (make train first)
+# Table II: the paper's algorithm (deploy/train_mix_switch.yaml) without pretraining and without
+# entropy, trained and selected the same way, against the full run (trained first if
+# runs/$(ABLATED)/best.pt is missing). The shipped config's start from NF+IG is not ablated here.
+ABLATED ?= train_mix_switch
 table2: setup
+	test -f runs/$(ABLATED)/best.pt || $(MAKE) train RUN=$(ABLATED)
 	$(BIN)/l2e launch deploy/train_mix_no_pretrain.yaml --run-id train_mix_no_pretrain --quiet
 	$(BIN)/l2e pick-epoch runs/train_mix_no_pretrain $(PICK)
 	$(BIN)/l2e launch deploy/train_mix_no_entropy.yaml --run-id train_mix_no_entropy --quiet
 	$(BIN)/l2e pick-epoch runs/train_mix_no_entropy $(PICK)
-	$(MAKE) table2-eval RUN=$(RUN)
+	$(MAKE) table2-eval
 
 table2-eval: setup
-	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e@1:$(CKPT),l2e@1:runs/train_mix_no_pretrain/best.pt,l2e@1:runs/train_mix_no_entropy/best.pt
+	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e@1:runs/$(ABLATED)/best.pt,l2e@1:runs/train_mix_no_pretrain/best.pt,l2e@1:runs/train_mix_no_entropy/best.pt
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch
