@@ -1,7 +1,8 @@
 """run_actor: the actor process, top to bottom (set up, loop, shut down).
 
-Acts with the rule-based expert (NF unless learner.bc.expert says otherwise) until the learner publishes its first weights, then with the latest
-weights it has; publishes Rollouts over zenoh; logs every step to MCAP.
+Acts with the rule-based expert (NF unless learner.bc.expert says otherwise) until the learner
+publishes its first weights, then with the latest weights it has; publishes Rollouts over zenoh;
+logs every step to MCAP.
 """
 
 from __future__ import annotations

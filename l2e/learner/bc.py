@@ -9,8 +9,9 @@ import torch
 from torch.nn import functional as F
 
 from l2e.common.model import L2EModel
+from l2e.explore.planners import BASELINES
 
-EXPERTS = ("nf", "ig", "nfig")
+EXPERTS = tuple(name for name in BASELINES if name != "rs")
 """the baselines that may demonstrate (RS is no expert)"""
 
 
@@ -24,7 +25,7 @@ class BCConfig:
     """the rule that demonstrates: `nf` (the paper's), `ig` or `nfig` (the strongest baseline)"""
     keep_policy_head: bool = False
     """False re-initializes every head after cloning (Sec. II-E: only the encoder is kept); True
-    keeps the cloned policy head, so SAC starts from the expert's behaviour instead of a random one"""
+    keeps the cloned policy head, so SAC starts from the expert's behaviour, not a random one"""
     updates: int = 1500
     """gradient steps on the demonstrations"""
     batch_size: int = 64

@@ -1,6 +1,7 @@
 """`l2e train --serial`: the actor and learner objects taking turns in one process (no network).
 
-Demonstrations from the expert (NF by default), behaviour cloning, then discrete SAC with an evaluation every epoch.
+Demonstrations from the expert (NF by default), behaviour cloning, then discrete SAC with an
+evaluation every epoch.
 """
 
 from __future__ import annotations
@@ -107,8 +108,10 @@ def run_serial(
             bc_eval = evaluate(actor, config)
             summary["bc"] = {"holdout_agreement": agreement, "eval_explored_m2": bc_eval}
             log.write({"phase": "bc_done", "bc/holdout_agreement": agreement, "eval": bc_eval})
+            expert_name = config.learner.bc.expert.upper()
             print(
-                f"BC: agreement with {config.learner.bc.expert.upper()} on held-out demonstrations {agreement}, explored {bc_eval}"
+                f"BC: agreement with {expert_name} on held-out demonstrations {agreement}, "
+                f"explored {bc_eval}"
             )
             learner.finish_bc()
             runner.episode = 0
