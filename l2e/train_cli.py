@@ -165,13 +165,13 @@ def mean_areas(home: str, specs: list[str], seeds: list[int], quiet: bool) -> di
 
 
 def parse_temperatures(text: str) -> list[float]:
-    """`--temperatures 1,0.5`: positive numbers, each once."""
+    """`--temperatures 1,0.5,0`: numbers >= 0 (0: greedy, the limit of sharpening), each once."""
     try:
         values = [float(part) for part in text.split(",") if part.strip()]
     except ValueError:
         values = []
-    if not values or not all(v > 0 for v in values):
-        raise ValueError(f"--temperatures must be numbers > 0 separated by commas, got '{text}'")
+    if not values or not all(v >= 0 for v in values):
+        raise ValueError(f"--temperatures must be numbers >= 0 separated by commas, got '{text}'")
     return list(dict.fromkeys(values))
 
 
@@ -200,8 +200,9 @@ def add_train_command(sub) -> None:
     pick.add_argument("--greedy", action="store_true",
                       help="act greedily (argmax) rather than sampling the policy as in training")  # fmt: skip
     pick.add_argument("--temperatures", default="1", metavar="T,T,...",
-                      help="then sample the best snapshot at each temperature (below 1: sharper) on "
-                      "fresh seeds and record the best in best.pt (default 1: no second stage)")  # fmt: skip
+                      help="then sample the best snapshot at each temperature (below 1: sharper, 0: "
+                      "argmax) on fresh seeds and record the best in best.pt (default 1: no second "
+                      "stage)")  # fmt: skip
     pick.add_argument("--temperature-seeds", type=int, default=16,
                       help="episodes per temperature (default 16)")  # fmt: skip
     pick.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -37,15 +37,16 @@ class Actor:
 
     @torch.no_grad()
     def probabilities(self, observation: dict, temperature: float = 1.0) -> np.ndarray:
-        """The policy's distribution over viewpoints, sharpened (temperature < 1) or not."""
+        """The policy's distribution over viewpoints, sharpened (temperature < 1) or not; at 0, the
+        limit of sharpening, the unsharpened one (whose argmax is the limit's)."""
         obs = obs_to_torch(observation)
         logits = self.model.policy_logits(self.model.world(obs), obs)
-        probs, _ = masked_policy(logits / temperature)
+        probs, _ = masked_policy(logits / (temperature or 1.0))
         return probs[0].numpy()
 
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
         probs = self.probabilities(observation, temperature)
-        if greedy:
+        if greedy or temperature == 0:
             return int(np.argmax(probs))
         probs = probs * (observation["action_mask"] > 0)
         return int(self.rng.choice(len(probs), p=probs / probs.sum()))
@@ -77,8 +78,8 @@ class PolicyPlanner(Planner):
     """The learned policy as a Planner, for `l2e explore` and `l2e bench`: `sampled` from its
     distribution (seeded per episode, so runs repeat), or greedy (argmax). Greedy explored less: a
     deterministic choice can cycle between two goals (docs/results.md). `temperature` below 1
-    samples from a sharpened distribution, between the two; `l2e pick-epoch --temperatures`
-    chooses it on the training home and records it in best.pt."""
+    samples from a sharpened distribution, between the two (0: argmax); `l2e pick-epoch
+    --temperatures` chooses it on the training home and records it in best.pt."""
 
     name = "l2e"
 

@@ -100,7 +100,8 @@ LEARNED = ("l2e", "l2e-greedy")
 
 def make_planner(spec: str) -> Planner:
     """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[@T][:CHECKPOINT]`
-    (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records)
+    (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
+    T 0 is argmax)
     or `l2e-greedy[:CHECKPOINT]` (argmax)."""
     name, _, argument = spec.partition(":")
     if name == "nfig" and argument:
@@ -129,13 +130,13 @@ def make_planner(spec: str) -> Planner:
 
 
 def _temperature(spec: str, text: str) -> float | None:
-    """The T of `l2e@T`: a positive number (None when the spec names none)."""
+    """The T of `l2e@T`: a number >= 0, 0 being argmax (None when the spec names none)."""
     if not text:
         return None
     try:
         value = float(text)
     except ValueError:
         value = float("nan")
-    if not value > 0:
-        raise ValueError(f"planner '{spec}': temperature must be a number > 0, got '{text}'")
+    if not value >= 0:
+        raise ValueError(f"planner '{spec}': temperature must be a number >= 0, got '{text}'")
     return value

@@ -29,7 +29,17 @@ class GeneratorConfig:
     door_width_m: float = 0.9
     furniture_per_room: tuple[int, int] = (1, 4)
     """range of furniture pieces tried per room (0, 0 gives an empty home)"""
+    unfurnished_probability: float = 0.0
+    """chance that a home gets no furniture at all, like the (unfurnished) HouseExpo plans; drawn
+    from its own stream of the seed, so a seed's walls and furniture stay what they were"""
     drivable_radius_m: float = 0.22
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.unfurnished_probability <= 1.0:
+            raise ValueError(
+                "generator.unfurnished_probability must be in [0, 1], "
+                f"got {self.unfurnished_probability}"
+            )
 
 
 @dataclass
@@ -67,10 +77,18 @@ def generate_home(seed: int, config: GeneratorConfig | None = None) -> FloorPlan
     start = ((start_room[0] + start_room[2]) / 2, (start_room[1] + start_room[3]) / 2, 0.0)
     name = f"generated_{seed}"
     empty = builder.build(name, 0.0, (start,))
-    _furnish(builder, rooms, empty, config, rng)
+    if not is_unfurnished(seed, config):
+        _furnish(builder, rooms, empty, config, rng)
     plan = builder.build(name, 0.0, (start,))
     free_m2 = width * height * 0.85
     return FloorPlan(**{**plan.__dict__, "time_budget_s": float(np.clip(1.5 * free_m2, 60, 300))})
+
+
+def is_unfurnished(seed: int, config: GeneratorConfig) -> bool:
+    """Whether `seed` draws an empty home (a stream apart from the layout's, see the config)."""
+    if config.unfurnished_probability <= 0.0:
+        return False
+    return bool(np.random.default_rng([seed, 1]).random() < config.unfurnished_probability)
 
 
 def _partition(rect, config, rng, rooms, splits) -> None:

@@ -131,7 +131,7 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
                 "--seeds",
                 "1",
                 "--temperatures",
-                "1,0.5",
+                "1,0.5,0",
                 "--temperature-seeds",
                 "1",
                 "--quiet",
@@ -150,7 +150,7 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
     from l2e.actors.actor import PolicyPlanner
 
     means = picked["temperature_means"]
-    assert set(means) == {"1", "0.5"} and picked["temperature_seeds"] == [1001]
+    assert set(means) == {"1", "0.5", "0"} and picked["temperature_seeds"] == [1001]
     assert means[f"{picked['temperature']:g}"] == max(means.values())
     planner = PolicyPlanner.from_checkpoint(str(tmp_path / "run" / "best.pt"), sampled=True)
     assert planner.temperature == picked["temperature"]
@@ -222,7 +222,11 @@ def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
     assert np.allclose(sharp.sum(), 1) and np.all(sharp[~valid] == 0)
     order = np.argsort(-plain[valid], kind="stable")
     assert np.all(np.diff(sharp[valid][order]) <= 1e-9)  # the same order, only sharper
-    for spec, message in [("l2e@0", "temperature must be a number > 0, got '0'"),
+    # T 0, the limit of sharpening, is argmax: a candidate of the temperature stage like any other
+    argmax = make_planner("l2e@0")
+    argmax.reset(seed=5)
+    assert argmax.select(env.decision.viewpoints, observation) == int(np.argmax(plain))
+    for spec, message in [("l2e@-1", "temperature must be a number >= 0, got '-1'"),
                           ("l2e@warm", "got 'warm'"), ("l2e-greedy@0.5", "only the sampled")]:  # fmt: skip
         with pytest.raises(ValueError, match=message):
             make_planner(spec)
@@ -283,3 +287,12 @@ def test_n_step_replay_holds_discounted_returns_of_a_real_episode_stream():
         expected = sum(0.9**k * rewards[t + k] for k in range(horizon))
         assert replay.reward[t] == pytest.approx(expected, rel=1e-5)
     assert np.isfinite(learner.sac_step()["losses/qf_loss"])
+
+
+def test_temperature_candidates_are_numbers_from_zero_up():
+    from l2e.train_cli import parse_temperatures
+
+    assert parse_temperatures("1, 0.5,0,1") == [1.0, 0.5, 0.0]  # 0 is argmax; each once
+    for bad in ["1,-0.5", "warm", ""]:
+        with pytest.raises(ValueError, match=f"numbers >= 0 separated by commas, got '{bad}'"):
+            parse_temperatures(bad)

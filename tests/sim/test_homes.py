@@ -85,6 +85,27 @@ def test_generator_is_deterministic_and_every_room_is_reachable():
     assert empty.furniture == ()
 
 
+def test_unfurnished_homes_keep_their_seeds_layout():
+    half = GeneratorConfig(unfurnished_probability=0.5)
+    plans = {seed: generate_home(seed, half) for seed in range(12)}
+    bare = [seed for seed, plan in plans.items() if plan.furniture == ()]
+    assert 0 < len(bare) < 12, "about half the seeds should draw an empty home"
+    for seed, plan in plans.items():
+        furnished = generate_home(seed)
+        assert furnished.furniture != ()
+        assert (plan.walls, plan.rooms, plan.start_poses) == (
+            furnished.walls,
+            furnished.rooms,
+            furnished.start_poses,
+        )
+        if seed not in bare:
+            assert plan == furnished
+    assert all(generate_home(s, GeneratorConfig(unfurnished_probability=1.0)).furniture == ()
+               for s in range(4))  # fmt: skip
+    with pytest.raises(ValueError, match="unfurnished_probability.*1.5"):
+        GeneratorConfig(unfurnished_probability=1.5)
+
+
 def _scripted_run(plan, seed, seconds=12.0):
     raster = rasterize(plan)
     pose = sample_start_pose(raster, np.random.default_rng(seed))
