@@ -37,17 +37,16 @@ class Actor:
 
     @torch.no_grad()
     def probabilities(self, observation: dict, temperature: float = 1.0) -> np.ndarray:
-        """The policy's distribution over viewpoints, sharpened (temperature < 1) or not; at 0, the
-        limit of sharpening, the unsharpened one (whose argmax is the limit's)."""
+        """The policy's distribution over viewpoints, sharpened (temperature < 1) or not."""
         obs = obs_to_torch(observation)
         logits = self.model.policy_logits(self.model.world(obs), obs)
-        probs, _ = masked_policy(logits / (temperature or 1.0))
+        probs, _ = masked_policy(logits / temperature)
         return probs[0].numpy()
 
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
+        if greedy or temperature == 0:  # T 0 is the limit of sharpening: the argmax
+            return int(np.argmax(self.probabilities(observation)))
         probs = self.probabilities(observation, temperature)
-        if greedy or temperature == 0:
-            return int(np.argmax(probs))
         probs = probs * (observation["action_mask"] > 0)
         return int(self.rng.choice(len(probs), p=probs / probs.sum()))
 

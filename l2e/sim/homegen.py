@@ -77,17 +77,15 @@ def generate_home(seed: int, config: GeneratorConfig | None = None) -> FloorPlan
     start = ((start_room[0] + start_room[2]) / 2, (start_room[1] + start_room[3]) / 2, 0.0)
     name = f"generated_{seed}"
     empty = builder.build(name, 0.0, (start,))
-    if not is_unfurnished(seed, config):
+    if not _draws_unfurnished(seed, config):
         _furnish(builder, rooms, empty, config, rng)
     plan = builder.build(name, 0.0, (start,))
     free_m2 = width * height * 0.85
     return FloorPlan(**{**plan.__dict__, "time_budget_s": float(np.clip(1.5 * free_m2, 60, 300))})
 
 
-def is_unfurnished(seed: int, config: GeneratorConfig) -> bool:
+def _draws_unfurnished(seed: int, config: GeneratorConfig) -> bool:
     """Whether `seed` draws an empty home (a stream apart from the layout's, see the config)."""
-    if config.unfurnished_probability <= 0.0:
-        return False
     return bool(np.random.default_rng([seed, 1]).random() < config.unfurnished_probability)
 
 
