@@ -80,14 +80,12 @@ def _parse_seeds(text: str) -> list[int]:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from l2e.benchmark import best_lambda, load_results, run_bench, write_outputs
-    from l2e.sim.home_source import resolve_home
+    from l2e.sim.home_source import plan_files, resolve_home
 
     if args.homes == "all":
         homes = list(BUILTIN_HOMES)
-    elif Path(args.homes).is_dir():
-        homes = sorted(str(p) for p in Path(args.homes).glob("*.json"))
-        if not homes:
-            raise ValueError(f"--homes {args.homes}: no .json floor plans in this folder")
+    elif args.homes.startswith("plans:") or Path(args.homes).is_dir():
+        homes = plan_files(args.homes)
     else:
         homes = [h for h in args.homes.split(",") if h]
     for home in homes:
@@ -146,7 +144,10 @@ def add_explore_commands(sub) -> None:
 
     bench = sub.add_parser("bench", help="benchmark planners over homes and seeds (Table I)")
     bench.add_argument(
-        "--homes", default="all", help="'all', a comma list of homes, or a folder of .json plans"
+        "--homes",
+        default="all",
+        help="'all', a comma list of homes, a folder of .json plans, or one half of it "
+        "(plans:FOLDER#train or plans:FOLDER#heldout, split by a hash of each file name)",
     )
     bench.add_argument(
         "--planners",

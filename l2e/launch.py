@@ -20,6 +20,7 @@ import yaml
 
 from l2e.common.config import load_config, to_dict
 from l2e.common.run_config import RunConfig
+from l2e.sim.home_source import check_home_spec
 
 GRACE_S = 8.0
 
@@ -30,6 +31,8 @@ def default_config_path() -> Path:
 
 def resolve_launch_config(path: str | None, run_id: str | None) -> tuple[RunConfig, str]:
     config = load_config(RunConfig(), path or default_config_path())
+    for home in config.schedule.train_homes:
+        check_home_spec(home)  # before any process starts: a bad name is the user's, not a crash
     run_id = run_id or f"{config.run_name}-{time.strftime('%Y%m%d-%H%M%S')}"
     return replace(config, run_name=run_id), run_id
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from l2e.learner.replay import OBS_KEYS, Batch
 from l2e.sim.env import ExplorationEnv, SimConfig
+from l2e.sim.home_source import check_home_spec
 
 
 @dataclass
@@ -37,6 +38,8 @@ class EnvRunner:
     ) -> None:
         if not homes:
             raise ValueError("at least one training home is needed")
+        for home in homes:
+            check_home_spec(home)
         self.env = ExplorationEnv(replace(sim, home=homes[0]))
         self.homes = homes
         self.seed = seed

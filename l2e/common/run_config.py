@@ -25,7 +25,8 @@ class ScheduleConfig:
     weights_every_updates: int = 50
     """publish new weights to the actors this often"""
     train_homes: tuple[str, ...] = ("furnished_home_2",)
-    """homes the actors train in (one per episode, cycled); `generated` draws a new home"""
+    """homes the actors train in (one per episode, cycled); `generated` draws a new home and
+    `plans:FOLDER#train` a random plan of that half of a folder (l2e/sim/home_source.py)"""
     eval_homes: tuple[str, ...] = ("furnished_home_2",)
     eval_seeds: tuple[int, ...] = (1000, 1001)
     """start-pose seeds of the greedy evaluation episodes, kept apart from training seeds"""

@@ -23,7 +23,7 @@ from l2e.explore.state import (
 )
 from l2e.explore.viewpoints import ViewpointConfig
 from l2e.sim.floorplan import FloorPlan
-from l2e.sim.home_source import resolve_home
+from l2e.sim.home_source import draw_home, resolve_home
 from l2e.sim.homegen import GeneratorConfig
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.raster import rasterize, sample_start_pose
@@ -40,7 +40,8 @@ class SimConfig:
     """One exploration episode's world, robot and decision settings."""
 
     home: str = "furnished_home_2"
-    """built-in name, HouseExpo .json path, `generated:SEED`, or `generated` (a new seed per episode)"""
+    """built-in name, HouseExpo .json path, `generated:SEED`, `generated` (a new seed per episode),
+    or `plans:FOLDER[#train|heldout]` (a random plan of the folder, or of one half, per episode)"""
     sensor_profile: str = "narrow"
     """`narrow` (70 deg, 4 m) or `lidar` (360 deg)"""
     time_budget_s: float | None = None
@@ -135,8 +136,7 @@ class ExplorationEnv(gym.Env):
         super().reset(seed=seed)
         options = options or {}
         home = options.get("home", self.config.home)
-        if home == "generated":
-            home = f"generated:{int(self.np_random.integers(1 << 30))}"
+        home = draw_home(home, self.np_random)
         self.plan, self.raster = self._load(home)
         if "start_pose" in options:
             start = tuple(float(v) for v in options["start_pose"])
