@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans table2 table2-eval results
+.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval results
 
 $(BIN)/l2e: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -45,7 +45,7 @@ lambda-sweep: setup
 
 # docs/results.md, step by step (wall-clock times there). RUN is the shipped policy's training run
 # (deploy/$(RUN).yaml); CKPT the checkpoint that model selection picks from it.
-RUN ?= train_mix_from_nfig
+RUN ?= train_mix_plans
 CKPT ?= runs/$(RUN)/best.pt
 PICK = --home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3
 # the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1007,
@@ -67,6 +67,10 @@ fig4: setup
 floorplans: setup
 	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
 
+# the half of the floor plans that deploy/train_mix_plans*.yaml never trains in (a hash of the name)
+floorplans-heldout: setup
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans_heldout
+
 # Table II: the paper's algorithm (deploy/train_mix_switch.yaml) without pretraining and without
 # entropy, trained and selected the same way, against the full run (trained first if
 # runs/$(ABLATED)/best.pt is missing). The shipped config's start from NF+IG is not ablated here.
@@ -85,4 +89,4 @@ table2-eval: setup
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch
 
-results: train table1 table1-tight fig4 floorplans table2
+results: train table1 table1-tight fig4 floorplans floorplans-heldout table2
