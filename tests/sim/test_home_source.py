@@ -1,5 +1,6 @@
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -53,7 +54,7 @@ def test_bad_plan_specs_name_the_problem(tmp_path):
 def test_an_env_draws_a_plan_of_the_half_per_episode(tmp_path):
     write_plans(tmp_path / "plans", 12)
     spec = f"plans:{tmp_path / 'plans'}#train"
-    train_ids = {p.rsplit("/", 1)[1].removesuffix(".json") for p in plan_files(spec)}
+    train_ids = {Path(p).stem for p in plan_files(spec)}
     env = ExplorationEnv(replace(SimConfig(), home=spec))
     homes = {env.reset(seed=seed)[1]["home"] for seed in range(12)}
     assert homes <= train_ids and len(homes) > 1
@@ -69,7 +70,7 @@ def test_bench_runs_one_half_of_a_folder(tmp_path, capsys):
     args = ["bench", "--homes", spec, "--planners", "nf", "--seeds", "1", "--budget", "5"]
     assert main([*args, "--workers", "1", "--out", str(out)]) == 0
     rows = json.loads((out / "episodes.json").read_text())
-    expected = {p.rsplit("/", 1)[1].removesuffix(".json") for p in plan_files(spec)}
+    expected = {Path(p).stem for p in plan_files(spec)}
     assert {r["home"] for r in rows} == expected
     assert main(["bench", "--homes", f"plans:{tmp_path}/plans#half", "--seeds", "1"]) == 2
     assert "must be one of" in capsys.readouterr().err
