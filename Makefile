@@ -71,20 +71,27 @@ floorplans: setup
 floorplans-heldout: setup
 	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans_heldout
 
-# Table II: the paper's algorithm (deploy/train_mix_switch.yaml) without pretraining and without
-# entropy, trained and selected the same way, against the full run (trained first if
-# runs/$(ABLATED)/best.pt is missing). The shipped config's start from NF+IG is not ablated here.
-ABLATED ?= train_mix_switch
+# Table II: the shipped config (deploy/$(RUN).yaml) without pretraining, without entropy and with the
+# paper's start (NF demonstrations, fresh heads, no critic warm-up), each trained and selected the
+# same way, against the full run (trained first if runs/$(RUN)/best.pt is missing); all sampled as
+# trained (T 1) on Table I's seeds and on the held-out floor plans. The previous round's ablation of
+# the paper's algorithm: make table2 RUN=train_mix_switch ABLATIONS="train_mix_no_pretrain train_mix_no_entropy"
+ABLATIONS ?= $(RUN)_no_pretrain $(RUN)_no_entropy $(RUN)_paper_start
+comma := ,
+empty :=
+space := $(empty) $(empty)
+TABLE2_PLANNERS = $(subst $(space),$(comma),$(foreach a,$(RUN) $(ABLATIONS),l2e@1:runs/$(a)/best.pt))
 table2: setup
-	test -f runs/$(ABLATED)/best.pt || $(MAKE) train RUN=$(ABLATED)
-	$(BIN)/l2e launch deploy/train_mix_no_pretrain.yaml --run-id train_mix_no_pretrain --quiet
-	$(BIN)/l2e pick-epoch runs/train_mix_no_pretrain $(PICK)
-	$(BIN)/l2e launch deploy/train_mix_no_entropy.yaml --run-id train_mix_no_entropy --quiet
-	$(BIN)/l2e pick-epoch runs/train_mix_no_entropy $(PICK)
+	test -f runs/$(RUN)/best.pt || $(MAKE) train RUN=$(RUN)
+	for a in $(ABLATIONS); do \
+	  $(BIN)/l2e launch deploy/$$a.yaml --run-id $$a --quiet && \
+	  $(BIN)/l2e pick-epoch runs/$$a $(PICK) || exit 1; \
+	done
 	$(MAKE) table2-eval
 
 table2-eval: setup
-	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners l2e@1:runs/$(ABLATED)/best.pt,l2e@1:runs/train_mix_no_pretrain/best.pt,l2e@1:runs/train_mix_no_entropy/best.pt
+	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners nf,ig,nfig,rs,$(TABLE2_PLANNERS)
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --out runs/table2_heldout --planners nf,ig,nfig,rs,$(TABLE2_PLANNERS)
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch

@@ -90,10 +90,28 @@ def load_results(path: str | Path) -> list[EpisodeResult]:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"--include: no such file {path}")
-    return [
-        EpisodeResult(**{**r, "area_curve": [tuple(p) for p in r["area_curve"]]})
-        for r in json.loads(path.read_text())
-    ]
+    try:
+        return [
+            EpisodeResult(**{**r, "area_curve": [tuple(p) for p in r["area_curve"]]})
+            for r in json.loads(path.read_text())
+        ]
+    except (json.JSONDecodeError, TypeError, KeyError) as error:
+        raise ValueError(
+            f"--include: {path} is not the episodes.json of `l2e bench` ({error})"
+        ) from None
+
+
+def included_episodes(
+    earlier: list[EpisodeResult], new: list[EpisodeResult], source: str | Path
+) -> list[EpisodeResult]:
+    """The earlier episodes that match this run's homes and seeds, of planners it did not run: an
+    earlier run of all 200 plans can then serve as the baselines of a run on one half of them."""
+    runs = {(r.home, r.seed) for r in new}
+    planners = {r.planner for r in new}
+    kept = [r for r in earlier if (r.home, r.seed) in runs and r.planner not in planners]
+    if earlier and not kept:
+        raise ValueError(f"--include: no episode of {source} has this run's homes and seeds")
+    return kept
 
 
 def write_outputs(results: list[EpisodeResult], out_dir: Path) -> dict[str, Path]:
@@ -156,16 +174,40 @@ def markdown_table(results: list[EpisodeResult]) -> str:
     lines.append("")
     lines.append("Areas are the mean ± the 95 % confidence half-width (1.96 std / sqrt(seeds)).")
     if learned and baselines:
-        gains = []
-        for home in homes:
-            best = max(stats[(home, b)][0] for b in baselines)
-            gains.append((stats[(home, learned[0])][0] - best) / best * 100)
-        wins = sum(g > 0 for g in gains)
-        lines.append(f"{learned[0]} against the best baseline of each home: mean improvement "
-                     f"{np.mean(gains):+.1f} %, wins {wins} of {len(gains)} homes ({wins / len(gains):.0%}).")  # fmt: skip
+        lines += ["", *against_best_baseline(stats, homes, learned, baselines)]
     lines.append(f"{len(seeds)} seeds per home and planner (same start poses for every planner); "
                  f"collisions over all {len(results)} episodes: {collisions}.")  # fmt: skip
     return "\n".join(lines) + "\n"
+
+
+def against_best_baseline(stats, homes, learned, baselines) -> list[str]:
+    """Each learned planner's improvement over the best baseline of each home (the paper's
+    measure; with one seed per floor plan, per plan): a table for a few homes, and a summary line.
+    Homes a planner or a baseline did not run in are left out of its numbers."""
+    gains: dict[str, dict[str, float]] = {}
+    for planner in learned:
+        gains[planner] = {}
+        for home in homes:
+            if (home, planner) in stats and all((home, b) in stats for b in baselines):
+                best = max(stats[(home, b)][0] for b in baselines)
+                gains[planner][home] = (stats[(home, planner)][0] - best) / best * 100
+    lines = []
+    if len(homes) <= 10:
+        lines += ["| home | " + " | ".join(f"{p} vs the best baseline" for p in learned) + " |",
+                  "|" + "---|" * (len(learned) + 1)]  # fmt: skip
+        for home in homes:
+            cells = [f"{gains[p][home]:+.1f} %" if home in gains[p] else "" for p in learned]
+            lines.append(f"| {home} | " + " | ".join(cells) + " |")
+        lines.append("")
+    for planner, by_home in gains.items():
+        if not by_home:
+            continue
+        values = np.array(list(by_home.values()))
+        wins = int((values > 0).sum())
+        lines.append(f"{planner} against the best baseline of each home: mean improvement "
+                     f"{values.mean():+.1f} % (median {np.median(values):+.1f} %), wins {wins} of "
+                     f"{len(values)} homes ({wins / len(values):.0%}).")  # fmt: skip
+    return lines
 
 
 def best_lambda(results: list[EpisodeResult]) -> tuple[float, dict[float, float]]:

@@ -79,7 +79,7 @@ def _parse_seeds(text: str) -> list[int]:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from l2e.benchmark import best_lambda, load_results, run_bench, write_outputs
+    from l2e.benchmark import best_lambda, included_episodes, load_results, run_bench, write_outputs
     from l2e.sim.home_source import plan_files, resolve_home
 
     if args.homes == "all":
@@ -101,9 +101,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         planners = [p for p in planners if p != "nfig"] + [f"nfig:{x:g}" for x in lambdas]
     seeds = _parse_seeds(args.seeds)
     config = _sim_config(args)
+    earlier = load_results(args.include) if args.include else []  # a bad path fails before the run
     results = run_bench(homes, planners, seeds, config, workers=args.workers)
     if args.include:
-        results = [*load_results(args.include), *results]
+        results = [*included_episodes(earlier, results, args.include), *results]
     paths = write_outputs(results, Path(args.out))
     print(paths["table"].read_text())
     if args.lambdas:

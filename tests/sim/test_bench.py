@@ -1,8 +1,11 @@
 import json
 from dataclasses import replace
 
-from l2e.benchmark import markdown_table, run_bench, write_outputs
+import pytest
+
+from l2e.benchmark import included_episodes, markdown_table, run_bench, write_outputs
 from l2e.cli import main
+from l2e.episode import EpisodeResult
 from l2e.explore.state import StateConfig
 from l2e.sim.env import SimConfig
 
@@ -30,3 +33,42 @@ def test_bench_rejects_bad_arguments(capsys):
     assert "unknown planner 'xx'" in capsys.readouterr().err
     assert main(["bench", "--homes", "empty_home_1", "--seeds", "ten"]) == 2
     assert "--seeds expects" in capsys.readouterr().err
+
+
+def _episode(home, planner, seed, area):
+    return EpisodeResult(home, planner, seed, area, 0.5, 0, 10.0, 10, False, 0.1)
+
+
+def test_table_ranks_every_learned_planner_against_the_best_baseline_of_each_home():
+    areas = {  # home -> planner -> area, one seed
+        "a": {"nf": 10.0, "ig": 20.0, "l2e:x": 22.0, "l2e@1:x": 19.0},
+        "b": {"nf": 40.0, "ig": 30.0, "l2e:x": 38.0, "l2e@1:x": 44.0},
+    }
+    results = [_episode(h, p, 0, v) for h, row in areas.items() for p, v in row.items()]
+    table = markdown_table(results)
+    # l2e:x: +10 % in a (vs ig), -5 % in b (vs nf); l2e@1:x: -5 % and +10 %
+    assert "| a | +10.0 % | -5.0 % |" in table and "| b | -5.0 % | +10.0 % |" in table
+    assert "l2e:x against the best baseline of each home: mean improvement +2.5 %" in table
+    assert "l2e@1:x against the best baseline of each home: mean improvement +2.5 %" in table
+    assert table.count("wins 1 of 2 homes") == 2
+
+
+def test_include_keeps_the_earlier_episodes_of_this_runs_homes_and_seeds(tmp_path):
+    earlier = [
+        _episode(h, p, s, 1.0) for h in ("a", "b", "c") for p in ("nf", "l2e:x") for s in (0, 1)
+    ]
+    new = [_episode(h, "l2e:x", 0, 2.0) for h in ("a", "b")]
+    kept = included_episodes(earlier, new, "old.json")
+    assert sorted((r.home, r.planner, r.seed) for r in kept) == [("a", "nf", 0), ("b", "nf", 0)]
+    with pytest.raises(ValueError, match="no episode of old.json"):
+        included_episodes(earlier, [_episode("d", "l2e:x", 5, 2.0)], "old.json")
+
+
+def test_bench_refuses_a_bad_include_before_running(tmp_path, capsys):
+    bad = tmp_path / "episodes.json"
+    bad.write_text("{not json")
+    args = ["bench", "--homes", "empty_home_1", "--planners", "nf", "--seeds", "1"]
+    assert main([*args, "--include", str(bad)]) == 2
+    assert "is not the episodes.json of `l2e bench`" in capsys.readouterr().err
+    assert main([*args, "--include", str(tmp_path / "missing.json")]) == 2
+    assert "no such file" in capsys.readouterr().err
