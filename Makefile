@@ -47,6 +47,7 @@ lambda-sweep: setup
 # (deploy/$(RUN).yaml); CKPT the checkpoint that model selection picks from it.
 RUN ?= train_mix_plans
 CKPT ?= runs/$(RUN)/best.pt
+SEEDS ?= 10   # start seeds per home for Tables I and II (0..SEEDS-1); 20 narrows the intervals about 1.4x
 PICK = --home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3
 # the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1007,
 # each snapshot ranked with its neighbours), then its sampling temperature (seeds 1008-1023)
@@ -55,11 +56,11 @@ train: setup
 	$(BIN)/l2e pick-epoch runs/$(RUN) $(PICK)
 
 table1: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --out runs/table1
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds $(SEEDS) --out runs/table1
 
 # the same comparison with half the budgets, where the baselines leave area unexplored
 table1-tight: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 10 --budget-scale 0.5 --out runs/table1_tight
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds $(SEEDS) --budget-scale 0.5 --out runs/table1_tight
 
 fig4: setup
 	$(BIN)/l2e inspect runs/$(RUN) --plot docs/results/fig4.png --baselines runs/table1/episodes.json
@@ -90,7 +91,7 @@ table2: setup
 	$(MAKE) table2-eval
 
 table2-eval: setup
-	$(BIN)/l2e bench --homes all --seeds 10 --out runs/table2 --planners nf,ig,nfig,rs,$(TABLE2_PLANNERS)
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --out runs/table2 --planners nf,ig,nfig,rs,$(TABLE2_PLANNERS)
 	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --out runs/table2_heldout --planners nf,ig,nfig,rs,$(TABLE2_PLANNERS)
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
