@@ -47,7 +47,8 @@ lambda-sweep: setup
 # (deploy/$(RUN).yaml); CKPT the checkpoint that model selection picks from it.
 RUN ?= train_mix_plans
 CKPT ?= runs/$(RUN)/best.pt
-SEEDS ?= 10   # start seeds per home for Tables I and II (0..SEEDS-1); 20 narrows the intervals about 1.4x
+# start seeds per home for Tables I and II (0..SEEDS-1); 20 narrows the intervals about 1.4x
+SEEDS ?= 10
 PICK = --home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3
 # the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1007,
 # each snapshot ranked with its neighbours), then its sampling temperature (seeds 1008-1023)

@@ -103,8 +103,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     config = _sim_config(args)
     earlier = load_results(args.include) if args.include else []  # a bad path fails before the run
     results = run_bench(homes, planners, seeds, config, workers=args.workers)
-    if args.include:
-        results = [*included_episodes(earlier, results, args.include), *results]
+    results = [*included_episodes(earlier, results, args.include), *results]
     paths = write_outputs(results, Path(args.out))
     print(paths["table"].read_text())
     if args.lambdas:
