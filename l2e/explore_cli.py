@@ -129,7 +129,7 @@ def add_explore_commands(sub) -> None:
         "--planner",
         default="nf",
         help="nf, ig, nfig[:LAMBDA], rs, l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
-        "checkpoint's) or l2e-greedy[:CHECKPOINT]",
+        "checkpoint's) or l2e-greedy[:CHECKPOINT]; A.pt+B.pt as CHECKPOINT averages the policies",
     )
     explore.add_argument("--checkpoint", help="checkpoint for --planner l2e")
     explore.add_argument("--seed", type=int, default=0, help="start-pose seed")
@@ -152,7 +152,8 @@ def add_explore_commands(sub) -> None:
     bench.add_argument(
         "--planners",
         default="nf,ig,nfig,rs",
-        help="comma list: nf,ig,nfig[:L],rs,l2e[@T][:PATH],l2e-greedy[:PATH]",
+        help="comma list: nf,ig,nfig[:L],rs,l2e[@T][:PATH],l2e-greedy[:PATH]; PATH may be "
+        "A.pt+B.pt+... (an ensemble: the mean of the policies' distributions)",
     )
     bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")
     bench.add_argument("--lambdas", help="NF+IG lambda sweep, e.g. 1,5,10,20,50")

@@ -135,6 +135,51 @@ class PolicyPlanner(Planner):
         return cls(actor, sim.get("state", {}).get("image_size_px"), sampled, temperature)
 
 
+class PolicyEnsemble(Planner):
+    """Several trained policies as one Planner: the mean of their distributions, each member at its
+    own temperature, sampled (seeded per episode) or its argmax. Training runs of one config differ
+    by a few points from run to run (docs/results.md); averaging them trades that spread for
+    inference time.
+
+    planner = PolicyEnsemble([PolicyPlanner.from_checkpoint(p, sampled=True) for p in paths])
+    """
+
+    name = "l2e"
+
+    def __init__(self, members: list[PolicyPlanner], sampled: bool = True) -> None:
+        if len(members) < 2:
+            raise ValueError("an ensemble needs at least two checkpoints")
+        sizes = {member.image_size_px for member in members}
+        if len(sizes) > 1:
+            raise ValueError(
+                f"ensemble members were trained on different image sizes: {sorted(sizes)}"
+            )
+        self.members = members
+        self.image_size_px = members[0].image_size_px
+        self.sampled = sampled
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def probabilities(self, observation: dict) -> np.ndarray:
+        """The members' mean distribution over viewpoints (a member at T 0 counts as one-hot)."""
+        total = np.zeros(len(observation["action_mask"]), dtype=np.float64)
+        for member in self.members:
+            if member.temperature == 0:
+                total[int(np.argmax(member.actor.probabilities(observation)))] += 1.0
+            else:
+                total += member.actor.probabilities(observation, member.temperature)
+        return total / len(self.members)
+
+    def select(self, viewpoints, observation=None) -> int:
+        assert observation is not None, "the learned planner needs the observation"
+        probs = self.probabilities(observation) * (observation["action_mask"] > 0)
+        if not self.sampled:
+            return int(np.argmax(probs))
+        return int(self.rng.choice(len(probs), p=probs / probs.sum()))
+
+
 def _first_line(error: Exception) -> str:
     lines = [line.strip() for line in str(error).splitlines() if "size mismatch" in line]
     return lines[0] if lines else str(error).splitlines()[0]

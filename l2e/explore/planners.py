@@ -102,7 +102,8 @@ def make_planner(spec: str) -> Planner:
     """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[@T][:CHECKPOINT]`
     (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
     T 0 is argmax)
-    or `l2e-greedy[:CHECKPOINT]` (argmax)."""
+    or `l2e-greedy[:CHECKPOINT]` (argmax). `CHECKPOINT+CHECKPOINT+...` makes an ensemble: the mean
+    of the members' distributions."""
     name, _, argument = spec.partition(":")
     if name == "nfig" and argument:
         try:
@@ -115,11 +116,17 @@ def make_planner(spec: str) -> Planner:
     if at and name != "l2e":
         raise ValueError(f"planner '{spec}': only the sampled policy has a temperature (l2e@T)")
     if name in LEARNED:
-        from l2e.actors.actor import PolicyPlanner
+        from l2e.actors.actor import PolicyEnsemble, PolicyPlanner
 
-        return PolicyPlanner.from_checkpoint(
-            argument or None, sampled=name == "l2e", temperature=_temperature(spec, temperature)
-        )
+        sampled, temperature = name == "l2e", _temperature(spec, temperature)
+        paths = argument.split("+") if argument else [None]
+        if "" in paths:
+            raise ValueError(f"planner '{spec}': an empty checkpoint path in '{argument}'")
+        members = [
+            PolicyPlanner.from_checkpoint(path, sampled=sampled, temperature=temperature)
+            for path in paths
+        ]
+        return members[0] if len(members) == 1 else PolicyEnsemble(members, sampled=sampled)
     if name not in BASELINES:
         close = difflib.get_close_matches(name, [*BASELINES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""

@@ -43,6 +43,8 @@ class SACConfig:
     steps follow a Q that means something instead of a random one"""
 
     def __post_init__(self) -> None:
+        if not 0 < self.gamma <= 1:
+            raise ValueError(f"sac.gamma must be in (0, 1], got {self.gamma}")
         if self.n_step < 1:
             raise ValueError(f"sac.n_step must be at least 1, got {self.n_step}")
         if self.critic_warmup_updates < 0:

@@ -95,6 +95,8 @@ def test_critic_warmup_holds_the_policy_and_alpha_then_releases_them():
         ({"learner": {"bc": {"expert": "rs"}}}, "'rs'"),
         ({"learner": {"bc": {"expert": "NF+IG"}}}, "'NF\\+IG'"),
         ({"learner": {"sac": {"critic_warmup_updates": -5}}}, "-5"),
+        ({"learner": {"sac": {"gamma": 1.5}}}, "sac.gamma must be in \\(0, 1\\], got 1.5"),
+        ({"learner": {"sac": {"gamma": 0}}}, "got 0"),
     ],
 )
 def test_bad_jump_start_settings_are_refused_by_name(overrides, named):

@@ -296,3 +296,34 @@ def test_temperature_candidates_are_numbers_from_zero_up():
     for bad in ["1,-0.5", "warm", ""]:
         with pytest.raises(ValueError, match=f"numbers >= 0 separated by commas, got '{bad}'"):
             parse_temperatures(bad)
+
+
+def test_an_ensemble_averages_its_members_distributions(tmp_path):
+    from l2e.episode import evaluation_env, run_episode
+    from l2e.explore.planners import make_planner
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
+        "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}}  # fmt: skip
+    paths = []
+    for seed in (0, 1):  # two different random policies
+        learner = Learner(replace(config, seed=seed), 32, SIM.viewpoints.max_viewpoints)
+        paths.append(str(learner.save(tmp_path / f"m{seed}.pt", extra)))
+    ensemble = make_planner(f"l2e@0.5:{paths[0]}+{paths[1]}")
+    first, second = (make_planner(f"l2e@0.5:{path}") for path in paths)
+    assert len(ensemble.members) == 2 and ensemble.image_size_px == 32
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=10), ensemble)
+    observation, _ = env.reset(seed=3)
+    mean = (
+        first.actor.probabilities(observation, 0.5) + second.actor.probabilities(observation, 0.5)
+    ) / 2
+    assert np.allclose(ensemble.probabilities(observation), mean)
+    assert not np.allclose(mean, first.actor.probabilities(observation, 0.5))  # the members differ
+    greedy = make_planner(f"l2e-greedy:{paths[0]}+{paths[1]}")
+    assert greedy.select(env.decision.viewpoints, observation) == int(np.argmax(mean))
+    once, again = (run_episode(env, ensemble, seed=4).area_curve for _ in range(2))
+    assert once == again  # seeded per episode, like one policy
+    with pytest.raises(ValueError, match="an empty checkpoint path"):
+        make_planner(f"l2e:{paths[0]}+")
+    with pytest.raises(ValueError, match="checkpoint not found: nowhere.pt"):
+        make_planner(f"l2e:{paths[0]}+nowhere.pt")
