@@ -46,9 +46,13 @@ class Actor:
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
         if greedy or temperature == 0:  # T 0 is the limit of sharpening: the argmax
             return int(np.argmax(self.probabilities(observation)))
-        probs = self.probabilities(observation, temperature)
-        probs = probs * (observation["action_mask"] > 0)
-        return int(self.rng.choice(len(probs), p=probs / probs.sum()))
+        return draw(self.probabilities(observation, temperature), observation, self.rng)
+
+
+def draw(probs: np.ndarray, observation: dict, rng: np.random.Generator) -> int:
+    """A viewpoint drawn from `probs`, restricted to the valid ones of the observation."""
+    probs = probs * (observation["action_mask"] > 0)
+    return int(rng.choice(len(probs), p=probs / probs.sum()))
 
 
 class ExpertActor:
@@ -101,6 +105,13 @@ class PolicyPlanner(Planner):
     def select(self, viewpoints, observation=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
         return self.actor.act(observation, greedy=not self.sampled, temperature=self.temperature)
+
+    def distribution(self, observation: dict) -> np.ndarray:
+        """What it samples from: the policy at its temperature (one-hot at T 0, the argmax)."""
+        if self.temperature == 0:
+            probs = self.actor.probabilities(observation)
+            return np.eye(len(probs))[int(np.argmax(probs))]
+        return self.actor.probabilities(observation, self.temperature)
 
     @classmethod
     def from_checkpoint(
@@ -163,21 +174,15 @@ class PolicyEnsemble(Planner):
         self.rng = np.random.default_rng(seed)
 
     def probabilities(self, observation: dict) -> np.ndarray:
-        """The members' mean distribution over viewpoints (a member at T 0 counts as one-hot)."""
-        total = np.zeros(len(observation["action_mask"]), dtype=np.float64)
-        for member in self.members:
-            if member.temperature == 0:
-                total[int(np.argmax(member.actor.probabilities(observation)))] += 1.0
-            else:
-                total += member.actor.probabilities(observation, member.temperature)
-        return total / len(self.members)
+        """The members' mean distribution over viewpoints."""
+        return np.mean(
+            [m.distribution(observation) for m in self.members], axis=0, dtype=np.float64
+        )
 
     def select(self, viewpoints, observation=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        probs = self.probabilities(observation) * (observation["action_mask"] > 0)
-        if not self.sampled:
-            return int(np.argmax(probs))
-        return int(self.rng.choice(len(probs), p=probs / probs.sum()))
+        probs = self.probabilities(observation)
+        return draw(probs, observation, self.rng) if self.sampled else int(np.argmax(probs))
 
 
 def _first_line(error: Exception) -> str:
