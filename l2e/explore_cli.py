@@ -129,7 +129,8 @@ def add_explore_commands(sub) -> None:
         "--planner",
         default="nf",
         help="nf, ig, nfig[:LAMBDA], rs, l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
-        "checkpoint's) or l2e-greedy[:CHECKPOINT]; A.pt+B.pt as CHECKPOINT averages the policies",
+        "checkpoint's), l2e-greedy[:CHECKPOINT] or l2e-q[:CHECKPOINT] (the critics' argmax); "
+        "A.pt+B.pt as CHECKPOINT averages the policies",
     )
     explore.add_argument("--checkpoint", help="checkpoint for --planner l2e")
     explore.add_argument("--seed", type=int, default=0, help="start-pose seed")
@@ -152,7 +153,7 @@ def add_explore_commands(sub) -> None:
     bench.add_argument(
         "--planners",
         default="nf,ig,nfig,rs",
-        help="comma list: nf,ig,nfig[:L],rs,l2e[@T][:PATH],l2e-greedy[:PATH]; PATH may be "
+        help="comma list: nf,ig,nfig[:L],rs,l2e[@T][:PATH],l2e-greedy[:PATH],l2e-q[:PATH]; PATH may be "
         "A.pt+B.pt+... (an ensemble: the mean of the policies' distributions)",
     )
     bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")

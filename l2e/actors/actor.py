@@ -43,6 +43,14 @@ class Actor:
         probs, _ = masked_policy(logits / temperature)
         return probs[0].numpy()
 
+    @torch.no_grad()
+    def values(self, observation: dict) -> np.ndarray:
+        """The critics' pessimistic value of each viewpoint, min(Q1, Q2); -inf where masked."""
+        obs = obs_to_torch(observation)
+        q1, q2 = self.model.q_values(self.model.world(obs), obs)
+        q = torch.minimum(q1, q2)[0].numpy().astype(np.float64)
+        return np.where(observation["action_mask"] > 0, q, -np.inf)
+
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
         if greedy or temperature == 0:  # T 0 is the limit of sharpening: the argmax
             return int(np.argmax(self.probabilities(observation)))
@@ -92,22 +100,32 @@ class PolicyPlanner(Planner):
         image_size_px: int | None = None,
         sampled: bool = False,
         temperature: float = 1.0,
+        by_value: bool = False,
     ) -> None:
         self.actor = actor
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
         self.sampled = sampled
         self.temperature = temperature
+        self.by_value = by_value
+        """argmax of the critics' min(Q1, Q2) instead of the policy (`l2e-q`)"""
 
     def reset(self, seed: int | None = None) -> None:
         self.actor.rng = np.random.default_rng(seed)
 
     def select(self, viewpoints, observation=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
+        if self.by_value:
+            return int(np.argmax(self.actor.values(observation)))
         return self.actor.act(observation, greedy=not self.sampled, temperature=self.temperature)
 
     def distribution(self, observation: dict) -> np.ndarray:
-        """What it samples from: the policy at its temperature (one-hot at T 0, the argmax)."""
+        """What it samples from: the policy at its temperature (one-hot at T 0, the argmax; for
+        `by_value`, one-hot at the critics' argmax)."""
+        if self.by_value:
+            return np.eye(len(observation["action_mask"]))[
+                int(np.argmax(self.actor.values(observation)))
+            ]
         if self.temperature == 0:
             probs = self.actor.probabilities(observation)
             return np.eye(len(probs))[int(np.argmax(probs))]
@@ -115,7 +133,11 @@ class PolicyPlanner(Planner):
 
     @classmethod
     def from_checkpoint(
-        cls, path: str | None, sampled: bool = False, temperature: float | None = None
+        cls,
+        path: str | None,
+        sampled: bool = False,
+        temperature: float | None = None,
+        by_value: bool = False,
     ) -> PolicyPlanner:
         """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e); with no
         `temperature`, sample at the one the checkpoint records (1 if none)."""
@@ -143,7 +165,7 @@ class PolicyPlanner(Planner):
         sim = extra.get("config", {}).get("sim", {})
         if temperature is None:
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
-        return cls(actor, sim.get("state", {}).get("image_size_px"), sampled, temperature)
+        return cls(actor, sim.get("state", {}).get("image_size_px"), sampled, temperature, by_value)
 
 
 class PolicyEnsemble(Planner):

@@ -94,7 +94,7 @@ BASELINES = {
 }
 
 
-LEARNED = ("l2e", "l2e-greedy")
+LEARNED = ("l2e", "l2e-greedy", "l2e-q")
 """the learned policy's planner names: sampled as in training, or argmax"""
 
 
@@ -102,8 +102,8 @@ def make_planner(spec: str) -> Planner:
     """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[@T][:CHECKPOINT]`
     (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
     T 0 is argmax)
-    or `l2e-greedy[:CHECKPOINT]` (argmax). `CHECKPOINT+CHECKPOINT+...` makes an ensemble: the mean
-    of the members' distributions."""
+    or `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
+    Q2)). `CHECKPOINT+CHECKPOINT+...` makes an ensemble: the mean of the members' distributions."""
     name, _, argument = spec.partition(":")
     if name == "nfig" and argument:
         try:
@@ -123,7 +123,9 @@ def make_planner(spec: str) -> Planner:
         if "" in paths:
             raise ValueError(f"planner '{spec}': an empty checkpoint path in '{argument}'")
         members = [
-            PolicyPlanner.from_checkpoint(path, sampled=sampled, temperature=temperature)
+            PolicyPlanner.from_checkpoint(
+                path, sampled=sampled, temperature=temperature, by_value=name == "l2e-q"
+            )
             for path in paths
         ]
         return members[0] if len(members) == 1 else PolicyEnsemble(members, sampled=sampled)
@@ -131,7 +133,7 @@ def make_planner(spec: str) -> Planner:
         close = difflib.get_close_matches(name, [*BASELINES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[@T][:PATH], l2e-greedy[:PATH])"
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
         )
     return BASELINES[name]()
 

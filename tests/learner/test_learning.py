@@ -8,6 +8,7 @@ import torch
 from l2e.actors.actor import ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.config import apply_overrides
+from l2e.common.model import obs_to_torch
 from l2e.common.run_config import RunConfig
 from l2e.explore.state import VIEWPOINT_FEATURES, StateConfig
 from l2e.learner.bc import BCConfig
@@ -327,3 +328,27 @@ def test_an_ensemble_averages_its_members_distributions(tmp_path):
         make_planner(f"l2e:{paths[0]}+")
     with pytest.raises(ValueError, match="checkpoint not found: nowhere.pt"):
         make_planner(f"l2e:{paths[0]}+nowhere.pt")
+
+
+def test_the_value_planner_takes_the_critics_pessimistic_argmax(tmp_path):
+    from l2e.episode import evaluation_env
+    from l2e.explore.planners import make_planner
+
+    learner = Learner(LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1),
+                      32, SIM.viewpoints.max_viewpoints)  # fmt: skip
+    extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
+        "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}}  # fmt: skip
+    path = learner.save(tmp_path / "m.pt", extra)
+    planner = make_planner(f"l2e-q:{path}")
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=10), planner)
+    observation, _ = env.reset(seed=3)
+    obs = obs_to_torch(observation)
+    with torch.no_grad():
+        q1, q2 = learner.model.q_values(learner.model.world(obs), obs)
+    valid = observation["action_mask"] > 0
+    pessimistic = torch.minimum(q1, q2)[0].numpy()
+    assert valid.sum() > 1 and not valid.all()  # a real choice, with masked slots
+    expected = int(np.argmax(np.where(valid, pessimistic, -np.inf)))
+    assert planner.select(env.decision.viewpoints, observation) == expected
+    assert np.array_equal(planner.distribution(observation), np.eye(len(valid))[expected])
+    assert np.isinf(planner.actor.values(observation)[~valid]).all()
