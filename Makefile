@@ -74,12 +74,12 @@ floorplans-heldout: setup
 	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans_heldout
 
 # Table II: the shipped config (deploy/$(RUN).yaml) without pretraining, without entropy, with the
-# paper's start (NF demonstrations, fresh heads, no critic warm-up) and with fresh heads alone (NF+IG
-# still demonstrates), each trained and selected the
+# paper's start (NF demonstrations, fresh heads, no critic warm-up), with fresh heads alone (NF+IG
+# still demonstrates) and without the critic warm-up alone, each trained and selected the
 # same way, against the full run (trained first if runs/$(RUN)/best.pt is missing); all sampled as
 # trained (T 1) on Table I's seeds and on the held-out floor plans. The previous round's ablation of
 # the paper's algorithm: make table2 RUN=train_mix_switch ABLATIONS="train_mix_no_pretrain train_mix_no_entropy"
-ABLATIONS ?= $(RUN)_no_pretrain $(RUN)_no_entropy $(RUN)_paper_start $(RUN)_fresh_heads
+ABLATIONS ?= $(RUN)_no_pretrain $(RUN)_no_entropy $(RUN)_paper_start $(RUN)_fresh_heads $(RUN)_no_warmup
 comma := ,
 empty :=
 space := $(empty) $(empty)
