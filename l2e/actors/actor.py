@@ -115,20 +115,16 @@ class PolicyPlanner(Planner):
 
     def select(self, viewpoints, observation=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        if self.by_value:
-            return int(np.argmax(self.actor.values(observation)))
-        return self.actor.act(observation, greedy=not self.sampled, temperature=self.temperature)
+        probs = self.distribution(observation)
+        return draw(probs, observation, self.actor.rng) if self.sampled else int(np.argmax(probs))
 
     def distribution(self, observation: dict) -> np.ndarray:
         """What it samples from: the policy at its temperature (one-hot at T 0, the argmax; for
         `by_value`, one-hot at the critics' argmax)."""
         if self.by_value:
-            return np.eye(len(observation["action_mask"]))[
-                int(np.argmax(self.actor.values(observation)))
-            ]
+            return _one_hot(self.actor.values(observation))
         if self.temperature == 0:
-            probs = self.actor.probabilities(observation)
-            return np.eye(len(probs))[int(np.argmax(probs))]
+            return _one_hot(self.actor.probabilities(observation))
         return self.actor.probabilities(observation, self.temperature)
 
     @classmethod
@@ -205,6 +201,10 @@ class PolicyEnsemble(Planner):
         assert observation is not None, "the learned planner needs the observation"
         probs = self.probabilities(observation)
         return draw(probs, observation, self.rng) if self.sampled else int(np.argmax(probs))
+
+
+def _one_hot(scores: np.ndarray) -> np.ndarray:
+    return np.eye(len(scores))[int(np.argmax(scores))]
 
 
 def _first_line(error: Exception) -> str:

@@ -95,7 +95,8 @@ BASELINES = {
 
 
 LEARNED = ("l2e", "l2e-greedy", "l2e-q")
-"""the learned policy's planner names: sampled as in training, or argmax"""
+"""the learned planners' names: the policy sampled as in training or its argmax, and the
+critics' argmax"""
 
 
 def make_planner(spec: str) -> Planner:
