@@ -13,7 +13,12 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from l2e.explore.state import PALETTE_RGB, ROBOT_FEATURES, VIEWPOINT_FEATURES
+from l2e.explore.state import (
+    BASE_VIEWPOINT_FEATURES,
+    PALETTE_RGB,
+    ROBOT_FEATURES,
+    VIEWPOINT_FEATURES,
+)
 
 MASKED_LOGIT = -1e8
 """finite, so softmax gives exactly 0 and p * log p stays 0 (no NaN) for padded viewpoints"""
@@ -31,10 +36,18 @@ class ModelConfig:
     """the scoring net's two hidden layers; the paper's 512 runs 6.5 SAC updates/s at batch 128
     on 2 CPU cores against 9.4 for 256 (bench/learner_speed.py), so 256 is the CPU default"""
     cnn_channels: tuple[int, ...] = (16, 32, 64, 64)
+    viewpoint_features: int = BASE_VIEWPOINT_FEATURES
+    """how many leading columns of the viewpoint features the scoring net reads: 17 (NF+IG's
+    score included), or all 22 with the lookahead columns (l2e.explore.state)"""
 
     def __post_init__(self) -> None:
         if self.encoder not in ("small_cnn", "efficientnet_b0"):
             raise ValueError(f"unknown encoder '{self.encoder}' (small_cnn or efficientnet_b0)")
+        if not 1 <= self.viewpoint_features <= VIEWPOINT_FEATURES:
+            raise ValueError(
+                f"viewpoint_features must be in 1..{VIEWPOINT_FEATURES}, "
+                f"got {self.viewpoint_features}"
+            )
 
 
 class SmallCNN(nn.Module):
@@ -104,10 +117,11 @@ class WorldEncoder(nn.Module):
 class ScoringHead(nn.Module):
     """One score per viewpoint from [world feature, viewpoint feature], 2 hidden ReLU layers."""
 
-    def __init__(self, world_dim: int, hidden_dim: int) -> None:
+    def __init__(self, world_dim: int, hidden_dim: int, viewpoint_features: int) -> None:
         super().__init__()
+        self.viewpoint_features = viewpoint_features
         self.net = nn.Sequential(
-            nn.Linear(world_dim + VIEWPOINT_FEATURES, hidden_dim),
+            nn.Linear(world_dim + viewpoint_features, hidden_dim),
             nn.ReLU(),
             nn.Linear(hidden_dim, hidden_dim),
             nn.ReLU(),
@@ -118,7 +132,8 @@ class ScoringHead(nn.Module):
         """Scores (B, K); masked entries are 0 and never computed."""
         b, k, _ = viewpoints_BKF.shape
         batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
-        rows = torch.cat([world_BW[batch_index], viewpoints_BKF[batch_index, slot_index]], dim=1)
+        read = viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features]
+        rows = torch.cat([world_BW[batch_index], read], dim=1)
         scores = world_BW.new_zeros(b, k)
         scores[batch_index, slot_index] = self.net(rows).squeeze(1)
         return scores
@@ -136,10 +151,7 @@ class L2EModel(nn.Module):
         super().__init__()
         self.config = config or ModelConfig()
         self.encoder = WorldEncoder(self.config)
-        dim, hidden = self.encoder.out_dim, self.config.hidden_dim
-        self.policy = ScoringHead(dim, hidden)
-        self.qf1 = ScoringHead(dim, hidden)
-        self.qf2 = ScoringHead(dim, hidden)
+        self.policy, self.qf1, self.qf2 = self._head(), self._head(), self._head()
 
     def world(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         return self.encoder(obs["image"], obs["robot"])
@@ -158,12 +170,15 @@ class L2EModel(nn.Module):
     def reset_heads(self, policy: bool = True) -> None:
         """Sec. II-E: after behaviour cloning only the encoder is kept; heads start afresh (the
         critics always, the policy unless `policy` is False)."""
-        dim, hidden = self.encoder.out_dim, self.config.hidden_dim
         device = next(self.parameters()).device
         if policy:
-            self.policy = ScoringHead(dim, hidden).to(device)
-        self.qf1 = ScoringHead(dim, hidden).to(device)
-        self.qf2 = ScoringHead(dim, hidden).to(device)
+            self.policy = self._head().to(device)
+        self.qf1, self.qf2 = self._head().to(device), self._head().to(device)
+
+    def _head(self) -> ScoringHead:
+        return ScoringHead(
+            self.encoder.out_dim, self.config.hidden_dim, self.config.viewpoint_features
+        )
 
 
 def masked_policy(logits_BK: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

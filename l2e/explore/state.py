@@ -32,7 +32,9 @@ PALETTE_RGB = np.array(
 FEATURE_LIMIT = 10.0
 """features are scaled to about [-1, 3] and clipped to +-FEATURE_LIMIT"""
 ROBOT_FEATURES = 8
-VIEWPOINT_FEATURES = 17
+VIEWPOINT_FEATURES = 22
+BASE_VIEWPOINT_FEATURES = 17
+"""the feature set every checkpoint before the lookahead columns was trained on (ModelConfig)"""
 ROBOT_FEATURE_NAMES = (
     "x/extent", "y/extent", "cos heading", "sin heading", "elapsed fraction",
     "explored m2 / 100", "remaining s / 100", "viewpoints / K_max",
@@ -42,9 +44,20 @@ VIEWPOINT_FEATURE_NAMES = (
     "is nearest", "is largest", "cos bearing", "sin bearing", "straight-line m / 10",
     "unknown m2 near frontier / 9", "is current goal", "m from current goal / 5",
     "NF+IG score m / 10", "(NF+IG score - best) m / 5", "is NF+IG pick",
+    "m to the nearest other viewpoint / 5", "other viewpoints within 3 m / 5",
+    "unknown m2 near frontier, 2x window / 36", "(D + next - best) m / 5", "s spent within 2 m / 30",
 )  # fmt: skip
-"""the last three carry the tuned NF+IG rule (lambda I - D, planners.NFIG_LAMBDA_M): a trade-off
-the policy would otherwise have to rediscover from a linear mix of D and I in every new layout"""
+"""columns 15-17 carry the tuned NF+IG rule (lambda I - D, planners.NFIG_LAMBDA_M): a trade-off
+the policy would otherwise have to rediscover from a linear mix of D and I in every new layout.
+Columns 18-22 look past the next goal, which the per-viewpoint scoring net cannot do on its own
+(the image reaches it only through global pooling): how isolated a viewpoint is (leave it now and
+the robot comes back for it later), what a two-step nearest-first tour costs through it, the
+unknown area on a larger scale, and how long the robot has already hovered near it. A network reads
+the first `ModelConfig.viewpoint_features` columns, so older checkpoints keep their 17."""
+NEIGHBOUR_RADIUS_M = 3.0
+HOVER_RADIUS_M = 2.0
+ISOLATION_CAP_M = 10.0
+"""the isolation of a lone viewpoint (no other to go to next)"""
 CURRENT_GOAL_RADIUS_M = 0.75
 """the viewpoint nearest the last chosen goal, within this, is that goal again (its frontier moves a
 little as it is seen): without this the 1 Hz decision cannot tell keeping a goal from switching"""
@@ -144,8 +157,11 @@ def viewpoint_features(
     max_viewpoints: int,
     window_m: float,
     current_goal_xy_m: tuple[float, float] | None = None,
+    path_xy_m: np.ndarray | None = None,
+    path_period_s: float = 0.0,
 ) -> np.ndarray:
-    """(max_viewpoints, VIEWPOINT_FEATURES), zero rows for padding."""
+    """(max_viewpoints, VIEWPOINT_FEATURES), zero rows for padding. `path_xy_m` (N, 2) are the
+    robot's past positions, one every `path_period_s` seconds."""
     out = np.zeros((max_viewpoints, VIEWPOINT_FEATURES), dtype=np.float32)
     if not viewpoints:
         return out
@@ -160,6 +176,10 @@ def viewpoint_features(
     from_goal = _distances_from(viewpoints, current_goal_xy_m)
     current = _nearest_within(from_goal, CURRENT_GOAL_RADIUS_M)
     from_goal = np.zeros(len(viewpoints)) if from_goal is None else from_goal
+    isolation_m, neighbours = _isolation(viewpoints)
+    two_step_m = distances + isolation_m
+    wide_unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], 2 * window_m)
+    hover_s = _time_near(viewpoints, path_xy_m, path_period_s)
     for k, v in enumerate(viewpoints[:max_viewpoints]):
         dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
         forward, left = cos_h * dx + sin_h * dy, -sin_h * dx + cos_h * dy
@@ -182,8 +202,32 @@ def viewpoint_features(
             nfig_m[k] / 10.0,
             (nfig_m[k] - nfig_m[nfig_pick]) / 5.0,
             float(k == nfig_pick),
+            isolation_m[k] / 5.0,
+            neighbours[k] / 5.0,
+            wide_unknown_m2[k] / (2 * window_m) ** 2,
+            (two_step_m[k] - two_step_m.min()) / 5.0,
+            hover_s[k] / 30.0,
         )
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
+
+
+def _isolation(viewpoints: list[Viewpoint]) -> tuple[np.ndarray, np.ndarray]:
+    """Per viewpoint: straight-line m to the nearest other one (ISOLATION_CAP_M when alone) and
+    the number of others within NEIGHBOUR_RADIUS_M."""
+    xy = np.array([v.xy_m for v in viewpoints])
+    apart = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
+    np.fill_diagonal(apart, np.inf)
+    isolation = np.minimum(apart.min(axis=1), ISOLATION_CAP_M)
+    return isolation, (apart <= NEIGHBOUR_RADIUS_M).sum(axis=1).astype(np.float64)
+
+
+def _time_near(viewpoints: list[Viewpoint], path_xy_m, period_s: float) -> np.ndarray:
+    """Seconds of the robot's past path spent within HOVER_RADIUS_M of each viewpoint."""
+    if path_xy_m is None or len(path_xy_m) == 0:
+        return np.zeros(len(viewpoints))
+    xy = np.array([v.xy_m for v in viewpoints])
+    apart = np.linalg.norm(xy[:, None, :] - np.asarray(path_xy_m)[None, :, :2], axis=2)
+    return (apart <= HOVER_RADIUS_M).sum(axis=1) * period_s
 
 
 def current_goal_index(

@@ -30,6 +30,8 @@ from l2e.sim.raster import rasterize, sample_start_pose
 from l2e.sim.robot import RobotConfig
 from l2e.sim.world import HomeWorld
 
+PATH_SAMPLE_S = 0.5
+"""the robot's past path reaches the viewpoint features (time spent near each) at this spacing"""
 CLOSE_MARGIN_M = 0.03
 """the driving guard's clearance beyond the robot radius (the map is within about a cell of the
 walls, and paths keep the inflation margin, 0.08 m, so the guard acts only in a tight spot)"""
@@ -341,6 +343,7 @@ class ExplorationEnv(gym.Env):
         pose = self.world.robot.pose
         mask = np.zeros(k, dtype=np.int8)
         mask[: len(viewpoints)] = 1
+        stride = max(1, round(PATH_SAMPLE_S / self.config.control_period_s))
         return {
             "image": render_image(
                 self.grid,
@@ -359,6 +362,8 @@ class ExplorationEnv(gym.Env):
                 k,
                 self.config.state.unknown_window_m,
                 self._goal_xy_m,
+                np.array(self.trajectory[::stride])[:, :2],
+                stride * self.config.control_period_s,
             ),  # fmt: skip
             "action_mask": mask,
         }

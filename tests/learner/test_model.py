@@ -70,3 +70,19 @@ def test_reset_heads_keeps_the_encoder():
     for key, value in model.encoder.state_dict().items():
         assert torch.equal(value, encoder[key])
     assert any(not torch.equal(v, policy[k]) for k, v in model.policy.state_dict().items())
+
+
+def test_a_network_reads_only_its_leading_viewpoint_columns():
+    """Checkpoints trained on the 17 base features ignore the lookahead columns the env adds."""
+    base = L2EModel(TINY)
+    obs = _obs(2, 5, [5, 3])
+    changed = obs["viewpoints"].clone()
+    changed[:, :, base.config.viewpoint_features :] += 3.0
+    for a, b in zip(_scores(base, obs), _scores(base, dict(obs, viewpoints=changed)), strict=True):
+        torch.testing.assert_close(a, b)
+    wide = L2EModel(ModelConfig(**{**TINY.__dict__, "viewpoint_features": VIEWPOINT_FEATURES}))
+    assert not torch.allclose(
+        _scores(wide, obs)[0], _scores(wide, dict(obs, viewpoints=changed))[0]
+    )
+    with pytest.raises(ValueError, match="viewpoint_features must be in 1..22, got 40"):
+        ModelConfig(viewpoint_features=40)

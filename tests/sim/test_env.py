@@ -181,3 +181,37 @@ def test_the_nfig_pick_is_marked_in_the_state():
         observation, _, terminated, truncated, _ = env.step(0)  # nearest: NF, not NF+IG
         if terminated or truncated:
             break
+
+
+def test_the_lookahead_features_match_the_viewpoints_and_the_path():
+    from l2e.explore.state import VIEWPOINT_FEATURE_NAMES as NAMES
+
+    isolation, near = (
+        NAMES.index("m to the nearest other viewpoint / 5"),
+        NAMES.index("other viewpoints within 3 m / 5"),
+    )
+    tour, hover = NAMES.index("(D + next - best) m / 5"), NAMES.index("s spent within 2 m / 30")
+    env = ExplorationEnv(SimConfig(home="furnished_home_2", state=SMALL))
+    observation, _ = env.reset(seed=2)
+    seen_hover = seen_crowd = False
+    for _ in range(12):
+        viewpoints = env.decision.viewpoints
+        features = observation["viewpoints"][: len(viewpoints)]
+        xy = np.array([v.xy_m for v in viewpoints])
+        path = np.array(env.trajectory)[:, :2]
+        for k in range(len(viewpoints)):
+            others = np.delete(np.linalg.norm(xy - xy[k], axis=1), k)
+            nearest = min(others.min(), 10.0) if len(others) else 10.0
+            assert features[k, isolation] == pytest.approx(nearest / 5, abs=1e-5)
+            assert features[k, near] == pytest.approx((others <= 3.0).sum() / 5, abs=1e-6)
+            # about as many seconds as the 10 Hz path spends within 2 m (sampled every 0.5 s)
+            seconds = (np.linalg.norm(path - xy[k], axis=1) <= 2.0).sum() * 0.1
+            assert abs(features[k, hover] * 30 - seconds) <= 2.0
+            seen_hover |= seconds > 2
+            seen_crowd |= (others <= 3.0).sum() > 0
+        two_step = np.array([v.distance_m for v in viewpoints]) + features[:, isolation] * 5
+        assert features[:, tour] * 5 == pytest.approx(two_step - two_step.min(), abs=1e-4)
+        observation, _, terminated, truncated, _ = env.step(0)
+        if terminated or truncated:
+            break
+    assert seen_hover and seen_crowd  # both features took values other than 0
