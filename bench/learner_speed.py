@@ -56,18 +56,18 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    encoders = [("small_cnn", 256), ("small_cnn", 512)]
+    encoders = [("small_cnn", 256, False), ("small_cnn", 256, True), ("small_cnn", 512, False)]
     try:
         import efficientnet_pytorch  # noqa: F401
 
-        encoders.append(("efficientnet_b0", 512))
+        encoders.append(("efficientnet_b0", 512, False))
     except ImportError:
         print(
             "efficientnet-pytorch not installed: skipping efficientnet_b0 (pip install '.[effnet]')"
         )
     rows = []
-    for encoder, hidden in encoders:
-        model = ModelConfig(encoder=encoder, hidden_dim=hidden)
+    for encoder, hidden, local in encoders:
+        model = ModelConfig(encoder=encoder, hidden_dim=hidden, local_features=local)
         repeats = 3 if encoder == "efficientnet_b0" else 20
         for batch_size in (64, 128):
             config = LearnerConfig(model=model, threads=args.threads, replay_capacity=1024)
@@ -81,7 +81,8 @@ def main() -> None:
             actor = Actor(model)
             observation = {k: v[0] for k, v in random_batch(1, rng).obs.items()}
             inference_ms = 1e3 / rate(lambda a=actor, o=observation: a.act(o, greedy=True), 50)
-            rows.append([f"{encoder} (hidden {hidden})", batch_size, sac, bc, inference_ms])
+            name = f"{encoder} (hidden {hidden}{', local features' if local else ''})"
+            rows.append([name, batch_size, sac, bc, inference_ms])
             print(rows[-1], flush=True)
     report("learner_speed", ["encoder", "batch", "SAC updates/s", "BC updates/s", "inference ms/decision"],
            rows, {"threads": args.threads, "torch": torch.__version__})  # fmt: skip

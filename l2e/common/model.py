@@ -8,6 +8,7 @@ the viewpoints and any K works. Only the valid (unmasked) viewpoints are run thr
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 from torch import nn
@@ -16,8 +17,8 @@ from torch.nn import functional as F
 from l2e.explore.state import (
     BASE_VIEWPOINT_FEATURES,
     PALETTE_RGB,
+    POSITION_COLUMNS,
     ROBOT_FEATURES,
-    VIEWPOINT_FEATURES,
 )
 
 MASKED_LOGIT = -1e8
@@ -39,15 +40,41 @@ class ModelConfig:
     viewpoint_features: int = BASE_VIEWPOINT_FEATURES
     """how many leading columns of the viewpoint features the scoring net reads: 17 (NF+IG's
     score included), or all 22 with the lookahead columns (l2e.explore.state)"""
+    local_features: bool = False
+    """also give each viewpoint's score the encoder's first three feature maps sampled where the
+    viewpoint is in the image: what the map looks like around it, which global pooling loses"""
 
     def __post_init__(self) -> None:
         if self.encoder not in ("small_cnn", "efficientnet_b0"):
             raise ValueError(f"unknown encoder '{self.encoder}' (small_cnn or efficientnet_b0)")
-        if not 1 <= self.viewpoint_features <= VIEWPOINT_FEATURES:
+        if not 1 <= self.viewpoint_features <= POSITION_COLUMNS.start:
             raise ValueError(
-                f"viewpoint_features must be in 1..{VIEWPOINT_FEATURES}, "
+                f"viewpoint_features must be in 1..{POSITION_COLUMNS.start}, "
                 f"got {self.viewpoint_features}"
             )
+        if self.local_features and self.encoder != "small_cnn":
+            raise ValueError("local_features needs encoder 'small_cnn'")
+
+    @property
+    def local_dim(self) -> int:
+        return sum(self.cnn_channels[:LOCAL_STAGES]) if self.local_features else 0
+
+
+LOCAL_STAGES = 3
+"""the stages sampled for local features: 4, 8 and 16 px per cell at stride 4, 8, 16"""
+
+
+class WorldFeatures(NamedTuple):
+    """What the encoder gives the heads: one vector per state, and with `local_features` one per
+    viewpoint slot (B, K, L)."""
+
+    vector: torch.Tensor
+    local: torch.Tensor | None = None
+
+    def detach(self) -> WorldFeatures:
+        return WorldFeatures(
+            self.vector.detach(), None if self.local is None else self.local.detach()
+        )
 
 
 class SmallCNN(nn.Module):
@@ -62,12 +89,20 @@ class SmallCNN(nn.Module):
         self.stages = nn.ModuleList(layers)
         self.project = nn.Linear(2 * sum(channels), out_dim)
 
-    def forward(self, rgb_BCHW: torch.Tensor) -> torch.Tensor:
-        pooled, x = [], rgb_BCHW
-        for stage in self.stages:
+    def forward(self, rgb_BCHW: torch.Tensor, positions_BK2: torch.Tensor | None = None):
+        """(B, out_dim) and, given positions (row, column in 0-1), the first LOCAL_STAGES maps
+        sampled there (B, K, L); else None."""
+        pooled, local, x = [], [], rgb_BCHW
+        # grid_sample wants (x = column, y = row) in -1..1
+        grid = None if positions_BK2 is None else (positions_BK2.flip(-1) * 2 - 1).unsqueeze(2)
+        for index, stage in enumerate(self.stages):
             x = F.relu(stage(x))
             pooled += [x.mean(dim=(2, 3)), x.amax(dim=(2, 3))]
-        return F.relu(self.project(torch.cat(pooled, dim=1)))
+            if grid is not None and index < LOCAL_STAGES:
+                sampled = F.grid_sample(x, grid, mode="bilinear", align_corners=False)
+                local.append(sampled.squeeze(3).transpose(1, 2))  # (B, K, C)
+        vector = F.relu(self.project(torch.cat(pooled, dim=1)))
+        return vector, (torch.cat(local, dim=2) if local else None)
 
 
 class EfficientNetB0(nn.Module):
@@ -87,7 +122,7 @@ class EfficientNetB0(nn.Module):
     def forward(self, rgb_BCHW: torch.Tensor) -> torch.Tensor:
         endpoints = self.net.extract_endpoints(rgb_BCHW)
         pooled = [endpoints[f"reduction_{k}"].mean(dim=(2, 3)) for k in range(1, 7)]
-        return F.relu(self.project(torch.cat(pooled, dim=1)))
+        return F.relu(self.project(torch.cat(pooled, dim=1))), None
 
 
 class WorldEncoder(nn.Module):
@@ -109,32 +144,41 @@ class WorldEncoder(nn.Module):
         self.register_buffer("palette", torch.tensor(PALETTE_RGB, dtype=torch.float32) / 255.0)
         self.out_dim = config.image_feature_dim + config.robot_feature_dim
 
-    def forward(self, image_BHW: torch.Tensor, robot_BF: torch.Tensor) -> torch.Tensor:
+    def forward(self, image_BHW, robot_BF, positions_BK2=None) -> WorldFeatures:
         rgb = self.palette[image_BHW.long()].permute(0, 3, 1, 2)  # expand palette indices to RGB
-        return torch.cat([self.image(rgb), self.robot(robot_BF)], dim=1)
+        image, local = self.image(rgb, positions_BK2)
+        return WorldFeatures(torch.cat([image, self.robot(robot_BF)], dim=1), local)
 
 
 class ScoringHead(nn.Module):
-    """One score per viewpoint from [world feature, viewpoint feature], 2 hidden ReLU layers."""
+    """One score per viewpoint from [world feature, viewpoint feature (, local feature)], 2 hidden
+    ReLU layers."""
 
-    def __init__(self, world_dim: int, hidden_dim: int, viewpoint_features: int) -> None:
+    def __init__(
+        self, world_dim: int, hidden_dim: int, viewpoint_features: int, local_dim: int = 0
+    ) -> None:
         super().__init__()
         self.viewpoint_features = viewpoint_features
         self.net = nn.Sequential(
-            nn.Linear(world_dim + viewpoint_features, hidden_dim),
+            nn.Linear(world_dim + viewpoint_features + local_dim, hidden_dim),
             nn.ReLU(),
             nn.Linear(hidden_dim, hidden_dim),
             nn.ReLU(),
             nn.Linear(hidden_dim, 1),
         )
 
-    def forward(self, world_BW, viewpoints_BKF, mask_BK) -> torch.Tensor:
+    def forward(self, world: WorldFeatures, viewpoints_BKF, mask_BK) -> torch.Tensor:
         """Scores (B, K); masked entries are 0 and never computed."""
         b, k, _ = viewpoints_BKF.shape
         batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
-        read = viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features]
-        rows = torch.cat([world_BW[batch_index], read], dim=1)
-        scores = world_BW.new_zeros(b, k)
+        parts = [
+            world.vector[batch_index],
+            viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features],
+        ]
+        if world.local is not None:
+            parts.append(world.local[batch_index, slot_index])
+        rows = torch.cat(parts, dim=1)
+        scores = world.vector.new_zeros(b, k)
         scores[batch_index, slot_index] = self.net(rows).squeeze(1)
         return scores
 
@@ -142,7 +186,7 @@ class ScoringHead(nn.Module):
 class L2EModel(nn.Module):
     """Encoder, policy head and twin Q heads.
 
-    world = model.world(obs)                      # (B, W)
+    world = model.world(obs)                      # WorldFeatures: (B, W) (and (B, K, L))
     logits = model.policy_logits(world, obs)      # (B, K), masked entries at MASKED_LOGIT
     q1, q2 = model.q_values(world, obs)           # (B, K) each
     """
@@ -153,19 +197,18 @@ class L2EModel(nn.Module):
         self.encoder = WorldEncoder(self.config)
         self.policy, self.qf1, self.qf2 = self._head(), self._head(), self._head()
 
-    def world(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
-        return self.encoder(obs["image"], obs["robot"])
+    def world(self, obs: dict[str, torch.Tensor]) -> WorldFeatures:
+        positions = obs["viewpoints"][..., POSITION_COLUMNS] if self.config.local_features else None
+        return self.encoder(obs["image"], obs["robot"], positions)
 
-    def policy_logits(self, world_BW, obs) -> torch.Tensor:
+    def policy_logits(self, world, obs) -> torch.Tensor:
         mask = obs["action_mask"].bool()
-        scores = self.policy(world_BW, obs["viewpoints"], mask)
+        scores = self.policy(world, obs["viewpoints"], mask)
         return scores.masked_fill(~mask, MASKED_LOGIT)
 
-    def q_values(self, world_BW, obs) -> tuple[torch.Tensor, torch.Tensor]:
+    def q_values(self, world, obs) -> tuple[torch.Tensor, torch.Tensor]:
         mask = obs["action_mask"].bool()
-        return self.qf1(world_BW, obs["viewpoints"], mask), self.qf2(
-            world_BW, obs["viewpoints"], mask
-        )
+        return self.qf1(world, obs["viewpoints"], mask), self.qf2(world, obs["viewpoints"], mask)
 
     def reset_heads(self, policy: bool = True) -> None:
         """Sec. II-E: after behaviour cloning only the encoder is kept; heads start afresh (the
@@ -176,8 +219,9 @@ class L2EModel(nn.Module):
         self.qf1, self.qf2 = self._head().to(device), self._head().to(device)
 
     def _head(self) -> ScoringHead:
+        config = self.config
         return ScoringHead(
-            self.encoder.out_dim, self.config.hidden_dim, self.config.viewpoint_features
+            self.encoder.out_dim, config.hidden_dim, config.viewpoint_features, config.local_dim
         )
 
 

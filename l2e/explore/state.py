@@ -32,7 +32,7 @@ PALETTE_RGB = np.array(
 FEATURE_LIMIT = 10.0
 """features are scaled to about [-1, 3] and clipped to +-FEATURE_LIMIT"""
 ROBOT_FEATURES = 8
-VIEWPOINT_FEATURES = 22
+VIEWPOINT_FEATURES = 24
 BASE_VIEWPOINT_FEATURES = 17
 """the feature set every checkpoint before the lookahead columns was trained on (ModelConfig)"""
 ROBOT_FEATURE_NAMES = (
@@ -46,6 +46,7 @@ VIEWPOINT_FEATURE_NAMES = (
     "NF+IG score m / 10", "(NF+IG score - best) m / 5", "is NF+IG pick",
     "m to the nearest other viewpoint / 5", "other viewpoints within 3 m / 5",
     "unknown m2 near frontier, 2x window / 36", "(D + next - best) m / 5", "s spent within 2 m / 30",
+    "image row / side", "image column / side",
 )  # fmt: skip
 """columns 15-17 carry the tuned NF+IG rule (lambda I - D, planners.NFIG_LAMBDA_M): a trade-off
 the policy would otherwise have to rediscover from a linear mix of D and I in every new layout.
@@ -53,7 +54,10 @@ Columns 18-22 look past the next goal, which the per-viewpoint scoring net canno
 (the image reaches it only through global pooling): how isolated a viewpoint is (leave it now and
 the robot comes back for it later), what a two-step nearest-first tour costs through it, the
 unknown area on a larger scale, and how long the robot has already hovered near it. A network reads
-the first `ModelConfig.viewpoint_features` columns, so older checkpoints keep their 17."""
+the first `ModelConfig.viewpoint_features` columns, so older checkpoints keep their 17. The last two
+place the viewpoint in the image (0-1), where a network with `local_features` samples its encoder's
+feature maps; no scoring net reads them as features."""
+POSITION_COLUMNS = slice(22, 24)
 NEIGHBOUR_RADIUS_M = 3.0
 HOVER_RADIUS_M = 2.0
 ISOLATION_CAP_M = 10.0
@@ -180,6 +184,7 @@ def viewpoint_features(
     two_step_m = distances + isolation_m
     wide_unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], 2 * window_m)
     hover_s = _time_near(viewpoints, path_xy_m, path_period_s)
+    side_cells = max(grid.shape)  # render_image fits the longer side of the map into the image
     for k, v in enumerate(viewpoints[:max_viewpoints]):
         dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
         forward, left = cos_h * dx + sin_h * dy, -sin_h * dx + cos_h * dy
@@ -207,6 +212,8 @@ def viewpoint_features(
             wide_unknown_m2[k] / (2 * window_m) ** 2,
             (two_step_m[k] - two_step_m.min()) / 5.0,
             hover_s[k] / 30.0,
+            (v.ij[0] + 0.5) / side_cells,
+            (v.ij[1] + 0.5) / side_cells,
         )
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 

@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from l2e.common.model import L2EModel, ModelConfig, masked_policy
-from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES
+from l2e.explore.state import POSITION_COLUMNS, ROBOT_FEATURES, VIEWPOINT_FEATURES
 
 TINY = ModelConfig(
     cnn_channels=(8, 8, 8, 8), image_feature_dim=16, robot_feature_dim=8, hidden_dim=16
@@ -80,9 +80,38 @@ def test_a_network_reads_only_its_leading_viewpoint_columns():
     changed[:, :, base.config.viewpoint_features :] += 3.0
     for a, b in zip(_scores(base, obs), _scores(base, dict(obs, viewpoints=changed)), strict=True):
         torch.testing.assert_close(a, b)
-    wide = L2EModel(ModelConfig(**{**TINY.__dict__, "viewpoint_features": VIEWPOINT_FEATURES}))
+    all_features = POSITION_COLUMNS.start  # the position columns are no features
+    wide = L2EModel(ModelConfig(**{**TINY.__dict__, "viewpoint_features": all_features}))
     assert not torch.allclose(
         _scores(wide, obs)[0], _scores(wide, dict(obs, viewpoints=changed))[0]
     )
     with pytest.raises(ValueError, match="viewpoint_features must be in 1..22, got 40"):
         ModelConfig(viewpoint_features=40)
+
+
+def test_local_features_are_the_encoder_maps_at_each_viewpoint():
+    config = ModelConfig(**{**TINY.__dict__, "local_features": True})
+    model = L2EModel(config)
+    obs = _obs(2, 4, [4, 2], size=32)
+    # stage 0 is 8 x 8 at 32 px: put each viewpoint at the centre of one of its cells
+    cells = torch.tensor([[[1, 2], [7, 0], [3, 3], [5, 6]], [[0, 0], [6, 7], [0, 0], [0, 0]]])
+    obs["viewpoints"][..., POSITION_COLUMNS] = (cells.float() + 0.5) / 8
+    world = model.world(obs)
+    assert world.local.shape == (2, 4, config.local_dim)
+    rgb = model.encoder.palette[obs["image"].long()].permute(0, 3, 1, 2)
+    stage0 = torch.relu(model.encoder.image.stages[0](rgb))
+    for b, k in [(0, 0), (0, 1), (0, 3), (1, 1)]:
+        r, c = cells[b, k]
+        torch.testing.assert_close(world.local[b, k, :8], stage0[b, :, r, c])
+    # a viewpoint's score moves with its own position only, and scores still permute
+    moved = obs["viewpoints"].clone()
+    moved[0, 2, POSITION_COLUMNS] = torch.tensor([0.9, 0.1])
+    before, after = _scores(model, obs)[0], _scores(model, dict(obs, viewpoints=moved))[0]
+    assert before[0, 2] != after[0, 2]
+    torch.testing.assert_close(before[:, [0, 1, 3]], after[:, [0, 1, 3]])
+    permutation = torch.tensor([2, 0, 3, 1])
+    one = {key: value[:1] for key, value in obs.items()}
+    shuffled = dict(one, viewpoints=one["viewpoints"][:, permutation])
+    torch.testing.assert_close(_scores(model, one)[0][:, permutation], _scores(model, shuffled)[0])
+    with pytest.raises(ValueError, match="local_features needs encoder 'small_cnn'"):
+        ModelConfig(encoder="efficientnet_b0", local_features=True)

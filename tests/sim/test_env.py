@@ -6,7 +6,7 @@ from gymnasium.utils.env_checker import check_env
 import l2e.sim  # noqa: F401  (registers l2e/Explore-v0)
 from l2e.episode import run_episode
 from l2e.explore.navigation import extract_path
-from l2e.explore.state import StateConfig, to_rgb
+from l2e.explore.state import POSITION_COLUMNS, ROBOT_PX, VIEWPOINT_PX, StateConfig, to_rgb
 from l2e.explore.viewpoints import ViewpointConfig, line_of_sight
 from l2e.sim.env import ExplorationEnv, SimConfig
 from l2e.sim.homes import BUILTIN_HOMES
@@ -209,6 +209,11 @@ def test_the_lookahead_features_match_the_viewpoints_and_the_path():
             assert abs(features[k, hover] * 30 - seconds) <= 2.0
             seen_hover |= seconds > 2
             seen_crowd |= (others <= 3.0).sum() > 0
+        # the position columns point at the viewpoint's disk in the image
+        size = observation["image"].shape[0]
+        pixels = (features[:, POSITION_COLUMNS] * size).astype(int)
+        under = observation["image"][pixels[:, 0], pixels[:, 1]]
+        assert np.isin(under, [VIEWPOINT_PX, ROBOT_PX]).all()  # the robot's disk is drawn last
         two_step = np.array([v.distance_m for v in viewpoints]) + features[:, isolation] * 5
         assert features[:, tour] * 5 == pytest.approx(two_step - two_step.min(), abs=1e-4)
         observation, _, terminated, truncated, _ = env.step(0)
