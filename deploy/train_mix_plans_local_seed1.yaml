@@ -1,11 +1,9 @@
-# As deploy/train_mix_plans.yaml (the shipped config), but the scoring net reads all 22 viewpoint
-# features: the 17 of the shipped policy plus five that look past the next goal (isolation, others
-# within 3 m, a two-step nearest-first tour through it, the unknown area at twice the window, seconds
-# the robot already spent near it; l2e/explore/state.py). The critics' argmax plays no better than
-# the policy (docs/results.md): do values that know more about what comes after help?
+# As deploy/train_mix_plans_lookahead.yaml (all 22 viewpoint features), and each viewpoint's score
+# also reads the encoder's first three feature maps sampled where the viewpoint is in the image
+# (model.local_features): the map around a goal, which the global pooling of the image loses.
 # This one with seed 1 (one run of a config varies by about 3 points on the homes).
-# `l2e launch deploy/train_mix_plans_lookahead_seed1.yaml --run-id train_mix_plans_lookahead_seed1`
-run_name: train_mix_plans_lookahead_seed1
+# `l2e launch deploy/train_mix_plans_local_seed1.yaml --run-id train_mix_plans_local_seed1`
+run_name: train_mix_plans_local_seed1
 seed: 1                       # the actors' envs and sampling; the learner's below
 sim:
   home: furnished_home_2
@@ -16,6 +14,7 @@ learner:
   seed: 1
   model:
     viewpoint_features: 22    # all of them (17: the shipped policy's)
+    local_features: true
   threads: 2                  # the actor waits for credits most of the time: give the learner both cores
   replay_capacity: 40000
   bc:
@@ -43,6 +42,6 @@ actors:
   count: 1
   log_maps_every: 10
 transport:
-  listen: ["tcp/127.0.0.1:7520"]
+  listen: ["tcp/127.0.0.1:7524"]
 actor_transport:
-  connect: ["tcp/127.0.0.1:7520"]
+  connect: ["tcp/127.0.0.1:7524"]
