@@ -32,7 +32,7 @@ def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
         _PLANNERS[planner_spec] = make_planner(planner_spec)
     planner = _PLANNERS[planner_spec]
     planner.name = planner_spec
-    key = f"{home}@{planner.image_size_px}"
+    key = f"{home}@{planner.image_size_px}/{planner.path_in_image}"
     if key not in _ENVS:
         _ENVS[key] = evaluation_env(home, config, planner)
     return run_episode(_ENVS[key], planner, seed)

@@ -72,11 +72,13 @@ def run_episode(
 
 def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> ExplorationEnv:
     """An env for evaluation: the home's own budget, random start per seed, and the image size a
-    learned planner was trained on."""
+    learned planner was trained on (and its path marks)."""
     from dataclasses import replace
 
     config = replace(config or SimConfig(), home=home)
     size = getattr(planner, "image_size_px", None)
     if size:
         config = replace(config, state=replace(config.state, image_size_px=size))
+    if getattr(planner, "path_in_image", False):
+        config = replace(config, state=replace(config.state, path_in_image=True))
     return ExplorationEnv(config)

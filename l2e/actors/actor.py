@@ -161,7 +161,10 @@ class PolicyPlanner(Planner):
         sim = extra.get("config", {}).get("sim", {})
         if temperature is None:
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
-        return cls(actor, sim.get("state", {}).get("image_size_px"), sampled, temperature, by_value)
+        state_config = sim.get("state", {})
+        planner = cls(actor, state_config.get("image_size_px"), sampled, temperature, by_value)
+        planner.path_in_image = bool(state_config.get("path_in_image", False))
+        return planner
 
 
 class PolicyEnsemble(Planner):
@@ -183,8 +186,11 @@ class PolicyEnsemble(Planner):
             raise ValueError(
                 f"ensemble members were trained on different image sizes: {sorted(sizes)}"
             )
+        if len({member.path_in_image for member in members}) > 1:
+            raise ValueError("ensemble members differ in whether the image shows the robot's path")
         self.members = members
         self.image_size_px = members[0].image_size_px
+        self.path_in_image = members[0].path_in_image
         self.sampled = sampled
         self.rng = np.random.default_rng(0)
 

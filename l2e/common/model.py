@@ -17,6 +17,7 @@ from torch.nn import functional as F
 from l2e.explore.state import (
     BASE_VIEWPOINT_FEATURES,
     PALETTE_RGB,
+    PATH_BIT,
     POSITION_COLUMNS,
     ROBOT_FEATURES,
 )
@@ -43,6 +44,8 @@ class ModelConfig:
     local_features: bool = False
     """also give each viewpoint's score the encoder's first three feature maps sampled where the
     viewpoint is in the image: what the map looks like around it, which global pooling loses"""
+    path_channel: bool = False
+    """read the image's path bit (`StateConfig.path_in_image`) as a fourth input channel"""
 
     def __post_init__(self) -> None:
         if self.encoder not in ("small_cnn", "efficientnet_b0"):
@@ -52,8 +55,8 @@ class ModelConfig:
                 f"viewpoint_features must be in 1..{POSITION_COLUMNS.start}, "
                 f"got {self.viewpoint_features}"
             )
-        if self.local_features and self.encoder != "small_cnn":
-            raise ValueError("local_features needs encoder 'small_cnn'")
+        if (self.local_features or self.path_channel) and self.encoder != "small_cnn":
+            raise ValueError("local_features and path_channel need encoder 'small_cnn'")
 
     @property
     def local_dim(self) -> int:
@@ -80,10 +83,10 @@ class WorldFeatures(NamedTuple):
 class SmallCNN(nn.Module):
     """Strided convolutions; global average and max pooling of every stage (multi-stage pooling)."""
 
-    def __init__(self, channels: tuple[int, ...], out_dim: int) -> None:
+    def __init__(self, channels: tuple[int, ...], out_dim: int, in_channels: int = 3) -> None:
         super().__init__()
         # a 4x4 patchifying first layer: a map pixel is a few cells, and the cost is 4x lower
-        layers = [nn.Conv2d(3, channels[0], 4, stride=4)]
+        layers = [nn.Conv2d(in_channels, channels[0], 4, stride=4)]
         for previous, width in zip(channels[:-1], channels[1:], strict=True):
             layers.append(nn.Conv2d(previous, width, 3, stride=2, padding=1))
         self.stages = nn.ModuleList(layers)
@@ -131,7 +134,7 @@ class WorldEncoder(nn.Module):
     def __init__(self, config: ModelConfig) -> None:
         super().__init__()
         self.image = (
-            SmallCNN(config.cnn_channels, config.image_feature_dim)
+            SmallCNN(config.cnn_channels, config.image_feature_dim, 3 + config.path_channel)
             if config.encoder == "small_cnn"
             else EfficientNetB0(config.image_feature_dim)
         )
@@ -142,10 +145,14 @@ class WorldEncoder(nn.Module):
             nn.ReLU(),
         )
         self.register_buffer("palette", torch.tensor(PALETTE_RGB, dtype=torch.float32) / 255.0)
+        self.path_channel = config.path_channel
         self.out_dim = config.image_feature_dim + config.robot_feature_dim
 
     def forward(self, image_BHW, robot_BF, positions_BK2=None) -> WorldFeatures:
-        rgb = self.palette[image_BHW.long()].permute(0, 3, 1, 2)  # expand palette indices to RGB
+        pixels = image_BHW.long()
+        rgb = self.palette[pixels & ~PATH_BIT].permute(0, 3, 1, 2)  # palette indices to RGB
+        if self.path_channel:
+            rgb = torch.cat([rgb, (pixels & PATH_BIT).unsqueeze(1).float() / PATH_BIT], dim=1)
         image, local = self.image(rgb, positions_BK2)
         return WorldFeatures(torch.cat([image, self.robot(robot_BF)], dim=1), local)
 

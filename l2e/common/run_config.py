@@ -92,3 +92,11 @@ class RunConfig:
     actor_transport: TransportConfig = field(default_factory=TransportConfig)
     run_name: str = "l2e"
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        drawn, read = self.sim.state.path_in_image, self.learner.model.path_channel
+        if drawn != read:
+            raise ValueError(
+                f"sim.state.path_in_image is {drawn} but learner.model.path_channel is {read}: "
+                "set both, or neither"
+            )

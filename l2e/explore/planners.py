@@ -27,6 +27,8 @@ class Planner:
     name = "planner"
     image_size_px: int | None = None
     """a learned planner needs the state image at the size it was trained on"""
+    path_in_image: bool = False
+    """and with the robot's path drawn in it where it was trained so"""
 
     def reset(self, seed: int | None = None) -> None:
         """Called at the start of each episode."""

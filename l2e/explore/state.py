@@ -29,6 +29,11 @@ PALETTE_RGB = np.array(
     ],
     dtype=np.uint8,
 )
+PATH_BIT = 8
+"""with `StateConfig.path_in_image`, pixels the robot has passed through carry this bit on top of
+their palette index (so the index is `image & 7`); `to_rgb` tints them"""
+PATH_TINT_RGB = np.array((255, 200, 0), dtype=np.uint16)
+MAX_PIXEL_VALUE = VIEWPOINT_PX | PATH_BIT
 FEATURE_LIMIT = 10.0
 """features are scaled to about [-1, 3] and clipped to +-FEATURE_LIMIT"""
 ROBOT_FEATURES = 8
@@ -75,6 +80,9 @@ class StateConfig:
     """side of the square image (the paper's 224; 128 or 96 train faster on a CPU)"""
     unknown_window_m: float = 3.0
     """side of the box around a frontier midpoint whose unknown area is a viewpoint feature"""
+    path_in_image: bool = False
+    """mark the pixels of the robot's past path (PATH_BIT): where it has been, which the map alone
+    does not say; a network reads it with `ModelConfig.path_channel`"""
 
     def __post_init__(self) -> None:
         if self.image_size_px < 16:
@@ -87,8 +95,10 @@ def render_image(
     viewpoints: list[Viewpoint],
     size_px: int,
     robot_radius_m: float,
+    path_xy_m: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The (size_px, size_px) uint8 palette image; row 0 is the map's lowest y."""
+    """The (size_px, size_px) uint8 palette image; row 0 is the map's lowest y. With `path_xy_m`
+    (N, 2), the pixels of those positions also carry PATH_BIT."""
     rows, cols = grid.shape
     scale = size_px / max(rows, cols)  # pixels per cell
     frontier = np.zeros(grid.shape, dtype=np.bool_)
@@ -101,6 +111,12 @@ def render_image(
         _disk(image, (v.ij[0] + 0.5) * scale, (v.ij[1] + 0.5) * scale, radius_px, VIEWPOINT_PX)
     ri, rj = grid.xy_to_ij(*robot_xy_m)
     _disk(image, (ri + 0.5) * scale, (rj + 0.5) * scale, radius_px, ROBOT_PX)
+    if path_xy_m is not None and len(path_xy_m):
+        c, (x0, y0) = grid.cell_size_m, grid.origin_xy_m
+        cell_i, cell_j = np.floor((path_xy_m[:, 1] - y0) / c), np.floor((path_xy_m[:, 0] - x0) / c)
+        i = np.clip((cell_i * scale).astype(int), 0, size_px - 1)  # as _pool maps cells
+        j = np.clip((cell_j * scale).astype(int), 0, size_px - 1)
+        image[i, j] |= PATH_BIT
     return image
 
 
@@ -273,5 +289,8 @@ def _unknown_near(grid: OccupancyGrid, midpoints_ij, window_m: float) -> np.ndar
 
 
 def to_rgb(image: np.ndarray) -> np.ndarray:
-    """Palette indices (..., H, W) to RGB (..., H, W, 3)."""
-    return PALETTE_RGB[image]
+    """Palette indices (..., H, W) to RGB (..., H, W, 3); path pixels half-tinted."""
+    rgb = PALETTE_RGB[image & (PATH_BIT - 1)]
+    on_path = (image & PATH_BIT) > 0
+    rgb[on_path] = ((rgb[on_path] + PATH_TINT_RGB) // 2).astype(np.uint8)
+    return rgb

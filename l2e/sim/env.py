@@ -13,8 +13,10 @@ from l2e.explore.grid import OccupancyGrid
 from l2e.explore.navigation import NavigationConfig, PathFollower, extract_path
 from l2e.explore.state import (
     FEATURE_LIMIT,
+    MAX_PIXEL_VALUE,
     ROBOT_FEATURES,
     VIEWPOINT_FEATURES,
+    VIEWPOINT_PX,
     StateConfig,
     current_goal_index,
     render_image,
@@ -87,8 +89,9 @@ class ExplorationEnv(gym.Env):
 
     ## Observation
     A Dict: `image` (S, S) uint8 palette indices of the rasterized map (0 unknown, 1 free,
-    2 obstacle, 3 frontier, 4 robot, 5 viewpoint; `l2e.explore.state.to_rgb` expands it),
-    `robot` (8,) float32 robot features, `viewpoints` (K_max, 12) float32 viewpoint features
+    2 obstacle, 3 frontier, 4 robot, 5 viewpoint, plus 8 on the robot's past path with
+    `state.path_in_image`; `l2e.explore.state.to_rgb` expands it), `robot` (8,) float32 robot
+    features, `viewpoints` (K_max, 24) float32 viewpoint features
     (zero rows for padding), `action_mask` (K_max,) int8, 1 for a valid viewpoint.
 
     ## Action
@@ -116,9 +119,10 @@ class ExplorationEnv(gym.Env):
             config = apply_overrides(config or SimConfig(), overrides)
         self.config = config or SimConfig()
         k, s = self.config.viewpoints.max_viewpoints, self.config.state.image_size_px
+        top_pixel = MAX_PIXEL_VALUE if self.config.state.path_in_image else VIEWPOINT_PX
         self.observation_space = gym.spaces.Dict(
             {
-                "image": gym.spaces.Box(0, 5, (s, s), np.uint8),
+                "image": gym.spaces.Box(0, top_pixel, (s, s), np.uint8),
                 "robot": gym.spaces.Box(
                     -FEATURE_LIMIT, FEATURE_LIMIT, (ROBOT_FEATURES,), np.float32
                 ),
@@ -344,6 +348,7 @@ class ExplorationEnv(gym.Env):
         mask = np.zeros(k, dtype=np.int8)
         mask[: len(viewpoints)] = 1
         stride = max(1, round(PATH_SAMPLE_S / self.config.control_period_s))
+        path_xy_m = np.array(self.trajectory[::stride])[:, :2]
         return {
             "image": render_image(
                 self.grid,
@@ -351,6 +356,7 @@ class ExplorationEnv(gym.Env):
                 viewpoints,
                 self.config.state.image_size_px,
                 self.config.robot.radius_m,
+                path_xy_m if self.config.state.path_in_image else None,
             ),
             "robot": robot_features(
                 self.grid, pose, self.world.time_s, self.budget_s, len(viewpoints), k
@@ -362,7 +368,7 @@ class ExplorationEnv(gym.Env):
                 k,
                 self.config.state.unknown_window_m,
                 self._goal_xy_m,
-                np.array(self.trajectory[::stride])[:, :2],
+                path_xy_m,
                 stride * self.config.control_period_s,
             ),  # fmt: skip
             "action_mask": mask,

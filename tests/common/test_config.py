@@ -56,3 +56,15 @@ def test_every_deploy_config_loads(path):
 
     config = load_config(RunConfig(), str(path))
     assert config.run_name and config.transport.listen is not None
+
+
+def test_drawing_the_path_and_reading_it_go_together():
+    from l2e.common.run_config import RunConfig
+
+    with pytest.raises(ValueError, match="path_in_image is True but learner.model.path_channel"):
+        apply_overrides(RunConfig(), {"sim": {"state": {"path_in_image": True}}})
+    both = apply_overrides(
+        RunConfig(),
+        {"sim": {"state": {"path_in_image": True}}, "learner": {"model": {"path_channel": True}}},
+    )
+    assert both.sim.state.path_in_image and both.learner.model.path_channel

@@ -104,3 +104,22 @@ def test_penalized_rewards_pass_and_absurd_ones_are_rejected():
         bad = replace(rollout, reward=np.full_like(rollout.reward, absurd))
         with pytest.raises(MessageError, match="reward"):
             decode_rollout(encode_rollout(bad), 32, 32)
+
+
+def test_path_marks_pass_and_values_outside_the_palette_do_not():
+    from l2e.explore.state import PATH_BIT
+
+    sim = SimConfig(home="empty_home_1", state=StateConfig(image_size_px=32, path_in_image=True))
+    runner = EnvRunner(sim, ("empty_home_1",), seed=0, actor_id=1)
+    rows, _ = runner.collect_rows(12, ExpertActor().act)
+    rollout = rollout_from_rows(rows["obs"], rows["next_obs"], actor_id=1, episode=0, policy_version=0,
+                                action=rows["action"], reward=rows["reward"], done=rows["done"])  # fmt: skip
+    assert (rollout.states["image"] & PATH_BIT).any()
+    decoded = decode_rollout(encode_rollout(rollout), 32, 32)
+    assert np.array_equal(decoded.states["image"], rollout.states["image"])
+    for bad in (6, PATH_BIT | 6, 16):
+        image = rollout.states["image"].copy()
+        image[0, 0, 0] = bad
+        broken = replace(rollout, states={**rollout.states, "image": image})
+        with pytest.raises(MessageError, match="outside the palette"):
+            decode_rollout(encode_rollout(broken), 32, 32)

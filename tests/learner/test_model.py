@@ -113,5 +113,27 @@ def test_local_features_are_the_encoder_maps_at_each_viewpoint():
     one = {key: value[:1] for key, value in obs.items()}
     shuffled = dict(one, viewpoints=one["viewpoints"][:, permutation])
     torch.testing.assert_close(_scores(model, one)[0][:, permutation], _scores(model, shuffled)[0])
-    with pytest.raises(ValueError, match="local_features needs encoder 'small_cnn'"):
+    with pytest.raises(
+        ValueError, match="local_features and path_channel need encoder 'small_cnn'"
+    ):
         ModelConfig(encoder="efficientnet_b0", local_features=True)
+
+
+def test_the_path_channel_reads_the_path_bit_and_other_networks_ignore_it():
+    from l2e.explore.state import PATH_BIT
+
+    obs = _obs(2, 4, [4, 3])
+    obs["image"] = obs["image"] % 6  # plain palette indices
+    marked = dict(
+        obs,
+        image=obs["image"]
+        | torch.tensor(PATH_BIT, dtype=torch.uint8)
+        * (torch.rand(obs["image"].shape, generator=torch.Generator().manual_seed(1)) < 0.2).to(
+            torch.uint8
+        ),
+    )
+    plain = L2EModel(TINY)
+    for a, b in zip(_scores(plain, obs), _scores(plain, marked), strict=True):
+        torch.testing.assert_close(a, b)
+    reading = L2EModel(ModelConfig(**{**TINY.__dict__, "path_channel": True}))
+    assert not torch.allclose(_scores(reading, obs)[0], _scores(reading, marked)[0])

@@ -220,3 +220,30 @@ def test_the_lookahead_features_match_the_viewpoints_and_the_path():
         if terminated or truncated:
             break
     assert seen_hover and seen_crowd  # both features took values other than 0
+
+
+def test_the_robots_path_is_marked_in_the_image_only_when_asked():
+    from l2e.explore.state import PALETTE_RGB, PATH_BIT, PATH_TINT_RGB
+
+    plain = ExplorationEnv(SimConfig(home="furnished_home_1", state=SMALL))
+    marked = ExplorationEnv(
+        SimConfig(home="furnished_home_1", state=StateConfig(image_size_px=48, path_in_image=True))
+    )
+    (a, _), (b, _) = plain.reset(seed=5), marked.reset(seed=5)
+    for _ in range(15):
+        (a, *_), (b, *_) = plain.step(0), marked.step(0)
+    assert not (a["image"] & PATH_BIT).any()
+    assert marked.observation_space["image"].contains(b["image"])
+    np.testing.assert_array_equal(b["image"] & ~np.uint8(PATH_BIT), a["image"])  # same map
+    on_path = (b["image"] & PATH_BIT) > 0
+    # every pixel the robot passed through is marked, and nothing far from its path
+    grid, scale = marked.grid, 48 / max(marked.grid.shape)
+    cells = np.array([grid.xy_to_ij(x, y) for x, y, _ in marked.trajectory])
+    assert (
+        on_path[(cells[:, 0] * scale).astype(int), (cells[:, 1] * scale).astype(int)].mean() > 0.9
+    )
+    assert 5 <= on_path.sum() <= len(marked.trajectory)
+    rgb = to_rgb(b["image"])
+    i, j = np.argwhere(on_path)[0]
+    expected = (PALETTE_RGB[b["image"][i, j] & (PATH_BIT - 1)].astype(int) + PATH_TINT_RGB) // 2
+    np.testing.assert_array_equal(rgb[i, j], expected)
