@@ -101,10 +101,13 @@ class PolicyPlanner(Planner):
         sampled: bool = False,
         temperature: float = 1.0,
         by_value: bool = False,
+        path_in_image: bool = False,
     ) -> None:
         self.actor = actor
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
+        self.path_in_image = path_in_image
+        """whether its images showed the robot's path; evaluation envs draw it likewise"""
         self.sampled = sampled
         self.temperature = temperature
         self.by_value = by_value
@@ -161,10 +164,9 @@ class PolicyPlanner(Planner):
         sim = extra.get("config", {}).get("sim", {})
         if temperature is None:
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
-        state_config = sim.get("state", {})
-        planner = cls(actor, state_config.get("image_size_px"), sampled, temperature, by_value)
-        planner.path_in_image = bool(state_config.get("path_in_image", False))
-        return planner
+        trained = sim.get("state", {})
+        draws_path = bool(trained.get("path_in_image", False))
+        return cls(actor, trained.get("image_size_px"), sampled, temperature, by_value, draws_path)
 
 
 class PolicyEnsemble(Planner):

@@ -14,7 +14,6 @@ import numpy as np
 import torch
 
 from l2e.explore.state import (
-    MAX_PIXEL_VALUE,
     PATH_BIT,
     ROBOT_FEATURES,
     VIEWPOINT_FEATURES,
@@ -228,10 +227,9 @@ def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> R
             raise MessageError(
                 f"rollout: {key} is {states[key].dtype}{states[key].shape}, expected {shape}"
             )
-    if count < 1 or states["image"].max() > MAX_PIXEL_VALUE:
+    # a palette index, plus the path bit where the image shows the robot's path
+    if count < 1 or (states["image"] & ~np.uint8(PATH_BIT)).max() > VIEWPOINT_PX:
         raise MessageError("rollout: empty states or image values outside the palette")
-    if (states["image"] & ~np.uint8(PATH_BIT)).max() > VIEWPOINT_PX:
-        raise MessageError("rollout: image values outside the palette")
     if not (np.isfinite(states["robot"]).all() and np.isfinite(states["viewpoints"]).all()):
         raise MessageError("rollout: non-finite features")
     if not np.isin(states["action_mask"], (0, 1)).all():

@@ -16,6 +16,7 @@ from torch.nn import functional as F
 
 from l2e.explore.state import (
     BASE_VIEWPOINT_FEATURES,
+    PALETTE_MASK,
     PALETTE_RGB,
     PATH_BIT,
     POSITION_COLUMNS,
@@ -150,7 +151,7 @@ class WorldEncoder(nn.Module):
 
     def forward(self, image_BHW, robot_BF, positions_BK2=None) -> WorldFeatures:
         pixels = image_BHW.long()
-        rgb = self.palette[pixels & ~PATH_BIT].permute(0, 3, 1, 2)  # palette indices to RGB
+        rgb = self.palette[pixels & PALETTE_MASK].permute(0, 3, 1, 2)  # palette indices to RGB
         if self.path_channel:
             rgb = torch.cat([rgb, (pixels & PATH_BIT).unsqueeze(1).float() / PATH_BIT], dim=1)
         image, local = self.image(rgb, positions_BK2)

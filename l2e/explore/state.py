@@ -31,7 +31,9 @@ PALETTE_RGB = np.array(
 )
 PATH_BIT = 8
 """with `StateConfig.path_in_image`, pixels the robot has passed through carry this bit on top of
-their palette index (so the index is `image & 7`); `to_rgb` tints them"""
+their palette index; `to_rgb` tints them"""
+PALETTE_MASK = PATH_BIT - 1
+"""a pixel's palette index is `pixel & PALETTE_MASK`"""
 PATH_TINT_RGB = np.array((255, 200, 0), dtype=np.uint16)
 MAX_PIXEL_VALUE = VIEWPOINT_PX | PATH_BIT
 FEATURE_LIMIT = 10.0
@@ -192,14 +194,16 @@ def viewpoint_features(
     sizes = np.array([v.frontier_size for v in viewpoints])
     nfig_m = nfig_scores(viewpoints, NFIG_LAMBDA_M, c)
     nearest, largest, nfig_pick = np.argmin(distances), np.argmax(sizes), np.argmax(nfig_m)
-    unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], window_m)
+    unknown_m2, wide_unknown_m2 = _unknown_near(
+        grid, [v.midpoint_ij for v in viewpoints], (window_m, 2 * window_m)
+    )
     from_goal = _distances_from(viewpoints, current_goal_xy_m)
     current = _nearest_within(from_goal, CURRENT_GOAL_RADIUS_M)
     from_goal = np.zeros(len(viewpoints)) if from_goal is None else from_goal
-    isolation_m, neighbours = _isolation(viewpoints)
+    xy = np.array([v.xy_m for v in viewpoints])
+    isolation_m, neighbours = _isolation(xy)
     two_step_m = distances + isolation_m
-    wide_unknown_m2 = _unknown_near(grid, [v.midpoint_ij for v in viewpoints], 2 * window_m)
-    hover_s = _time_near(viewpoints, path_xy_m, path_period_s)
+    hover_s = _time_near(xy, path_xy_m, path_period_s)
     side_cells = max(grid.shape)  # render_image fits the longer side of the map into the image
     for k, v in enumerate(viewpoints[:max_viewpoints]):
         dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
@@ -234,21 +238,19 @@ def viewpoint_features(
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 
 
-def _isolation(viewpoints: list[Viewpoint]) -> tuple[np.ndarray, np.ndarray]:
-    """Per viewpoint: straight-line m to the nearest other one (ISOLATION_CAP_M when alone) and
-    the number of others within NEIGHBOUR_RADIUS_M."""
-    xy = np.array([v.xy_m for v in viewpoints])
+def _isolation(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per viewpoint (xy (n, 2)): straight-line m to the nearest other one (ISOLATION_CAP_M when
+    alone) and the number of others within NEIGHBOUR_RADIUS_M."""
     apart = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
     np.fill_diagonal(apart, np.inf)
     isolation = np.minimum(apart.min(axis=1), ISOLATION_CAP_M)
     return isolation, (apart <= NEIGHBOUR_RADIUS_M).sum(axis=1).astype(np.float64)
 
 
-def _time_near(viewpoints: list[Viewpoint], path_xy_m, period_s: float) -> np.ndarray:
-    """Seconds of the robot's past path spent within HOVER_RADIUS_M of each viewpoint."""
+def _time_near(xy: np.ndarray, path_xy_m, period_s: float) -> np.ndarray:
+    """Seconds of the robot's past path spent within HOVER_RADIUS_M of each viewpoint (xy)."""
     if path_xy_m is None or len(path_xy_m) == 0:
-        return np.zeros(len(viewpoints))
-    xy = np.array([v.xy_m for v in viewpoints])
+        return np.zeros(len(xy))
     apart = np.linalg.norm(xy[:, None, :] - np.asarray(path_xy_m)[None, :, :2], axis=2)
     return (apart <= HOVER_RADIUS_M).sum(axis=1) * period_s
 
@@ -273,24 +275,28 @@ def _nearest_within(distances: np.ndarray | None, radius_m: float) -> int:
     return nearest if distances[nearest] <= radius_m else -1
 
 
-def _unknown_near(grid: OccupancyGrid, midpoints_ij, window_m: float) -> np.ndarray:
-    """Unknown area (m2) in a window around each midpoint, from one integral image."""
+def _unknown_near(grid: OccupancyGrid, midpoints_ij, windows_m) -> list[np.ndarray]:
+    """Unknown area (m2) in a window around each midpoint, per window side in `windows_m`, from
+    one integral image."""
     unknown = (grid.data < 0).astype(np.int32)
     integral = np.zeros((unknown.shape[0] + 1, unknown.shape[1] + 1), dtype=np.int64)
     integral[1:, 1:] = unknown.cumsum(0).cumsum(1)
-    half = int(window_m / grid.cell_size_m / 2)
     rows, cols = unknown.shape
-    out = np.zeros(len(midpoints_ij))
-    for k, (i, j) in enumerate(midpoints_ij):
-        i0, i1 = max(i - half, 0), min(i + half + 1, rows)
-        j0, j1 = max(j - half, 0), min(j + half + 1, cols)
-        out[k] = integral[i1, j1] - integral[i0, j1] - integral[i1, j0] + integral[i0, j0]
-    return out * grid.cell_size_m**2
+    areas = []
+    for window_m in windows_m:
+        half = int(window_m / grid.cell_size_m / 2)
+        out = np.zeros(len(midpoints_ij))
+        for k, (i, j) in enumerate(midpoints_ij):
+            i0, i1 = max(i - half, 0), min(i + half + 1, rows)
+            j0, j1 = max(j - half, 0), min(j + half + 1, cols)
+            out[k] = integral[i1, j1] - integral[i0, j1] - integral[i1, j0] + integral[i0, j0]
+        areas.append(out * grid.cell_size_m**2)
+    return areas
 
 
 def to_rgb(image: np.ndarray) -> np.ndarray:
     """Palette indices (..., H, W) to RGB (..., H, W, 3); path pixels half-tinted."""
-    rgb = PALETTE_RGB[image & (PATH_BIT - 1)]
+    rgb = PALETTE_RGB[image & PALETTE_MASK]
     on_path = (image & PATH_BIT) > 0
     rgb[on_path] = ((rgb[on_path] + PATH_TINT_RGB) // 2).astype(np.uint8)
     return rgb

@@ -352,3 +352,22 @@ def test_the_value_planner_takes_the_critics_pessimistic_argmax(tmp_path):
     assert planner.select(env.decision.viewpoints, observation) == expected
     assert np.array_equal(planner.distribution(observation), np.eye(len(valid))[expected])
     assert np.isinf(planner.actor.values(observation)[~valid]).all()
+
+
+def test_a_checkpoint_trained_on_path_images_is_evaluated_on_them(tmp_path):
+    from l2e.actors.actor import PolicyPlanner
+    from l2e.episode import evaluation_env
+    from l2e.explore.state import PATH_BIT
+
+    config = LearnerConfig(model=replace(TINY, path_channel=True), pretrain=False, threads=1)
+    learner = Learner(config, 32, 4)
+    model = {k: list(v) if isinstance(v, tuple) else v for k, v in vars(config.model).items()}
+    sim = {"state": {"image_size_px": 32, "path_in_image": True}}
+    learner.save(tmp_path / "path.pt", {"config": {"learner": {"model": model}, "sim": sim}})
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "path.pt"))
+    assert planner.path_in_image and planner.image_size_px == 32
+    env = evaluation_env("empty_home_1", SimConfig(time_budget_s=10), planner)
+    observation, _ = env.reset(seed=0)
+    for _ in range(3):
+        observation, *_ = env.step(planner.select(env.decision.viewpoints, observation))
+    assert (observation["image"] & PATH_BIT).any()

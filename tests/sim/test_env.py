@@ -223,7 +223,7 @@ def test_the_lookahead_features_match_the_viewpoints_and_the_path():
 
 
 def test_the_robots_path_is_marked_in_the_image_only_when_asked():
-    from l2e.explore.state import PALETTE_RGB, PATH_BIT, PATH_TINT_RGB
+    from l2e.explore.state import PALETTE_MASK, PALETTE_RGB, PATH_BIT, PATH_TINT_RGB
 
     plain = ExplorationEnv(SimConfig(home="furnished_home_1", state=SMALL))
     marked = ExplorationEnv(
@@ -234,7 +234,7 @@ def test_the_robots_path_is_marked_in_the_image_only_when_asked():
         (a, *_), (b, *_) = plain.step(0), marked.step(0)
     assert not (a["image"] & PATH_BIT).any()
     assert marked.observation_space["image"].contains(b["image"])
-    np.testing.assert_array_equal(b["image"] & ~np.uint8(PATH_BIT), a["image"])  # same map
+    np.testing.assert_array_equal(b["image"] & PALETTE_MASK, a["image"])  # same map
     on_path = (b["image"] & PATH_BIT) > 0
     # every pixel the robot passed through is marked, and nothing far from its path
     grid, scale = marked.grid, 48 / max(marked.grid.shape)
@@ -245,5 +245,5 @@ def test_the_robots_path_is_marked_in_the_image_only_when_asked():
     assert 5 <= on_path.sum() <= len(marked.trajectory)
     rgb = to_rgb(b["image"])
     i, j = np.argwhere(on_path)[0]
-    expected = (PALETTE_RGB[b["image"][i, j] & (PATH_BIT - 1)].astype(int) + PATH_TINT_RGB) // 2
+    expected = (PALETTE_RGB[b["image"][i, j] & PALETTE_MASK].astype(int) + PATH_TINT_RGB) // 2
     np.testing.assert_array_equal(rgb[i, j], expected)
