@@ -26,6 +26,11 @@ class NavigationConfig:
     """clearance beyond the robot radius that a path keeps from every known obstacle (map distances
     run between cell centres and overstate a wall's clearance by up to about 3 cm; 5 cm let a robot
     that a newly seen wall had squeezed graze it)"""
+    recovery_margin_m: float = 0.05
+    """the clearance planned with when the usual margin leaves frontiers but no reachable viewpoint:
+    a doorway narrower than twice the inflation radius (0.5 m), entered while one jamb was still
+    unseen, otherwise traps the robot in the room behind it. Still above the driving guard's
+    margin (0.03 m); set it to `inflation_margin_m` to turn recovery off"""
     proximity_weight: float = 2.0
     """extra step cost next to an obstacle, decaying to 0 at the grid's soft radius"""
     lookahead_m: float = 0.25
@@ -33,6 +38,13 @@ class NavigationConfig:
     heading_gain: float = 2.5
     turn_in_place_rad: float = 0.35
     """rotate on the spot when the path turns more than this"""
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.recovery_margin_m <= self.inflation_margin_m:
+            raise ValueError(
+                f"recovery_margin_m must lie in [0, inflation_margin_m = {self.inflation_margin_m}],"
+                f" got {self.recovery_margin_m}"
+            )
 
 
 @dataclass

@@ -104,7 +104,8 @@ class ExplorationEnv(gym.Env):
 
     ## Episode end
     `terminated` when no viewpoint remains (exploration complete); `truncated` at the time budget.
-    `info`: explored_m2, coverage, collisions, sim_time_s, num_viewpoints.
+    `info`: explored_m2, coverage, collisions, sim_time_s, num_viewpoints, goal_switches, recovering
+    (planning with `navigation.recovery_margin_m`), home.
 
     ## Options
     `reset(options={"home": ..., "start_pose": (x, y, heading)})`.
@@ -163,6 +164,7 @@ class ExplorationEnv(gym.Env):
         self._goal = None
         self._viewpoint = None
         self.goal_switches = 0
+        self.recovering = False
         self._sense()
         self._decide(spin_if_empty=True)
         return self._observation(), self._info()
@@ -323,14 +325,43 @@ class ExplorationEnv(gym.Env):
             self._drive_open_loop(self.config.decision_period_s)
             spun_s += self.config.decision_period_s
             self._update_decision()
+        if not self.decision.viewpoints and self.decision.frontiers and not self.recovering:
+            self._recover()
         self.world.robot.drive(0.0, 0.0)
         self.action_space.valid_count = len(self.decision.viewpoints)
 
     def _update_decision(self) -> None:
+        """The decision with the usual margin; while recovering, the narrow one if that is empty."""
+        navigation = self.config.navigation
+        self.grid.inflation_radius_m = self.config.robot.radius_m + navigation.inflation_margin_m
         self.decision = make_decision_state(
             self.grid, self.world.robot.pose[:2], self.config.viewpoints, self.blacklist,
-            self.config.navigation.proximity_weight,
+            navigation.proximity_weight,
         )  # fmt: skip
+        if self.decision.viewpoints:
+            self.recovering = False
+        elif self.recovering:
+            self._recover()
+
+    def _recover(self) -> None:
+        """Frontiers remain but no viewpoint is reachable with the usual margin: plan with
+        `navigation.recovery_margin_m` until a decision finds viewpoints with the usual one again.
+        The map keeps the narrow margin meanwhile, so replanning and the path check agree with the
+        plan that squeezes through."""
+        navigation = self.config.navigation
+        if navigation.recovery_margin_m >= navigation.inflation_margin_m:
+            return
+        usual = self.grid.inflation_radius_m
+        self.grid.inflation_radius_m = self.config.robot.radius_m + navigation.recovery_margin_m
+        decision = make_decision_state(
+            self.grid, self.world.robot.pose[:2], self.config.viewpoints, self.blacklist,
+            navigation.proximity_weight,
+        )  # fmt: skip
+        self.recovering = bool(decision.viewpoints)
+        if self.recovering:
+            self.decision = decision
+        else:
+            self.grid.inflation_radius_m = usual
 
     def _drive_open_loop(self, seconds: float) -> None:
         """Keep the current command for `seconds` (bounded by the budget), sensing as usual."""
@@ -386,6 +417,7 @@ class ExplorationEnv(gym.Env):
             "sim_time_s": self.world.time_s,
             "num_viewpoints": len(self.decision.viewpoints),
             "goal_switches": self.goal_switches,
+            "recovering": self.recovering,
             "home": self.plan.name,
         }
 

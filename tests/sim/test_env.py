@@ -1,3 +1,6 @@
+import json
+import math
+
 import gymnasium
 import numpy as np
 import pytest
@@ -5,7 +8,7 @@ from gymnasium.utils.env_checker import check_env
 
 import l2e.sim  # noqa: F401  (registers l2e/Explore-v0)
 from l2e.episode import run_episode
-from l2e.explore.navigation import extract_path
+from l2e.explore.navigation import NavigationConfig, extract_path
 from l2e.explore.state import POSITION_COLUMNS, ROBOT_PX, VIEWPOINT_PX, StateConfig, to_rgb
 from l2e.explore.viewpoints import ViewpointConfig, line_of_sight
 from l2e.sim.env import ExplorationEnv, SimConfig
@@ -247,3 +250,47 @@ def test_the_robots_path_is_marked_in_the_image_only_when_asked():
     i, j = np.argwhere(on_path)[0]
     expected = (PALETTE_RGB[b["image"][i, j] & PALETTE_MASK].astype(int) + PATH_TINT_RGB) // 2
     np.testing.assert_array_equal(rgb[i, j], expected)
+
+
+def _narrow_door_plan(tmp_path, gap_m: float) -> str:
+    """A 2 x 2 m room whose only way out is a 0.3 m deep doorway into a 3.7 x 4 m room; the
+    outline's walls are 5 cm thick, so the opening is `gap_m` - 5 cm wide."""
+    y0, y1 = 1.0, 1.0 + gap_m
+    corners = [(0, 0), (2, 0), (2, y0), (2.3, y0), (2.3, 0), (6, 0), (6, 4), (2.3, 4), (2.3, y1)]
+    corners += [(2, y1), (2, 2), (0, 2)]
+    path = tmp_path / "narrow_door.json"
+    path.write_text(json.dumps({"id": "narrow_door", "verts": [[x, -y] for x, y in corners]}))
+    return str(path)
+
+
+def _nearest_first_episode(env: ExplorationEnv, start_pose) -> tuple[dict, int]:
+    env.reset(seed=0, options={"start_pose": start_pose})
+    done, recovering_steps = False, 0
+    while not done:
+        _, _, terminated, truncated, info = env.step(0)  # the nearest viewpoint: NF
+        done = terminated or truncated
+        recovering_steps += info["recovering"]
+    return info, recovering_steps
+
+
+def test_a_doorway_narrower_than_the_inflated_robot_is_passed_with_the_recovery_margin(tmp_path):
+    """A 0.5 m opening: the usual 0.25 m inflation closes it once both jambs are mapped, and the
+    robot, which fits (0.34 m), would stop in the first room with frontiers left beyond it."""
+    home = _narrow_door_plan(tmp_path, gap_m=0.55)
+    start = (0.6, 1.0, math.pi)
+    results = {}
+    for margin in (0.08, 0.05):  # 0.08 = the inflation margin: recovery off
+        env = ExplorationEnv(
+            SimConfig(home=home, navigation=NavigationConfig(recovery_margin_m=margin))
+        )
+        results[margin] = _nearest_first_episode(env, start)
+    (trapped, never), (recovered, steps) = results[0.08], results[0.05]
+    assert never == 0 and steps > 0
+    assert trapped["explored_m2"] < 14.0  # the first room and what the doorway shows
+    assert recovered["explored_m2"] > trapped["explored_m2"] + 4.0
+    assert trapped["collisions"] == recovered["collisions"] == 0
+
+
+def test_a_recovery_margin_above_the_inflation_margin_is_refused():
+    with pytest.raises(ValueError, match="recovery_margin_m"):
+        NavigationConfig(recovery_margin_m=0.1)
