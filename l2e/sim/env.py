@@ -327,6 +327,13 @@ class ExplorationEnv(gym.Env):
             self._update_decision()
         if not self.decision.viewpoints and self.decision.frontiers and not self.recovering:
             self._recover()
+        if not self.decision.viewpoints and self.decision.frontiers and self.blacklist:
+            # every goal left was blacklisted: try them again rather than stop with frontiers left
+            # (the map has grown since, and stopping early can only lose area)
+            self.blacklist.clear()
+            self._update_decision()
+            if not self.decision.viewpoints and not self.recovering:
+                self._recover()
         self.world.robot.drive(0.0, 0.0)
         self.action_space.valid_count = len(self.decision.viewpoints)
 

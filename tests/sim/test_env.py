@@ -294,3 +294,13 @@ def test_a_doorway_narrower_than_the_inflated_robot_is_passed_with_the_recovery_
 def test_a_recovery_margin_above_the_inflation_margin_is_refused():
     with pytest.raises(ValueError, match="recovery_margin_m"):
         NavigationConfig(recovery_margin_m=0.1)
+
+
+def test_blacklisted_goals_are_tried_again_rather_than_ending_with_frontiers_left():
+    env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL))
+    env.reset(seed=0)
+    assert env.decision.viewpoints and env.decision.frontiers
+    env.blacklist = [v.xy_m for v in env.decision.viewpoints]  # as if every goal had stalled
+    env.budget_s = env.world.time_s  # no time left for the turn on the spot, which maps more
+    env._decide(spin_if_empty=False)
+    assert env.decision.viewpoints and env.blacklist == []
