@@ -123,7 +123,8 @@ class EfficientNetB0(nn.Module):
         self.net = EfficientNet.from_name("efficientnet-b0")
         self.project = nn.Linear(16 + 24 + 40 + 112 + 320 + 1280, out_dim)
 
-    def forward(self, rgb_BCHW: torch.Tensor) -> torch.Tensor:
+    def forward(self, rgb_BCHW: torch.Tensor, positions_BK2: torch.Tensor | None = None):
+        """(B, out_dim), and None: local features need the small CNN (ModelConfig refuses them)."""
         endpoints = self.net.extract_endpoints(rgb_BCHW)
         pooled = [endpoints[f"reduction_{k}"].mean(dim=(2, 3)) for k in range(1, 7)]
         return F.relu(self.project(torch.cat(pooled, dim=1))), None

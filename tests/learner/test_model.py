@@ -137,3 +137,12 @@ def test_the_path_channel_reads_the_path_bit_and_other_networks_ignore_it():
         torch.testing.assert_close(a, b)
     reading = L2EModel(ModelConfig(**{**TINY.__dict__, "path_channel": True}))
     assert not torch.allclose(_scores(reading, obs)[0], _scores(reading, marked)[0])
+
+
+def test_the_efficientnet_encoder_scores_viewpoints():
+    """The paper's backbone behind the same interface (skipped without the `effnet` extra)."""
+    pytest.importorskip("efficientnet_pytorch")
+    model = L2EModel(ModelConfig(encoder="efficientnet_b0"))
+    obs = _obs(2, 4, [4, 3], size=64)
+    logits = _scores(model, obs)[0]
+    assert logits.shape == (2, 4) and torch.isfinite(logits[0]).all()
