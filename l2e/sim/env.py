@@ -339,12 +339,7 @@ class ExplorationEnv(gym.Env):
 
     def _update_decision(self) -> None:
         """The decision with the usual margin; while recovering, the narrow one if that is empty."""
-        navigation = self.config.navigation
-        self.grid.inflation_radius_m = self.config.robot.radius_m + navigation.inflation_margin_m
-        self.decision = make_decision_state(
-            self.grid, self.world.robot.pose[:2], self.config.viewpoints, self.blacklist,
-            navigation.proximity_weight,
-        )  # fmt: skip
+        self.decision = self._decision_with_margin(self.config.navigation.inflation_margin_m)
         if self.decision.viewpoints:
             self.recovering = False
         elif self.recovering:
@@ -358,17 +353,22 @@ class ExplorationEnv(gym.Env):
         navigation = self.config.navigation
         if navigation.recovery_margin_m >= navigation.inflation_margin_m:
             return
-        usual = self.grid.inflation_radius_m
-        self.grid.inflation_radius_m = self.config.robot.radius_m + navigation.recovery_margin_m
-        decision = make_decision_state(
-            self.grid, self.world.robot.pose[:2], self.config.viewpoints, self.blacklist,
-            navigation.proximity_weight,
-        )  # fmt: skip
+        decision = self._decision_with_margin(navigation.recovery_margin_m)
         self.recovering = bool(decision.viewpoints)
         if self.recovering:
             self.decision = decision
         else:
-            self.grid.inflation_radius_m = usual
+            self.grid.inflation_radius_m = (
+                self.config.robot.radius_m + navigation.inflation_margin_m
+            )
+
+    def _decision_with_margin(self, margin_m: float) -> DecisionState:
+        """Inflate the map by the robot radius plus `margin_m` (it stays so) and decide on it."""
+        self.grid.inflation_radius_m = self.config.robot.radius_m + margin_m
+        return make_decision_state(
+            self.grid, self.world.robot.pose[:2], self.config.viewpoints, self.blacklist,
+            self.config.navigation.proximity_weight,
+        )  # fmt: skip
 
     def _drive_open_loop(self, seconds: float) -> None:
         """Keep the current command for `seconds` (bounded by the budget), sensing as usual."""
