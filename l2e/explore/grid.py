@@ -39,11 +39,16 @@ class OccupancyGrid:
         xmin, ymin, xmax, ymax = bounds_m
         self.cell_size_m = cell_size_m
         self.inflation_radius_m = inflation_radius_m
+        self.traversed_radius_m = inflation_radius_m
+        """the inflation on cells the robot's centre has passed (`mark_traversed`): it fitted there
+        once, so a wall seen since (a door jamb) need not close the way back. Equal to
+        `inflation_radius_m` (the default) it changes nothing"""
         self.origin_xy_m = (float(xmin), float(ymin))
         shape = (_cells(ymax - ymin, cell_size_m), _cells(xmax - xmin, cell_size_m))
         self.data = np.full(shape, UNKNOWN, dtype=np.int8)
         self.soft_radius_m = max(soft_radius_m, inflation_radius_m)
         self.obstacle_distance_m = np.full(shape, self.soft_radius_m, dtype=np.float32)
+        self.traversed = np.zeros(shape, dtype=np.bool_)
         radius_cells = int(math.ceil(self.soft_radius_m / cell_size_m))
         di, dj = np.mgrid[-radius_cells : radius_cells + 1, -radius_cells : radius_cells + 1]
         offset_m = np.hypot(di, dj) * cell_size_m
@@ -99,10 +104,26 @@ class OccupancyGrid:
             radius_m / c,
         )
 
+    def mark_traversed(self, x_m: float, y_m: float) -> None:
+        """The robot's centre stands here: this cell and its eight neighbours keep only
+        `traversed_radius_m` of inflation (the ring keeps a diagonal step 8-connected)."""
+        i, j = self.xy_to_ij(x_m, y_m)
+        rows, cols = self.data.shape
+        self.traversed[max(i - 1, 0) : min(i + 2, rows), max(j - 1, 0) : min(j + 2, cols)] = True
+
     @property
     def blocked(self) -> np.ndarray:
-        """Cells within the inflation radius of an obstacle."""
-        return self.obstacle_distance_m <= self.inflation_radius_m
+        """Cells within the inflation radius of an obstacle (the traversed radius on traversed
+        cells)."""
+        return self.blocked_at(np.indices(self.data.shape).reshape(2, -1).T).reshape(self.shape)
+
+    def blocked_at(self, ij: np.ndarray) -> np.ndarray:
+        """`blocked` for an (n, 2) array of cells only (the path check runs every control step)."""
+        i, j = ij[:, 0], ij[:, 1]
+        distance = self.obstacle_distance_m[i, j]
+        relaxed = min(self.traversed_radius_m, self.inflation_radius_m)
+        passed = self.traversed[i, j] & (distance > relaxed)
+        return (distance <= self.inflation_radius_m) & ~passed
 
     def set_cells(self, data: np.ndarray) -> None:
         """Replace the whole map (tests, ASCII pictures, a map loaded from disk)."""
@@ -125,7 +146,12 @@ class OccupancyGrid:
         centre may go. Unknown cells within three cells count too: an unseen wall end (a door jamb
         seen edge-on) is unknown, and the robot must not graze it."""
         return _navigable(
-            self.data, self.obstacle_distance_m, self.inflation_radius_m, UNKNOWN_CLEARANCE_CELLS
+            self.data,
+            self.obstacle_distance_m,
+            self.inflation_radius_m,
+            UNKNOWN_CLEARANCE_CELLS,
+            self.traversed,
+            min(self.traversed_radius_m, self.inflation_radius_m),
         )
 
 
@@ -178,7 +204,7 @@ def _mark_free_disk(data, known, x0, y0, radius):
 
 
 @numba.njit(cache=True)
-def _navigable(data, obstacle_distance, inflation, unknown_cells):
+def _navigable(data, obstacle_distance, inflation, unknown_cells, traversed, traversed_inflation):
     rows, cols = data.shape
     # unknown_run[i, j]: an unknown cell within `unknown_cells` columns on row i (separable max)
     near = np.zeros((rows, cols), dtype=np.bool_)
@@ -210,7 +236,8 @@ def _navigable(data, obstacle_distance, inflation, unknown_cells):
                 out[i, j] = True
     for i in range(rows):
         for j in range(cols):
+            clearance = traversed_inflation if traversed[i, j] else inflation
             out[i, j] = (
-                (not out[i, j]) and data[i, j] == FREE and obstacle_distance[i, j] > inflation
+                (not out[i, j]) and data[i, j] == FREE and obstacle_distance[i, j] > clearance
             )
     return out

@@ -31,6 +31,10 @@ class NavigationConfig:
     a doorway narrower than twice the inflation radius (0.5 m), entered while one jamb was still
     unseen, otherwise traps the robot in the room behind it. Still above the driving guard's
     margin (0.03 m); set it to `inflation_margin_m` to turn recovery off"""
+    traversed_margin_m: float = 0.05
+    """the clearance kept on cells the robot's centre has already passed: it fitted there, so a
+    door jamb seen after the robot went through does not close the way back. Set it to
+    `inflation_margin_m` to plan with the usual margin everywhere"""
     proximity_weight: float = 2.0
     """extra step cost next to an obstacle, decaying to 0 at the grid's soft radius"""
     lookahead_m: float = 0.25
@@ -44,6 +48,11 @@ class NavigationConfig:
             raise ValueError(
                 f"recovery_margin_m must lie in [0, inflation_margin_m = {self.inflation_margin_m}],"
                 f" got {self.recovery_margin_m}"
+            )
+        if not 0 <= self.traversed_margin_m <= self.inflation_margin_m:
+            raise ValueError(
+                f"traversed_margin_m must lie in [0, inflation_margin_m = {self.inflation_margin_m}],"
+                f" got {self.traversed_margin_m}"
             )
 
 

@@ -157,6 +157,7 @@ class ExplorationEnv(gym.Env):
         robot = self.config.robot
         inflation = robot.radius_m + self.config.navigation.inflation_margin_m
         self.grid = OccupancyGrid(self.raster.bounds_m(), self.config.cell_size_m, inflation)
+        self.grid.traversed_radius_m = robot.radius_m + self.config.navigation.traversed_margin_m
         self.follower = PathFollower(self.config.navigation)
         self.blacklist: list[tuple[float, float]] = []
         self.path_xy_m = np.zeros((0, 2))
@@ -206,6 +207,7 @@ class ExplorationEnv(gym.Env):
         config = self.sensor.config
         self.grid.update(pose, ranges, hit, config.beam_angles_rad(), config.max_range_m)
         self.grid.mark_free_disk(pose[0], pose[1], self.config.robot.radius_m)
+        self.grid.mark_traversed(pose[0], pose[1])
 
     def _drive(self, seconds: float) -> None:
         period = self.config.control_period_s
@@ -249,7 +251,7 @@ class ExplorationEnv(gym.Env):
             return False
         grid = self.grid
         ij = ((ahead - grid.origin_xy_m) // grid.cell_size_m).astype(int)[:, ::-1]
-        return bool((grid.obstacle_distance_m[ij[:, 0], ij[:, 1]] <= grid.inflation_radius_m).any())
+        return bool(grid.blocked_at(ij).any())
 
     def _replan(self) -> None:
         """Plan again to the same viewpoint on the updated map; stop if it cannot be reached."""
@@ -294,7 +296,7 @@ class ExplorationEnv(gym.Env):
     def _set_path(self, path_ij, viewpoint) -> None:
         self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path_ij])
         grid, (x, y, _) = self.grid, self.world.robot.pose
-        inside_margin = grid.obstacle_distance_m[grid.xy_to_ij(x, y)] <= grid.inflation_radius_m
+        inside_margin = bool(grid.blocked_at(np.array([grid.xy_to_ij(x, y)]))[0])
         self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad, inside_margin)
 
     def _check_progress(self, explored_before: float) -> None:

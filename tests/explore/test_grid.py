@@ -53,3 +53,30 @@ def test_footprint_is_known_free():
     grid = OccupancyGrid((0, 0, 1.0, 1.0), cell_size_m=0.05)
     grid.mark_free_disk(0.5, 0.5, 0.17)
     assert np.isclose(grid.explored_m2, math.pi * 0.17**2, rtol=0.15)
+
+
+def test_cells_the_robot_passed_keep_only_the_traversed_radius():
+    """A 0.5 m doorway: the usual 0.25 m inflation closes it, but the robot drove through it, so
+    the cells on its way keep 0.22 m and the way back stays open; nowhere else changes."""
+    from l2e.explore.navigation import compute_distance_field
+
+    grid = OccupancyGrid((0, 0, 3.0, 2.0), cell_size_m=0.05, inflation_radius_m=0.25)
+    data = np.full(grid.shape, FREE, dtype=np.int8)
+    data[:, 30] = OCCUPIED  # a wall at x = 1.5 m ...
+    data[16:25, 30] = FREE  # ... with an opening between cell centres 0.5 m apart (i 15 and 25)
+    grid.set_cells(data)
+    grid.traversed_radius_m = 0.22
+    left, right = (0.5, 1.0), (2.5, 1.0)
+    assert not grid.navigable()[20, 30]
+    field = compute_distance_field(grid, left, proximity_weight=2.0)
+    assert not np.isfinite(field.distance_m[grid.xy_to_ij(*right)])
+    for x in np.arange(0.5, 2.5, 0.025):  # the robot's centre crosses the doorway at y = 1.0 m
+        grid.mark_traversed(x, 1.0)
+    navigable = grid.navigable()
+    assert navigable[20, 30] and grid.blocked[20, 30] != navigable[20, 30]
+    assert not navigable[17, 30]  # 0.1 m from a jamb: too close even for the traversed radius
+    assert not grid.blocked_at(np.array([[20, 30]]))[0] and grid.blocked_at(np.array([[22, 30]]))[0]
+    field = compute_distance_field(grid, right, proximity_weight=2.0)
+    assert np.isfinite(field.distance_m[grid.xy_to_ij(*left)])
+    grid.traversed_radius_m = grid.inflation_radius_m  # the same radius: nothing relaxed
+    assert not grid.navigable()[20, 30]

@@ -291,9 +291,11 @@ def test_a_doorway_narrower_than_the_inflated_robot_is_passed_with_the_recovery_
     assert trapped["collisions"] == recovered["collisions"] == 0
 
 
-def test_a_recovery_margin_above_the_inflation_margin_is_refused():
+def test_a_recovery_or_traversed_margin_above_the_inflation_margin_is_refused():
     with pytest.raises(ValueError, match="recovery_margin_m"):
         NavigationConfig(recovery_margin_m=0.1)
+    with pytest.raises(ValueError, match="traversed_margin_m .* got 0.09"):
+        NavigationConfig(traversed_margin_m=0.09)
 
 
 def test_blacklisted_goals_are_tried_again_rather_than_ending_with_frontiers_left():
