@@ -31,6 +31,7 @@ class OccupancyGrid:
         cell_size_m: float = 0.05,
         inflation_radius_m: float = 0.22,
         soft_radius_m: float = 0.5,
+        traversed_radius_m: float | None = None,
     ) -> None:
         if cell_size_m <= 0:
             raise ValueError(f"cell_size_m must be positive, got {cell_size_m}")
@@ -39,7 +40,9 @@ class OccupancyGrid:
         xmin, ymin, xmax, ymax = bounds_m
         self.cell_size_m = cell_size_m
         self.inflation_radius_m = inflation_radius_m
-        self.traversed_radius_m = inflation_radius_m
+        self.traversed_radius_m = (
+            inflation_radius_m if traversed_radius_m is None else traversed_radius_m
+        )
         """the inflation on cells the robot's centre has passed (`mark_traversed`): it fitted there
         once, so a wall seen since (a door jamb) need not close the way back. Equal to
         `inflation_radius_m` (the default) it changes nothing"""
@@ -112,18 +115,24 @@ class OccupancyGrid:
         self.traversed[max(i - 1, 0) : min(i + 2, rows), max(j - 1, 0) : min(j + 2, cols)] = True
 
     @property
+    def _relaxed_radius_m(self) -> float:
+        """the inflation on traversed cells (never more than the usual one)"""
+        return min(self.traversed_radius_m, self.inflation_radius_m)
+
+    def _blocked(self, distance: np.ndarray, traversed: np.ndarray) -> np.ndarray:
+        passed = traversed & (distance > self._relaxed_radius_m)
+        return (distance <= self.inflation_radius_m) & ~passed
+
+    @property
     def blocked(self) -> np.ndarray:
         """Cells within the inflation radius of an obstacle (the traversed radius on traversed
         cells)."""
-        return self.blocked_at(np.indices(self.data.shape).reshape(2, -1).T).reshape(self.shape)
+        return self._blocked(self.obstacle_distance_m, self.traversed)
 
     def blocked_at(self, ij: np.ndarray) -> np.ndarray:
         """`blocked` for an (n, 2) array of cells only (the path check runs every control step)."""
         i, j = ij[:, 0], ij[:, 1]
-        distance = self.obstacle_distance_m[i, j]
-        relaxed = min(self.traversed_radius_m, self.inflation_radius_m)
-        passed = self.traversed[i, j] & (distance > relaxed)
-        return (distance <= self.inflation_radius_m) & ~passed
+        return self._blocked(self.obstacle_distance_m[i, j], self.traversed[i, j])
 
     def set_cells(self, data: np.ndarray) -> None:
         """Replace the whole map (tests, ASCII pictures, a map loaded from disk)."""
@@ -151,7 +160,7 @@ class OccupancyGrid:
             self.inflation_radius_m,
             UNKNOWN_CLEARANCE_CELLS,
             self.traversed,
-            min(self.traversed_radius_m, self.inflation_radius_m),
+            self._relaxed_radius_m,
         )
 
 

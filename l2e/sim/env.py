@@ -155,9 +155,12 @@ class ExplorationEnv(gym.Env):
         self.budget_s = budget_s * self.config.time_budget_scale
         self.world = HomeWorld(self.plan, self.config.robot, start)
         robot = self.config.robot
-        inflation = robot.radius_m + self.config.navigation.inflation_margin_m
-        self.grid = OccupancyGrid(self.raster.bounds_m(), self.config.cell_size_m, inflation)
-        self.grid.traversed_radius_m = robot.radius_m + self.config.navigation.traversed_margin_m
+        navigation = self.config.navigation
+        self.grid = OccupancyGrid(
+            self.raster.bounds_m(), self.config.cell_size_m,
+            inflation_radius_m=robot.radius_m + navigation.inflation_margin_m,
+            traversed_radius_m=robot.radius_m + navigation.traversed_margin_m,
+        )  # fmt: skip
         self.follower = PathFollower(self.config.navigation)
         self.blacklist: list[tuple[float, float]] = []
         self.path_xy_m = np.zeros((0, 2))
