@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval results
+.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
 $(BIN)/l2e: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -44,8 +44,10 @@ lambda-sweep: setup
 	$(BIN)/l2e bench --homes all --planners nfig --lambdas 0.5,1,2,5,10,20,50 --seeds 6 --out runs/lambda_sweep
 
 # docs/results.md, step by step (wall-clock times there). RUN is the shipped policy's training run
-# (deploy/$(RUN).yaml); CKPT the checkpoint that model selection picks from it.
+# (deploy/$(RUN).yaml, or deploy/experiments/$(RUN).yaml for the other runs of docs/results_log.md);
+# CKPT the checkpoint that model selection picks from it.
 RUN ?= train_mix_plans
+config = $(firstword $(wildcard deploy/$(1).yaml deploy/experiments/$(1).yaml) deploy/$(1).yaml)
 CKPT ?= runs/$(RUN)/best.pt
 # start seeds per home for Tables I and II (0..SEEDS-1); 20 narrows the intervals about 1.4x
 SEEDS ?= 10
@@ -53,7 +55,7 @@ PICK = --home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3
 # the distributed training run, then model selection on furnished_home_2 (sampled, seeds 1000-1007,
 # each snapshot ranked with its neighbours), then its sampling temperature (seeds 1008-1023)
 train: setup
-	$(BIN)/l2e launch deploy/$(RUN).yaml --run-id $(RUN)
+	$(BIN)/l2e launch $(call config,$(RUN)) --run-id $(RUN)
 	$(BIN)/l2e pick-epoch runs/$(RUN) $(PICK)
 
 table1: setup
@@ -69,9 +71,16 @@ fig4: setup
 floorplans: setup
 	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
 
-# the half of the floor plans that deploy/train_mix_plans*.yaml never trains in (a hash of the name)
+# the half of the floor plans that deploy/train_mix_plans.yaml (and deploy/experiments/) never trains
+# in (a hash of the name)
+# (PLAN_SEEDS=0-2: three start seeds per plan, the measure of the summary in docs/results.md)
+PLAN_SEEDS ?= 1
 floorplans-heldout: setup
-	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans_heldout
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds $(PLAN_SEEDS) --out runs/floorplans_heldout
+
+# how much of each home there is to explore: the baselines with four times the budgets
+headroom: setup
+	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs --seeds 3 --budget-scale 4 --out runs/headroom
 
 # Table II: the shipped config (deploy/$(RUN).yaml) without pretraining, without entropy, with the
 # paper's start (NF demonstrations, fresh heads, no critic warm-up), with fresh heads alone (NF+IG
@@ -87,7 +96,8 @@ TABLE2_PLANNERS = $(subst $(space),$(comma),$(foreach a,$(RUN) $(ABLATIONS),l2e@
 table2: setup
 	test -f runs/$(RUN)/best.pt || $(MAKE) train RUN=$(RUN)
 	for a in $(ABLATIONS); do \
-	  $(BIN)/l2e launch deploy/$$a.yaml --run-id $$a --quiet && \
+	  c=deploy/experiments/$$a.yaml; test -f $$c || c=deploy/$$a.yaml; \
+	  $(BIN)/l2e launch $$c --run-id $$a --quiet && \
 	  $(BIN)/l2e pick-epoch runs/$$a $(PICK) || exit 1; \
 	done
 	$(MAKE) table2-eval
@@ -99,4 +109,4 @@ table2-eval: setup
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch
 
-results: train table1 table1-tight fig4 floorplans floorplans-heldout table2
+results: train table1 table1-tight fig4 floorplans floorplans-heldout headroom table2

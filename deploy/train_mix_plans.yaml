@@ -1,4 +1,4 @@
-# As deploy/train_mix_from_nfig.yaml (the shipped config), but half the episodes are in real
+# As deploy/experiments/train_mix_from_nfig.yaml (the shipped config), but half the episodes are in real
 # apartment plans instead of generated homes: a policy trained on generated layouts only stayed ~1 %
 # below the best rule per plan on HouseExpo (docs/results.md). Judged on the held-out half only.
 # `l2e launch deploy/train_mix_plans.yaml --run-id train_mix_plans`

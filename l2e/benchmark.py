@@ -16,6 +16,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+import scipy.stats
 
 from l2e.episode import EpisodeResult, evaluation_env, run_episode
 from l2e.explore.planners import make_planner
@@ -204,10 +205,34 @@ def against_best_baseline(stats, homes, learned, baselines) -> list[str]:
             continue
         values = np.array(list(by_home.values()))
         wins = int((values > 0).sum())
+        interval = ""
+        if len(values) >= MIN_HOMES_FOR_INTERVAL:
+            low, high = bootstrap_interval(values)
+            interval = f", 95 % bootstrap interval over homes {low:+.1f} .. {high:+.1f} %"
         lines.append(f"{planner} against the best baseline of each home: mean improvement "
-                     f"{values.mean():+.1f} % (median {np.median(values):+.1f} %), wins {wins} of "
-                     f"{len(values)} homes ({wins / len(values):.0%}).")  # fmt: skip
+                     f"{values.mean():+.1f} % (median {np.median(values):+.1f} %{interval}), wins "
+                     f"{wins} of {len(values)} homes ({wins / len(values):.0%}).")  # fmt: skip
+        each = [
+            f"{b} {np.mean([(stats[(h, planner)][0] / stats[(h, b)][0] - 1) * 100 for h in by_home]):+.1f} %"
+            for b in baselines
+        ]
+        lines.append(f"{planner} against each baseline, mean over homes: {', '.join(each)}.")
     return lines
+
+
+MIN_HOMES_FOR_INTERVAL = 20
+"""with fewer homes (the five built-in ones) an interval over homes says little; over floor plans
+it is the spread that decides whether a mean margin of a point or two is real"""
+
+
+def bootstrap_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of `values` (fixed resampling seed, so tables
+    repeat)."""
+    result = scipy.stats.bootstrap(
+        (values,), np.mean, confidence_level=confidence, n_resamples=4000,
+        method="percentile", rng=np.random.default_rng(0),
+    )  # fmt: skip
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
 def best_lambda(results: list[EpisodeResult]) -> tuple[float, dict[float, float]]:

@@ -48,7 +48,12 @@ def test_load_config_names_the_file(tmp_path):
 
 @pytest.mark.parametrize(
     "path",
-    sorted(Path(__file__).parents[2].joinpath("deploy").glob("*.yaml")),
+    sorted(
+        [
+            *Path(__file__).parents[2].joinpath("deploy").glob("*.yaml"),
+            *Path(__file__).parents[2].joinpath("deploy", "experiments").glob("*.yaml"),
+        ]
+    ),
     ids=lambda p: p.name,
 )
 def test_every_deploy_config_loads(path):

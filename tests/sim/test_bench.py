@@ -1,6 +1,7 @@
 import json
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from l2e.benchmark import included_episodes, markdown_table, run_bench, write_outputs
@@ -51,6 +52,25 @@ def test_table_ranks_every_learned_planner_against_the_best_baseline_of_each_hom
     assert "l2e:x against the best baseline of each home: mean improvement +2.5 %" in table
     assert "l2e@1:x against the best baseline of each home: mean improvement +2.5 %" in table
     assert table.count("wins 1 of 2 homes") == 2
+    # and against each single baseline: nf +120 % and -5 %, ig +10 % and +26.7 %
+    assert "l2e:x against each baseline, mean over homes: nf +57.5 %, ig +18.3 %." in table
+    assert "bootstrap" not in table  # two homes are too few for an interval
+
+
+def test_many_plans_get_a_bootstrap_interval_around_the_mean_margin():
+    rng = np.random.default_rng(1)
+    results = []
+    for plan in range(40):
+        best = 30.0 + plan
+        gain = rng.normal(2.0, 4.0)
+        results += [_episode(f"p{plan}", "nfig", 0, best), _episode(f"p{plan}", "nf", 0, best - 5)]
+        results.append(_episode(f"p{plan}", "l2e:x", 0, best * (1 + gain / 100)))
+    line = next(x for x in markdown_table(results).splitlines() if "of each home" in x)
+    mean = float(line.split("mean improvement ")[1].split(" %")[0])
+    low, high = (float(x) for x in line.split("over homes ")[1].split(" %")[0].split(" .. "))
+    # about 4 / sqrt(40) * 1.96 = 1.2 points either side of the mean
+    assert low < mean < high and 0.6 < high - mean < 2.0 and 0.6 < mean - low < 2.0
+    assert "wins" in line and "of 40 homes" in line
 
 
 def test_include_keeps_the_earlier_episodes_of_this_runs_homes_and_seeds(tmp_path):
