@@ -88,7 +88,7 @@ class ExpertActor:
 class PolicyPlanner(Planner):
     """The learned policy as a Planner, for `l2e explore` and `l2e bench`: `sampled` from its
     distribution (seeded per episode, so runs repeat), or greedy (argmax). Greedy explored less: a
-    deterministic choice can cycle between two goals (docs/results.md). `temperature` below 1
+    deterministic choice can cycle between two goals (docs/results_log.md). `temperature` below 1
     samples from a sharpened distribution, between the two (0: argmax); `l2e pick-epoch
     --temperatures` chooses it on the training home and records it in best.pt."""
 
@@ -172,7 +172,7 @@ class PolicyPlanner(Planner):
 class PolicyEnsemble(Planner):
     """Several trained policies as one Planner: the mean of their distributions, each member at its
     own temperature, sampled (seeded per episode) or its argmax. Training runs of one config differ
-    by a few points from run to run (docs/results.md); averaging them trades that spread for
+    by a few points from run to run (docs/results_log.md); averaging them trades that spread for
     inference time.
 
     planner = PolicyEnsemble([PolicyPlanner.from_checkpoint(p, sampled=True) for p in paths])

@@ -61,7 +61,7 @@ class SimConfig:
     switch_penalty_m2: float = 0.0
     """subtracted from the reward when a decision leaves a goal that is still a viewpoint: the
     1 Hz decisions otherwise barely tell keeping a goal from switching, and a learned policy
-    dithers between goals (docs/results.md). Evaluation reads explored_m2, never the reward"""
+    dithers between goals (docs/results_log.md). Evaluation reads explored_m2, never the reward"""
     random_start: bool = True
     """sample a start pose per seed; False uses the plan's first listed start"""
     cell_size_m: float = 0.05
