@@ -143,7 +143,15 @@ def add_explore_commands(sub) -> None:
     explore.add_argument("--json", action="store_true", help="print one JSON line")
     explore.set_defaults(func=cmd_explore)
 
-    bench = sub.add_parser("bench", help="benchmark planners over homes and seeds (Table I)")
+    bench = sub.add_parser(
+        "bench",
+        help="benchmark planners over homes and seeds (Table I)",
+        description="Play every planner on every home and start seed, the same seeds for every "
+        "planner, and write OUT/episodes.json, episodes.csv, table.md and area plots. With a learned "
+        "planner (l2e...) the table gives its margin over the best baseline of each home, the mean "
+        "over homes and the wins, its mean margin over each baseline, and with 20 or more homes "
+        "(floor plans) a 95 % bootstrap interval of the mean margin.",
+    )
     bench.add_argument(
         "--homes",
         default="all",
