@@ -95,8 +95,8 @@ space := $(empty) $(empty)
 TABLE2_PLANNERS = $(subst $(space),$(comma),$(foreach a,$(RUN) $(ABLATIONS),l2e@1:runs/$(a)/best.pt))
 table2: setup
 	test -f runs/$(RUN)/best.pt || $(MAKE) train RUN=$(RUN)
-	for a in $(ABLATIONS); do \
-	  c=deploy/experiments/$$a.yaml; test -f $$c || c=deploy/$$a.yaml; \
+	for c in $(foreach a,$(ABLATIONS),$(call config,$(a))); do \
+	  a=$$(basename $$c .yaml); \
 	  $(BIN)/l2e launch $$c --run-id $$a --quiet && \
 	  $(BIN)/l2e pick-epoch runs/$$a $(PICK) || exit 1; \
 	done

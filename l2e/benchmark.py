@@ -165,9 +165,7 @@ def markdown_table(results: list[EpisodeResult]) -> str:
             cells.append(f"{mean:.1f} ± {1.96 * std / max(n, 1) ** 0.5:.1f}")
         if learned and baselines:
             ours = stats[(home, learned[0])][0]
-            improvements = [
-                (ours - stats[(home, b)][0]) / stats[(home, b)][0] * 100 for b in baselines
-            ]
+            improvements = [margin_pct(ours, stats[(home, b)][0]) for b in baselines]
             cells += [f"{x:+.1f} %" for x in improvements] + [f"{min(improvements):+.1f} %"]
         lines.append("| " + " | ".join(cells) + " |")
     seeds = sorted({r.seed for r in results})
@@ -191,7 +189,7 @@ def against_best_baseline(stats, homes, learned, baselines) -> list[str]:
         for home in homes:
             if (home, planner) in stats and all((home, b) in stats for b in baselines):
                 best = max(stats[(home, b)][0] for b in baselines)
-                gains[planner][home] = (stats[(home, planner)][0] - best) / best * 100
+                gains[planner][home] = margin_pct(stats[(home, planner)][0], best)
     lines = []
     if len(homes) <= 10:
         lines += ["| home | " + " | ".join(f"{p} vs the best baseline" for p in learned) + " |",
@@ -213,11 +211,16 @@ def against_best_baseline(stats, homes, learned, baselines) -> list[str]:
                      f"{values.mean():+.1f} % (median {np.median(values):+.1f} %{interval}), wins "
                      f"{wins} of {len(values)} homes ({wins / len(values):.0%}).")  # fmt: skip
         each = [
-            f"{b} {np.mean([(stats[(h, planner)][0] / stats[(h, b)][0] - 1) * 100 for h in by_home]):+.1f} %"
+            f"{b} {np.mean([margin_pct(stats[(h, planner)][0], stats[(h, b)][0]) for h in by_home]):+.1f} %"
             for b in baselines
         ]
         lines.append(f"{planner} against each baseline, mean over homes: {', '.join(each)}.")
     return lines
+
+
+def margin_pct(ours: float, base: float) -> float:
+    """How much more `ours` explored than `base`, in percent of `base` (the paper's "improve")."""
+    return (ours - base) / base * 100
 
 
 MIN_HOMES_FOR_INTERVAL = 20

@@ -48,12 +48,8 @@ def test_load_config_names_the_file(tmp_path):
 
 @pytest.mark.parametrize(
     "path",
-    sorted(
-        [
-            *Path(__file__).parents[2].joinpath("deploy").glob("*.yaml"),
-            *Path(__file__).parents[2].joinpath("deploy", "experiments").glob("*.yaml"),
-        ]
-    ),
+    sorted(Path(__file__).parents[2].joinpath("deploy").glob("*.yaml"))
+    + sorted(Path(__file__).parents[2].joinpath("deploy").glob("experiments/*.yaml")),
     ids=lambda p: p.name,
 )
 def test_every_deploy_config_loads(path):
