@@ -26,6 +26,8 @@ from l2e.common.messages import (
     decode_weights,
     encode_json,
     encode_rollout,
+    policy_state,
+    weights_digest,
     rollout_from_rows,
 )
 from l2e.common.run_config import RunConfig
@@ -128,6 +130,10 @@ def run_actor(
                     continue
                 if weights.version > actor.version:
                     actor.load(weights)
+                    # what the model holds now, not what arrived: tests compare it with the
+                    # learner's /learner/weights digest of the same version
+                    held = weights_digest(policy_state(actor.model))
+                    log.write("/actor/weights", {"version": actor.version, "digest": held})
 
         while not stop.is_set():
             # learner presence and new weights

@@ -6,6 +6,7 @@ SCHEMA_VERSION; decoding validates everything and raises MessageError, never any
 
 from __future__ import annotations
 
+import hashlib
 import zlib
 from dataclasses import dataclass
 
@@ -45,6 +46,17 @@ def policy_state(model) -> dict[str, np.ndarray]:
         for k, v in model.state_dict().items()
         if k.startswith(("encoder.", "policy."))
     }
+
+
+def weights_digest(state: dict[str, np.ndarray]) -> str:
+    """A short SHA-256 of a policy state (names, shapes and float32 bytes, in name order): the
+    learner logs it for what it serves, the actor for what its model holds after loading."""
+    digest = hashlib.sha256()
+    for name in sorted(state):
+        array = np.ascontiguousarray(state[name], dtype=np.float32)
+        digest.update(f"{name}:{array.shape};".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()[:16]
 
 
 def load_policy_state(model, state: dict[str, np.ndarray]) -> None:

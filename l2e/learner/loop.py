@@ -26,6 +26,7 @@ from l2e.common.messages import (
     encode_announcement,
     encode_json,
     encode_weights,
+    weights_digest,
     rollout_to_batch,
 )
 from l2e.common.run_config import RunConfig
@@ -124,8 +125,15 @@ def run_learner(
             )
 
         weights = WeightsPublisher(session, keys)
+
+        def publish_weights() -> None:
+            served = learner.weights()
+            digest = weights_digest(served.state)
+            log.write("/learner/weights", {"version": served.version, "digest": digest})
+            weights.publish(served)
+
         if learner.phase == "sac":
-            weights.publish(learner.weights())
+            publish_weights()
         alive: set[str] = set()
         versions: dict[int, int] = {}
         recent: deque[float] = deque(maxlen=20)
@@ -214,7 +222,7 @@ def run_learner(
                     "/learner/metrics", {"phase": "bc_done", "bc/holdout_agreement": agreement}
                 )
                 learner.finish_bc()
-                weights.publish(learner.weights())
+                publish_weights()
                 save()
             elif learner.phase == "sac" and len(learner.replay) >= schedule.min_replay:
                 for _ in range(loop.max_updates_per_poll):
@@ -222,7 +230,7 @@ def run_learner(
                         break
                     metrics = learner.sac_step()
                     if learner.sac_updates % schedule.weights_every_updates == 0:
-                        weights.publish(learner.weights())
+                        publish_weights()
             elif sample is None:
                 time.sleep(0.005)
 

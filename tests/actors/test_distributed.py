@@ -96,6 +96,16 @@ def test_learner_and_two_actors(tmp_path):
         versions_seen[k] = max(s["policy_version"] for s in steps)
         assert any(t == "/map" for t, _, _ in result.messages)
     assert min(versions_seen.values()) >= 2
+    # the weights were really applied: what each actor's model held after every load is what the
+    # learner served under that version
+    served = {
+        r["version"]: r["digest"] for t, _, r in learner_log.messages if t == "/learner/weights"
+    }
+    for k in (0, 1):
+        held = [r for t, _, r in read_messages(tmp_path / f"actor-{k}.mcap").messages
+                if t == "/actor/weights"]  # fmt: skip
+        assert held and all(r["digest"] == served[r["version"]] for r in held)
+    assert len(set(served.values())) == len(served)  # training changed the weights every time
     senders = {r["actor_id"] for t, _, r in learner_log.messages if t == "/learner/episode"}
     assert senders == {0, 1}  # transitions from both arrived
     assert counters["sac_env_steps"] >= 160 and counters["rejected"] == 0

@@ -1,0 +1,36 @@
+"""The Actor: weights it loads are the weights it acts with."""
+
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from l2e.actors.actor import Actor
+from l2e.common.messages import decode_weights, encode_weights, policy_state, weights_digest
+from l2e.learner.learner import Learner, LearnerConfig
+from tests.learner.test_model import TINY, _obs
+
+
+def test_loaded_weights_change_the_actors_outputs_to_the_learners():
+    learner = Learner(LearnerConfig(model=TINY, pretrain=False, threads=1, seed=3), 32, 6)
+    actor = Actor(TINY, seed=0)
+    obs = {k: v.numpy() for k, v in _obs(1, 6, [4], seed=5).items()}
+    before = actor.probabilities(obs)
+    served = decode_weights(encode_weights(learner.weights()))  # through the wire format
+    actor.load(served)
+    with torch.no_grad():
+        t = {k: torch.from_numpy(v) for k, v in obs.items()}
+        logits = learner.model.policy_logits(learner.model.world(t), t)
+        expected = torch.softmax(logits, dim=1)[0].numpy()
+    np.testing.assert_allclose(actor.probabilities(obs), expected, rtol=1e-5, atol=1e-7)
+    assert not np.allclose(before, expected)  # the fresh actor's own weights differ
+    assert actor.version == served.version
+    assert weights_digest(policy_state(actor.model)) == weights_digest(served.state)
+
+
+def test_the_digest_tells_weights_apart():
+    state = {"a": np.zeros(3, np.float32), "b": np.ones((2, 2), np.float32)}
+    same = {"b": np.ones((2, 2), np.float32), "a": np.zeros(3, np.float32)}
+    assert weights_digest(state) == weights_digest(same)
+    assert weights_digest(state) != weights_digest(dict(state, a=np.full(3, 1e-6, np.float32)))
+    assert weights_digest(state) != weights_digest(dict(state, b=np.ones(4, np.float32)))
