@@ -27,8 +27,8 @@ from l2e.common.messages import (
     encode_json,
     encode_rollout,
     policy_state,
-    weights_digest,
     rollout_from_rows,
+    weights_digest,
 )
 from l2e.common.run_config import RunConfig
 from l2e.common.transport import Keys, close_session, open_session

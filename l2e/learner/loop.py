@@ -26,8 +26,8 @@ from l2e.common.messages import (
     encode_announcement,
     encode_json,
     encode_weights,
-    weights_digest,
     rollout_to_batch,
+    weights_digest,
 )
 from l2e.common.run_config import RunConfig
 from l2e.common.transport import Keys, close_session, open_session

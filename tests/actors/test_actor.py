@@ -1,7 +1,5 @@
 """The Actor: weights it loads are the weights it acts with."""
 
-from dataclasses import replace
-
 import numpy as np
 import torch
 
