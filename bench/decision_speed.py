@@ -16,9 +16,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from common import report  # noqa: E402
 
-from l2e.episode import run_episode  # noqa: E402
+from l2e.evaluation.episode import run_episode  # noqa: E402
+from l2e.evaluation.planners import make_planner  # noqa: E402
 from l2e.explore.decision import make_decision_state  # noqa: E402
-from l2e.explore.planners import make_planner  # noqa: E402
 from l2e.explore.state import StateConfig  # noqa: E402
 from l2e.sim import env as env_module  # noqa: E402
 from l2e.sim.env import ExplorationEnv, SimConfig  # noqa: E402

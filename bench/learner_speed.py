@@ -21,9 +21,9 @@ from common import report  # noqa: E402
 
 from l2e.actors.actor import Actor  # noqa: E402
 from l2e.common.model import ModelConfig  # noqa: E402
+from l2e.common.spec import Batch  # noqa: E402
 from l2e.explore.state import VIEWPOINT_FEATURES  # noqa: E402
 from l2e.learner.learner import Learner, LearnerConfig  # noqa: E402
-from l2e.learner.replay import Batch  # noqa: E402
 
 IMAGE, K, VALID = 128, 32, 12
 

@@ -29,7 +29,6 @@ from l2e.common.messages import (  # noqa: E402
     decode_rollout,
     encode_rollout,
     encode_weights,
-    rollout_from_rows,
 )
 from l2e.common.transport import TransportConfig, open_session  # noqa: E402
 from l2e.explore.state import StateConfig  # noqa: E402
@@ -49,9 +48,7 @@ def make_payloads(count: int) -> list[bytes]:
     runner = EnvRunner(sim, ("furnished_home_2",), seed=0)
     payloads, rollouts = [], []
     for _ in range(count):
-        rows, _ = runner.collect_rows(STEPS, ExpertActor().act)
-        rollouts.append(rollout_from_rows(rows["obs"], rows["next_obs"], actor_id=0, episode=0, policy_version=1,
-                                          action=rows["action"], reward=rows["reward"], done=rows["done"]))  # fmt: skip
+        rollouts.append(runner.collect(STEPS, ExpertActor().act, policy_version=1))
     start = time.perf_counter()
     payloads = [encode_rollout(r) for r in rollouts]
     encode_s = (time.perf_counter() - start) / count

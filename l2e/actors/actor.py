@@ -3,22 +3,15 @@ demonstrating)."""
 
 from __future__ import annotations
 
-from importlib import resources
-from pathlib import Path
-
 import numpy as np
-import torch
 
-from l2e.common.messages import Weights, load_policy_state
-from l2e.common.model import L2EModel, ModelConfig, masked_policy, obs_to_torch
-from l2e.explore.planners import BASELINES, NearestFrontier, Planner
-
-DEFAULT_CHECKPOINT = "l2e_default.pt"
-TEMPERATURE_KEY = "temperature"
-"""where a checkpoint's `extra` records the sampling temperature model selection chose"""
+from l2e.common.messages import Weights
+from l2e.common.model import ModelConfig
+from l2e.common.policy import Policy, draw
+from l2e.explore.planners import BASELINES, NearestFrontier
 
 
-class Actor:
+class Actor(Policy):
     """Chooses viewpoints with the latest weights it has.
 
     observation, _ = env.reset(seed=seed)
@@ -27,40 +20,13 @@ class Actor:
     """
 
     def __init__(self, model_config: ModelConfig | None = None, seed: int = 0) -> None:
-        self.model = L2EModel(model_config).eval()
-        self.version = 0
+        super().__init__(model_config)
         self.rng = np.random.default_rng(seed)
-
-    def load(self, weights: Weights) -> None:
-        load_policy_state(self.model, weights.state)
-        self.version = weights.version
-
-    @torch.no_grad()
-    def probabilities(self, observation: dict, temperature: float = 1.0) -> np.ndarray:
-        """The policy's distribution over viewpoints, sharpened (temperature < 1) or not."""
-        obs = obs_to_torch(observation)
-        logits = self.model.policy_logits(self.model.world(obs), obs)
-        probs, _ = masked_policy(logits / temperature)
-        return probs[0].numpy()
-
-    @torch.no_grad()
-    def values(self, observation: dict) -> np.ndarray:
-        """The critics' pessimistic value of each viewpoint, min(Q1, Q2); -inf where masked."""
-        obs = obs_to_torch(observation)
-        q1, q2 = self.model.q_values(self.model.world(obs), obs)
-        q = torch.minimum(q1, q2)[0].numpy().astype(np.float64)
-        return np.where(observation["action_mask"] > 0, q, -np.inf)
 
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
         if greedy or temperature == 0:  # T 0 is the limit of sharpening: the argmax
             return int(np.argmax(self.probabilities(observation)))
         return draw(self.probabilities(observation, temperature), observation, self.rng)
-
-
-def draw(probs: np.ndarray, observation: dict, rng: np.random.Generator) -> int:
-    """A viewpoint drawn from `probs`, restricted to the valid ones of the observation."""
-    probs = probs * (observation["action_mask"] > 0)
-    return int(rng.choice(len(probs), p=probs / probs.sum()))
 
 
 class ExpertActor:
@@ -83,145 +49,3 @@ class ExpertActor:
 
     def load(self, weights: Weights) -> None:  # the expert ignores weights
         pass
-
-
-class PolicyPlanner(Planner):
-    """The learned policy as a Planner, for `l2e explore` and `l2e bench`: `sampled` from its
-    distribution (seeded per episode, so runs repeat), or greedy (argmax). Greedy explored less: a
-    deterministic choice can cycle between two goals (docs/results_log.md). `temperature` below 1
-    samples from a sharpened distribution, between the two (0: argmax); `l2e pick-epoch
-    --temperatures` chooses it on the training home and records it in best.pt."""
-
-    name = "l2e"
-
-    def __init__(
-        self,
-        actor: Actor,
-        image_size_px: int | None = None,
-        sampled: bool = False,
-        temperature: float = 1.0,
-        by_value: bool = False,
-        path_in_image: bool = False,
-    ) -> None:
-        self.actor = actor
-        self.image_size_px = image_size_px
-        """the image size the policy was trained on; evaluation envs render at this size"""
-        self.path_in_image = path_in_image
-        """whether its images showed the robot's path; evaluation envs draw it likewise"""
-        self.sampled = sampled
-        self.temperature = temperature
-        self.by_value = by_value
-        """argmax of the critics' min(Q1, Q2) instead of the policy (`l2e-q`)"""
-
-    def reset(self, seed: int | None = None) -> None:
-        self.actor.rng = np.random.default_rng(seed)
-
-    def select(self, viewpoints, observation=None) -> int:
-        assert observation is not None, "the learned planner needs the observation"
-        probs = self.distribution(observation)
-        return draw(probs, observation, self.actor.rng) if self.sampled else int(np.argmax(probs))
-
-    def distribution(self, observation: dict) -> np.ndarray:
-        """What it samples from: the policy at its temperature (one-hot at T 0, the argmax; for
-        `by_value`, one-hot at the critics' argmax)."""
-        if self.by_value:
-            return _one_hot(self.actor.values(observation))
-        if self.temperature == 0:
-            return _one_hot(self.actor.probabilities(observation))
-        return self.actor.probabilities(observation, self.temperature)
-
-    @classmethod
-    def from_checkpoint(
-        cls,
-        path: str | None,
-        sampled: bool = False,
-        temperature: float | None = None,
-        by_value: bool = False,
-    ) -> PolicyPlanner:
-        """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e); with no
-        `temperature`, sample at the one the checkpoint records (1 if none)."""
-        if path is None:
-            shipped = resources.files("l2e") / "checkpoints" / DEFAULT_CHECKPOINT
-            if not shipped.is_file():
-                raise ValueError("no default checkpoint is shipped yet: pass --checkpoint PATH")
-            path = str(shipped)
-        if not Path(path).is_file():
-            raise ValueError(f"checkpoint not found: {path}")
-        state = torch.load(path, map_location="cpu", weights_only=True)
-        if not isinstance(state, dict) or "model" not in state:
-            raise ValueError(f"{path}: not an l2e checkpoint")
-        model_config = ModelConfig(**_model_config(state))
-        actor = Actor(model_config)
-        try:
-            actor.model.load_state_dict(state["model"])
-        except RuntimeError as error:  # layer shapes: trained with another feature set
-            raise ValueError(
-                f"{path}: does not fit this l2e's network ({_first_line(error)}); it was trained "
-                "with other state features: retrain it (`l2e train`) or use a matching l2e version"
-            ) from None
-        actor.version = int(state.get("version", 0))
-        extra = state.get("extra", {})
-        sim = extra.get("config", {}).get("sim", {})
-        if temperature is None:
-            temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
-        trained = sim.get("state", {})
-        draws_path = bool(trained.get("path_in_image", False))
-        return cls(actor, trained.get("image_size_px"), sampled, temperature, by_value, draws_path)
-
-
-class PolicyEnsemble(Planner):
-    """Several trained policies as one Planner: the mean of their distributions, each member at its
-    own temperature, sampled (seeded per episode) or its argmax. Training runs of one config differ
-    by a few points from run to run (docs/results_log.md); averaging them trades that spread for
-    inference time.
-
-    planner = PolicyEnsemble([PolicyPlanner.from_checkpoint(p, sampled=True) for p in paths])
-    """
-
-    name = "l2e"
-
-    def __init__(self, members: list[PolicyPlanner], sampled: bool = True) -> None:
-        if len(members) < 2:
-            raise ValueError("an ensemble needs at least two checkpoints")
-        sizes = {member.image_size_px for member in members}
-        if len(sizes) > 1:
-            raise ValueError(
-                f"ensemble members were trained on different image sizes: {sorted(sizes)}"
-            )
-        if len({member.path_in_image for member in members}) > 1:
-            raise ValueError("ensemble members differ in whether the image shows the robot's path")
-        self.members = members
-        self.image_size_px = members[0].image_size_px
-        self.path_in_image = members[0].path_in_image
-        self.sampled = sampled
-        self.rng = np.random.default_rng(0)
-
-    def reset(self, seed: int | None = None) -> None:
-        self.rng = np.random.default_rng(seed)
-
-    def probabilities(self, observation: dict) -> np.ndarray:
-        """The members' mean distribution over viewpoints."""
-        return np.mean(
-            [m.distribution(observation) for m in self.members], axis=0, dtype=np.float64
-        )
-
-    def select(self, viewpoints, observation=None) -> int:
-        assert observation is not None, "the learned planner needs the observation"
-        probs = self.probabilities(observation)
-        return draw(probs, observation, self.rng) if self.sampled else int(np.argmax(probs))
-
-
-def _one_hot(scores: np.ndarray) -> np.ndarray:
-    return np.eye(len(scores))[int(np.argmax(scores))]
-
-
-def _first_line(error: Exception) -> str:
-    lines = [line.strip() for line in str(error).splitlines() if "size mismatch" in line]
-    return lines[0] if lines else str(error).splitlines()[0]
-
-
-def _model_config(state: dict) -> dict:
-    config = state.get("extra", {}).get("config", {}).get("learner", {}).get("model", {})
-    if "cnn_channels" in config:
-        config["cnn_channels"] = tuple(config["cnn_channels"])
-    return config

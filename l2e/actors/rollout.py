@@ -6,11 +6,9 @@ The same runner feeds the learner in one process (`--serial`) and over zenoh (`l
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
-import numpy as np
-
-from l2e.learner.replay import OBS_KEYS, Batch
+from l2e.common.messages import Rollout, rollout_from_rows
 from l2e.sim.env import ExplorationEnv, SimConfig
 from l2e.sim.home_source import check_home_spec
 
@@ -27,10 +25,11 @@ class EpisodeSummary:
 
 
 class EnvRunner:
-    """One env, one actor; `collect(n)` returns n transitions as a Batch.
+    """One env, one actor; `collect(n)` returns n transitions as a Rollout.
 
     runner = EnvRunner(sim_config, homes=("furnished_home_2",), seed=0)
-    batch, finished = runner.collect(16, act=lambda obs, env: actor.act(obs))
+    rollout = runner.collect(16, act=lambda obs, env: actor.act(obs))
+    rollout.finished                                  # summaries of the episodes that ended
     """
 
     def __init__(
@@ -57,14 +56,10 @@ class EnvRunner:
         self.observation, _ = self.env.reset(seed=seed, options={"home": home})
         self.episode_steps = 0
 
-    def collect(self, n: int, act, policy_version: int = 0):
-        """Step n times; returns (Batch, finished episode summaries)."""
-        rows, finished = self.collect_rows(n, act, policy_version)
-        return stack(rows), finished
-
-    def collect_rows(self, n: int, act, policy_version: int = 0):
-        """Step n times; returns (rows of obs/action/reward/next_obs/done, finished summaries).
-        next_obs[t] is the same object as obs[t + 1] unless an episode ended (see Rollout)."""
+    def collect(self, n: int, act, policy_version: int = 0, demo: bool = False) -> Rollout:
+        """Step n times; the Rollout (the wire format) of those steps and the episodes that ended
+        in them. next_obs[t] is the same object as obs[t + 1] unless an episode ended, so each
+        state is stored once."""
         rows: dict[str, list] = {k: [] for k in ("obs", "action", "reward", "next_obs", "done")}
         finished = []
         for _ in range(n):
@@ -96,14 +91,8 @@ class EnvRunner:
                 )
                 self.episode += 1
                 self.observation = None
-        return rows, finished
-
-
-def stack(rows: dict[str, list]) -> Batch:
-    return Batch(
-        obs={k: np.stack([o[k] for o in rows["obs"]]) for k in OBS_KEYS},
-        action=np.asarray(rows["action"], dtype=np.int64),
-        reward=np.asarray(rows["reward"], dtype=np.float32),
-        next_obs={k: np.stack([o[k] for o in rows["next_obs"]]) for k in OBS_KEYS},
-        done=np.asarray(rows["done"], dtype=np.float32),
-    )
+        return rollout_from_rows(
+            rows["obs"], rows["next_obs"], actor_id=self.actor_id, episode=self.episode,
+            policy_version=policy_version, action=rows["action"], reward=rows["reward"],
+            done=rows["done"], demo=demo, finished=[asdict(f) for f in finished],
+        )  # fmt: skip

@@ -14,12 +14,8 @@ import msgpack
 import numpy as np
 import torch
 
-from l2e.explore.state import (
-    PATH_BIT,
-    ROBOT_FEATURES,
-    VIEWPOINT_FEATURES,
-    VIEWPOINT_PX,
-)
+from l2e.common.spec import Batch, ObservationSpec
+from l2e.explore.state import PATH_BIT, VIEWPOINT_PX
 
 SCHEMA_VERSION = 1
 ALLOWED_DTYPES = {"uint8", "int8", "int64", "float32"}
@@ -164,10 +160,7 @@ class Rollout:
 
 
 ROLLOUT_DTYPES = {
-    "image": "uint8",
-    "robot": "float32",
-    "viewpoints": "float32",
-    "action_mask": "int8",
+    key: np.dtype(dtype).name for key, (_, dtype) in ObservationSpec(1, 1).shapes.items()
 }
 MAX_ROLLOUT_STEPS = 4096
 
@@ -228,17 +221,10 @@ def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> R
         raise MessageError("rollout: states must hold image, robot, viewpoints, action_mask")
     states = {k: unpack_array(states_in[k], k) for k in ROLLOUT_DTYPES}
     count = states["image"].shape[0] if states["image"].ndim == 3 else -1
-    expected = {
-        "image": (count, image_size_px, image_size_px),
-        "robot": (count, ROBOT_FEATURES),
-        "viewpoints": (count, max_viewpoints, VIEWPOINT_FEATURES),
-        "action_mask": (count, max_viewpoints),
-    }
-    for key, shape in expected.items():
-        if states[key].dtype.name != ROLLOUT_DTYPES[key] or states[key].shape != shape:
-            raise MessageError(
-                f"rollout: {key} is {states[key].dtype}{states[key].shape}, expected {shape}"
-            )
+    try:
+        ObservationSpec(image_size_px, max_viewpoints).check(states, leading=count)
+    except ValueError as error:
+        raise MessageError(f"rollout: {error}") from None
     # a palette index, plus the path bit where the image shows the robot's path
     if count < 1 or (states["image"] & ~np.uint8(PATH_BIT)).max() > VIEWPOINT_PX:
         raise MessageError("rollout: empty states or image values outside the palette")
@@ -291,8 +277,6 @@ def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> R
 
 def rollout_to_batch(rollout: Rollout):
     """The replay buffer's Batch view of a rollout (states expanded by index)."""
-    from l2e.learner.replay import Batch
-
     return Batch(
         obs={k: v[rollout.obs_index] for k, v in rollout.states.items()},
         action=rollout.action,

@@ -1,11 +1,11 @@
 """Viewpoint selection: the paper's baselines NF, IG, NF+IG and RS behind one interface.
 
-The learned policy (`l2e.actors.actor.PolicyPlanner`) implements the same `Planner`.
+The learned policy (`l2e.evaluation.policy_planner.PolicyPlanner`) implements the same `Planner`;
+`l2e.evaluation.planners.make_planner` builds any of them from a name.
 """
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,61 +94,3 @@ BASELINES = {
     "nfig": NearestFrontierInformationGain,
     "rs": RandomSample,
 }
-
-
-LEARNED = ("l2e", "l2e-greedy", "l2e-q")
-"""the learned planners' names: the policy sampled as in training or its argmax, and the
-critics' argmax"""
-
-
-def make_planner(spec: str) -> Planner:
-    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[@T][:CHECKPOINT]`
-    (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
-    T 0 is argmax)
-    or `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
-    Q2)). `CHECKPOINT+CHECKPOINT+...` makes an ensemble: the mean of the members' distributions."""
-    name, _, argument = spec.partition(":")
-    if name == "nfig" and argument:
-        try:
-            return NearestFrontierInformationGain(lambda_m=float(argument))
-        except ValueError:
-            raise ValueError(
-                f"planner '{spec}': lambda must be a number, got '{argument}'"
-            ) from None
-    name, at, temperature = name.partition("@")
-    if at and name != "l2e":
-        raise ValueError(f"planner '{spec}': only the sampled policy has a temperature (l2e@T)")
-    if name in LEARNED:
-        from l2e.actors.actor import PolicyEnsemble, PolicyPlanner
-
-        sampled, temperature = name == "l2e", _temperature(spec, temperature)
-        paths = argument.split("+") if argument else [None]
-        if "" in paths:
-            raise ValueError(f"planner '{spec}': an empty checkpoint path in '{argument}'")
-        members = [
-            PolicyPlanner.from_checkpoint(
-                path, sampled=sampled, temperature=temperature, by_value=name == "l2e-q"
-            )
-            for path in paths
-        ]
-        return members[0] if len(members) == 1 else PolicyEnsemble(members, sampled=sampled)
-    if name not in BASELINES:
-        close = difflib.get_close_matches(name, [*BASELINES, *LEARNED], n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
-        )
-    return BASELINES[name]()
-
-
-def _temperature(spec: str, text: str) -> float | None:
-    """The T of `l2e@T`: a number >= 0, 0 being argmax (None when the spec names none)."""
-    if not text:
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not value >= 0:
-        raise ValueError(f"planner '{spec}': temperature must be a number >= 0, got '{text}'")
-    return value

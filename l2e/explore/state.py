@@ -64,6 +64,55 @@ unknown area on a larger scale, and how long the robot has already hovered near 
 the first `ModelConfig.viewpoint_features` columns, so older checkpoints keep their 17. The last two
 place the viewpoint in the image (0-1), where a network with `local_features` samples its encoder's
 feature maps; no scoring net reads them as features."""
+OBS_KEYS = ("image", "robot", "viewpoints", "action_mask")
+
+
+@dataclass(frozen=True)
+class ObservationSpec:
+    """Shapes, dtypes and bounds of one observation (per state, without a batch axis)."""
+
+    image_size_px: int
+    max_viewpoints: int
+    path_in_image: bool = False
+    """pixels may carry PATH_BIT on top of a palette index"""
+
+    @property
+    def shapes(self) -> dict[str, tuple[tuple[int, ...], type]]:
+        s, k = self.image_size_px, self.max_viewpoints
+        return {
+            "image": ((s, s), np.uint8),
+            "robot": ((ROBOT_FEATURES,), np.float32),
+            "viewpoints": ((k, VIEWPOINT_FEATURES), np.float32),
+            "action_mask": ((k,), np.int8),
+        }
+
+    @property
+    def bounds(self) -> dict[str, tuple[float, float]]:
+        """(low, high) of each key: palette indices (the path bit included), clipped features"""
+        return {
+            "image": (0, MAX_PIXEL_VALUE if self.path_in_image else VIEWPOINT_PX),
+            "robot": (-FEATURE_LIMIT, FEATURE_LIMIT),
+            "viewpoints": (-FEATURE_LIMIT, FEATURE_LIMIT),
+            "action_mask": (0, 1),
+        }
+
+    def zeros(self, leading: int) -> dict[str, np.ndarray]:
+        """Arrays for `leading` observations, all zero (a replay buffer's storage)."""
+        return {k: np.zeros((leading, *shape), dtype) for k, (shape, dtype) in self.shapes.items()}
+
+    def check(self, states: dict[str, np.ndarray], leading: int) -> None:
+        """Raise ValueError unless `states` holds `leading` observations of this spec."""
+        if set(states) != set(OBS_KEYS):
+            raise ValueError(f"observation keys {sorted(states)}, expected {list(OBS_KEYS)}")
+        for key, (shape, dtype) in self.shapes.items():
+            array = states[key]
+            if array.dtype != dtype or array.shape != (leading, *shape):
+                raise ValueError(
+                    f"{key} is {array.dtype}{array.shape}, expected "
+                    f"{np.dtype(dtype).name}{(leading, *shape)}"
+                )
+
+
 POSITION_COLUMNS = slice(22, 24)
 NEIGHBOUR_RADIUS_M = 3.0
 HOVER_RADIUS_M = 2.0

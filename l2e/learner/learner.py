@@ -20,12 +20,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from l2e.actors.actor import TEMPERATURE_KEY
 from l2e.common.messages import Weights, policy_state
 from l2e.common.model import L2EModel, ModelConfig
+from l2e.common.policy import TEMPERATURE_KEY
+from l2e.common.spec import Batch
 from l2e.learner.bc import BCConfig, bc_agreement, bc_loss
 from l2e.learner.nstep import NStepWindow
-from l2e.learner.replay import Batch, ReplayBuffer
+from l2e.learner.replay import ReplayBuffer
 from l2e.learner.sac import SACConfig, polyak_update, sac_losses
 
 

@@ -5,28 +5,10 @@ The next observation's mask is stored too, so the soft target uses only viewpoin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES
+from l2e.common.spec import OBS_KEYS, Batch, ObservationSpec
 from l2e.learner.nstep import NStepWindow, Transition
-
-OBS_KEYS = ("image", "robot", "viewpoints", "action_mask")
-
-
-@dataclass
-class Batch:
-    """Arrays with a leading batch dimension; `obs`/`next_obs` hold the OBS_KEYS."""
-
-    obs: dict[str, np.ndarray]
-    action: np.ndarray
-    reward: np.ndarray
-    next_obs: dict[str, np.ndarray]
-    done: np.ndarray
-    """1.0 where the episode ended (terminated or at the time budget): no bootstrap"""
-    horizon: np.ndarray | None = None
-    """decisions from obs to next_obs (n-step returns); None means 1 everywhere"""
 
 
 class ReplayBuffer:
@@ -42,14 +24,9 @@ class ReplayBuffer:
         if capacity < 1:
             raise ValueError(f"replay capacity must be at least 1, got {capacity}")
         self.capacity = capacity
-        shapes = {
-            "image": ((image_size_px, image_size_px), np.uint8),
-            "robot": ((ROBOT_FEATURES,), np.float32),
-            "viewpoints": ((max_viewpoints, VIEWPOINT_FEATURES), np.float32),
-            "action_mask": ((max_viewpoints,), np.int8),
-        }
-        self.obs = {k: np.zeros((capacity, *s), d) for k, (s, d) in shapes.items()}
-        self.next_obs = {k: np.zeros((capacity, *s), d) for k, (s, d) in shapes.items()}
+        spec = ObservationSpec(image_size_px, max_viewpoints)
+        self.obs = spec.zeros(capacity)
+        self.next_obs = spec.zeros(capacity)
         self.action = np.zeros(capacity, np.int64)
         self.reward = np.zeros(capacity, np.float32)
         self.done = np.zeros(capacity, np.float32)

@@ -2,21 +2,19 @@
 
 from __future__ import annotations
 
-import math
+import dataclasses
+import difflib
 from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
 
-from l2e.explore.decision import DecisionState, make_decision_state
-from l2e.explore.grid import OccupancyGrid
-from l2e.explore.navigation import NavigationConfig, PathFollower, extract_path
+from l2e.explore.decision import DecisionState
+from l2e.explore.explorer import Explorer, ExplorerConfig
+from l2e.explore.grid import FREE, OccupancyGrid
+from l2e.explore.navigation import NavigationConfig
 from l2e.explore.state import (
-    FEATURE_LIMIT,
-    MAX_PIXEL_VALUE,
-    ROBOT_FEATURES,
-    VIEWPOINT_FEATURES,
-    VIEWPOINT_PX,
+    ObservationSpec,
     StateConfig,
     current_goal_index,
     render_image,
@@ -30,13 +28,11 @@ from l2e.sim.homegen import GeneratorConfig
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.raster import rasterize, sample_start_pose
 from l2e.sim.robot import RobotConfig
+from l2e.sim.simulated_robot import SimulatedRobot
 from l2e.sim.world import HomeWorld
 
 PATH_SAMPLE_S = 0.5
 """the robot's past path reaches the viewpoint features (time spent near each) at this spacing"""
-CLOSE_MARGIN_M = 0.03
-"""the driving guard's clearance beyond the robot radius (the map is within about a cell of the
-walls, and paths keep the inflation margin, 0.08 m, so the guard acts only in a tight spot)"""
 
 
 @dataclass(frozen=True)
@@ -114,36 +110,25 @@ class ExplorationEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, config: SimConfig | None = None, **overrides) -> None:
-        if overrides:
-            from l2e.common.config import apply_overrides
-
-            config = apply_overrides(config or SimConfig(), overrides)
-        self.config = config or SimConfig()
-        k, s = self.config.viewpoints.max_viewpoints, self.config.state.image_size_px
-        top_pixel = MAX_PIXEL_VALUE if self.config.state.path_in_image else VIEWPOINT_PX
+        self.config = with_fields(config or SimConfig(), overrides)
+        k = self.config.viewpoints.max_viewpoints
+        spec = ObservationSpec(self.config.state.image_size_px, k, self.config.state.path_in_image)
         self.observation_space = gym.spaces.Dict(
             {
-                "image": gym.spaces.Box(0, top_pixel, (s, s), np.uint8),
-                "robot": gym.spaces.Box(
-                    -FEATURE_LIMIT, FEATURE_LIMIT, (ROBOT_FEATURES,), np.float32
-                ),
-                "viewpoints": gym.spaces.Box(
-                    -FEATURE_LIMIT, FEATURE_LIMIT, (k, VIEWPOINT_FEATURES), np.float32
-                ),
-                "action_mask": gym.spaces.Box(0, 1, (k,), np.int8),
+                key: gym.spaces.Box(*spec.bounds[key], shape, dtype)
+                for key, (shape, dtype) in spec.shapes.items()
             }
         )
         self.action_space = MaskedDiscrete(k)
         self.sensor = Rangefinder(SENSOR_PROFILES[self.config.sensor_profile])
         self._plan_cache: dict[str, tuple[FloorPlan, object]] = {}
-        self.decision: DecisionState | None = None
+        self.explorer: Explorer | None = None
 
     # --- episode ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         options = options or {}
-        home = options.get("home", self.config.home)
-        home = draw_home(home, self.np_random)
+        home = draw_home(options.get("home", self.config.home), self.np_random)
         self.plan, self.raster = self._load(home)
         if "start_pose" in options:
             start = tuple(float(v) for v in options["start_pose"])
@@ -153,28 +138,23 @@ class ExplorationEnv(gym.Env):
             start = self.plan.start_poses[0]
         budget_s = self.config.time_budget_s or self.plan.time_budget_s
         self.budget_s = budget_s * self.config.time_budget_scale
-        self.world = HomeWorld(self.plan, self.config.robot, start)
-        robot = self.config.robot
-        navigation = self.config.navigation
+        config, robot = self.config, self.config.robot
+        self.world = HomeWorld(self.plan, robot, start)
         self.grid = OccupancyGrid(
-            self.raster.bounds_m(), self.config.cell_size_m,
-            inflation_radius_m=robot.radius_m + navigation.inflation_margin_m,
-            traversed_radius_m=robot.radius_m + navigation.traversed_margin_m,
+            self.raster.bounds_m(), config.cell_size_m,
+            inflation_radius_m=robot.radius_m + config.navigation.inflation_margin_m,
+            traversed_radius_m=robot.radius_m + config.navigation.traversed_margin_m,
         )  # fmt: skip
-        self.follower = PathFollower(self.config.navigation)
-        self.blacklist: list[tuple[float, float]] = []
-        self.path_xy_m = np.zeros((0, 2))
-        self.trajectory = [start]
-        self._goal = None
-        self._viewpoint = None
+        simulated = SimulatedRobot(self.world, self.sensor, self.grid)
+        self.explorer = Explorer(self.grid, simulated, self._explorer_config(), self.budget_s)
         self.goal_switches = 0
-        self.recovering = False
-        self._sense()
-        self._decide(spin_if_empty=True)
+        simulated.sense()
+        self.explorer.start()
+        self.action_space.valid_count = len(self.decision.viewpoints)
         return self._observation(), self._info()
 
     def step(self, action):
-        assert self.decision is not None, "call reset() first"
+        assert self.explorer is not None, "call reset() first"
         action = int(action)
         viewpoints = self.decision.viewpoints
         if not 0 <= action < len(viewpoints):
@@ -183,12 +163,10 @@ class ExplorationEnv(gym.Env):
                 f"(indices 0..{len(viewpoints) - 1}); use observation['action_mask']"
             )
         explored_before = self.grid.explored_m2
-        current = current_goal_index(viewpoints, self._goal_xy_m)
+        current = current_goal_index(viewpoints, self.explorer.goal_xy_m)
         switched = 0 <= current != action
-        self._follow(viewpoints[action])
-        self._drive(self.config.decision_period_s)
-        self._check_progress(explored_before)
-        self._decide(spin_if_empty=False)
+        self.explorer.go_to(action)
+        self.action_space.valid_count = len(self.decision.viewpoints)
         reward = self.grid.explored_m2 - explored_before
         if switched:
             reward -= self.config.switch_penalty_m2
@@ -197,192 +175,42 @@ class ExplorationEnv(gym.Env):
         truncated = self.world.time_s >= self.budget_s - 1e-9 and not terminated
         return self._observation(), float(reward), terminated, truncated, self._info()
 
+    # --- what the explorer holds, for planners, loggers and renders -------------------------
+    @property
+    def decision(self) -> DecisionState | None:
+        return self.explorer.decision if self.explorer is not None else None
+
+    @property
+    def trajectory(self) -> list[tuple[float, float, float]]:
+        return self.explorer.trajectory
+
+    @property
+    def path_xy_m(self) -> np.ndarray:
+        return self.explorer.path_xy_m
+
+    @property
+    def recovering(self) -> bool:
+        return self.explorer.recovering
+
     # --- internals -------------------------------------------------------------------------
+    def _explorer_config(self) -> ExplorerConfig:
+        config, robot = self.config, self.config.robot
+        return ExplorerConfig(
+            robot_radius_m=robot.radius_m,
+            max_speed_mps=robot.max_speed_mps,
+            max_angular_speed_radps=robot.max_angular_speed_radps,
+            decision_period_s=config.decision_period_s,
+            control_period_s=config.control_period_s,
+            stuck_timeout_s=config.stuck_timeout_s,
+            navigation=config.navigation,
+            viewpoints=config.viewpoints,
+        )
+
     def _load(self, home: str):
         if home not in self._plan_cache:
             plan = resolve_home(home, self.config.generator)
             self._plan_cache[home] = (plan, rasterize(plan, self.config.cell_size_m))
         return self._plan_cache[home]
-
-    def _sense(self) -> None:
-        pose = self.world.robot.pose
-        ranges, hit = self.sensor.scan(self.world.space, pose)
-        config = self.sensor.config
-        self.grid.update(pose, ranges, hit, config.beam_angles_rad(), config.max_range_m)
-        self.grid.mark_free_disk(pose[0], pose[1], self.config.robot.radius_m)
-        self.grid.mark_traversed(pose[0], pose[1])
-
-    def _drive(self, seconds: float) -> None:
-        period = self.config.control_period_s
-        robot = self.config.robot
-        end = min(self.world.time_s + seconds, self.budget_s)
-        while self.world.time_s < end - 1e-9:
-            pose = self.world.robot.pose
-            v, w = self.follower.command(pose, robot.max_speed_mps, robot.max_angular_speed_radps)
-            if v > 0 and self._closes_in(pose, v, w):
-                v, w = self.follower.command(
-                    pose, robot.max_speed_mps, robot.max_angular_speed_radps, careful=True
-                )
-                if v > 0 and self._closes_in(pose, v, w):
-                    v = 0.0
-            self.world.robot.drive(v, w)
-            self.world.step(period)
-            self._sense()
-            self.trajectory.append(self.world.robot.pose)
-            if self._path_ahead_blocked():
-                self._replan()
-
-    def _closes_in(self, pose, v: float, w: float) -> bool:
-        """Would (v, w), held for two control periods, bring the robot nearer than its radius plus
-        CLOSE_MARGIN_M to a mapped obstacle, and nearer than it is now? An obstacle first seen
-        beside the robot (outside the narrow view) can leave it closer to a wall than any path
-        goes, and a pure-pursuit arc then cuts the inside of the next bend."""
-        grid, (x, y, heading) = self.grid, pose
-        dt = 2 * self.config.control_period_s
-        heading_mid = heading + 0.5 * w * dt
-        ahead = (x + v * dt * math.cos(heading_mid), y + v * dt * math.sin(heading_mid))
-        here, there = grid.xy_to_ij(x, y), grid.xy_to_ij(*ahead)
-        if not (grid.contains(*here) and grid.contains(*there)):
-            return False
-        now, then = grid.obstacle_distance_m[here], grid.obstacle_distance_m[there]
-        return bool(then < self.config.robot.radius_m + CLOSE_MARGIN_M and then < now)
-
-    def _path_ahead_blocked(self) -> bool:
-        """An obstacle seen since the last decision may now lie on the path: check 1 m ahead."""
-        ahead = self.follower.upcoming(1.0)
-        if len(ahead) == 0:
-            return False
-        grid = self.grid
-        ij = ((ahead - grid.origin_xy_m) // grid.cell_size_m).astype(int)[:, ::-1]
-        return bool(grid.blocked_at(ij).any())
-
-    def _replan(self) -> None:
-        """Plan again to the same viewpoint on the updated map; stop if it cannot be reached."""
-        from l2e.explore.navigation import compute_distance_field
-
-        viewpoint = self._viewpoint
-        field = compute_distance_field(
-            self.grid, self.world.robot.pose[:2], self.config.navigation.proximity_weight
-        )
-        path = (
-            extract_path(field, viewpoint.ij)
-            if field is not None and self.grid.navigable()[viewpoint.ij]
-            else None
-        )
-        if path is None:
-            self.follower.set_path(np.zeros((0, 2)))
-            self.world.robot.drive(0.0, 0.0)
-            return
-        self._set_path(path, viewpoint)
-
-    def _follow(self, viewpoint) -> None:
-        path = extract_path(self.decision.field, viewpoint.ij)
-        assert path is not None, "viewpoints are reachable by construction"
-        self._set_path(path, viewpoint)
-        self._viewpoint = viewpoint
-        goal = (viewpoint.xy_m, viewpoint.distance_m)
-        if (
-            self._goal is None
-            or math.dist(self._goal[0], goal[0]) > self.config.viewpoints.blacklist_radius_m
-        ):
-            self._goal = (
-                goal[0],
-                goal[1],
-                self.world.time_s,
-            )  # a new goal restarts the stuck clock
-
-    @property
-    def _goal_xy_m(self) -> tuple[float, float] | None:
-        """where the last chosen viewpoint stands (None before the first decision)"""
-        return self._viewpoint.xy_m if self._viewpoint is not None else None
-
-    def _set_path(self, path_ij, viewpoint) -> None:
-        self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path_ij])
-        grid, (x, y, _) = self.grid, self.world.robot.pose
-        inside_margin = bool(grid.blocked_at(np.array([grid.xy_to_ij(x, y)]))[0])
-        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad, inside_margin)
-
-    def _check_progress(self, explored_before: float) -> None:
-        """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
-        xy, best_distance, since_s = self._goal
-        x, y, _ = self.world.robot.pose
-        remaining = math.dist((x, y), xy)
-        if self.grid.explored_m2 - explored_before > 0.05 or remaining < best_distance - 0.1:
-            self._goal = (xy, min(best_distance, remaining), self.world.time_s)
-        elif self.world.time_s - since_s >= self.config.stuck_timeout_s:
-            self.blacklist.append(xy)
-            self._goal = None
-
-    def _decide(self, spin_if_empty: bool) -> None:
-        self._update_decision()
-        # A narrow sensor may leave frontiers without a viewpoint (at the start, or after a turn in
-        # a tight spot): look around on the spot, up to one full turn, before giving up.
-        full_turn_s = 2 * math.pi / self.config.robot.max_angular_speed_radps
-        spun_s = 0.0
-        while (
-            not self.decision.viewpoints
-            and (spin_if_empty or self.decision.frontiers)
-            and spun_s < full_turn_s
-            and self.world.time_s < self.budget_s - 1e-9
-        ):
-            self.follower.set_path(np.zeros((0, 2)))
-            self.world.robot.drive(0.0, self.config.robot.max_angular_speed_radps)
-            self._drive_open_loop(self.config.decision_period_s)
-            spun_s += self.config.decision_period_s
-            self._update_decision()
-        if not self.decision.viewpoints and self.decision.frontiers and not self.recovering:
-            self._recover()
-        if not self.decision.viewpoints and self.decision.frontiers and self.blacklist:
-            # every goal left was blacklisted: try them again rather than stop with frontiers left
-            # (the map has grown since, and stopping early can only lose area)
-            self.blacklist.clear()
-            self._update_decision()
-            if not self.decision.viewpoints and not self.recovering:
-                self._recover()
-        self.world.robot.drive(0.0, 0.0)
-        self.action_space.valid_count = len(self.decision.viewpoints)
-
-    def _update_decision(self) -> None:
-        """The decision with the usual margin; while recovering, the narrow one if that is empty."""
-        self.decision = self._decision_with_margin(self.config.navigation.inflation_margin_m)
-        if self.decision.viewpoints:
-            self.recovering = False
-        elif self.recovering:
-            self._recover()
-
-    def _recover(self) -> None:
-        """Frontiers remain but no viewpoint is reachable with the usual margin: plan with
-        `navigation.recovery_margin_m` until a decision finds viewpoints with the usual one again.
-        The map keeps the narrow margin meanwhile, so replanning and the path check agree with the
-        plan that squeezes through."""
-        navigation = self.config.navigation
-        if navigation.recovery_margin_m >= navigation.inflation_margin_m:
-            return
-        decision = self._decision_with_margin(navigation.recovery_margin_m)
-        self.recovering = bool(decision.viewpoints)
-        if self.recovering:
-            self.decision = decision
-        else:
-            self.grid.inflation_radius_m = (
-                self.config.robot.radius_m + navigation.inflation_margin_m
-            )
-
-    def _decision_with_margin(self, margin_m: float) -> DecisionState:
-        """Inflate the map by the robot radius plus `margin_m` (it stays so) and decide on it."""
-        self.grid.inflation_radius_m = self.config.robot.radius_m + margin_m
-        return make_decision_state(
-            self.grid, self.world.robot.pose[:2], self.config.viewpoints, self.blacklist,
-            self.config.navigation.proximity_weight,
-        )  # fmt: skip
-
-    def _drive_open_loop(self, seconds: float) -> None:
-        """Keep the current command for `seconds` (bounded by the budget), sensing as usual."""
-        period = self.config.control_period_s
-        end = min(self.world.time_s + seconds, self.budget_s)
-        while self.world.time_s < end - 1e-9:
-            self.world.step(period)
-            self._sense()
-            self.trajectory.append(self.world.robot.pose)
 
     def _observation(self) -> dict:
         k = self.config.viewpoints.max_viewpoints
@@ -392,33 +220,24 @@ class ExplorationEnv(gym.Env):
         mask[: len(viewpoints)] = 1
         stride = max(1, round(PATH_SAMPLE_S / self.config.control_period_s))
         path_xy_m = np.array(self.trajectory[::stride])[:, :2]
+        state = self.config.state
         return {
             "image": render_image(
-                self.grid,
-                pose[:2],
-                viewpoints,
-                self.config.state.image_size_px,
-                self.config.robot.radius_m,
-                path_xy_m if self.config.state.path_in_image else None,
+                self.grid, pose[:2], viewpoints, state.image_size_px, self.config.robot.radius_m,
+                path_xy_m if state.path_in_image else None,
             ),
             "robot": robot_features(
                 self.grid, pose, self.world.time_s, self.budget_s, len(viewpoints), k
             ),
             "viewpoints": viewpoint_features(
-                self.grid,
-                pose,
-                viewpoints,
-                k,
-                self.config.state.unknown_window_m,
-                self._goal_xy_m,
-                path_xy_m,
-                stride * self.config.control_period_s,
-            ),  # fmt: skip
+                self.grid, pose, viewpoints, k, state.unknown_window_m, self.explorer.goal_xy_m,
+                path_xy_m, stride * self.config.control_period_s,
+            ),
             "action_mask": mask,
-        }
+        }  # fmt: skip
 
     def coverage(self) -> float:
-        known_free = (self.grid.data == 0) & self.raster.reachable_free
+        known_free = (self.grid.data == FREE) & self.raster.reachable_free
         return float(known_free.sum()) / max(float(self.raster.reachable_free.sum()), 1.0)
 
     def _info(self) -> dict:
@@ -432,6 +251,17 @@ class ExplorationEnv(gym.Env):
             "recovering": self.recovering,
             "home": self.plan.name,
         }
+
+
+def with_fields(config: SimConfig, overrides: dict) -> SimConfig:
+    """`gym.make("l2e/Explore-v0", home=...)`: top-level SimConfig fields as keyword arguments."""
+    names = {f.name for f in dataclasses.fields(SimConfig)}
+    for key in overrides:
+        if key not in names:
+            close = difflib.get_close_matches(key, names, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise ValueError(f"unknown SimConfig field '{key}'{hint}")
+    return dataclasses.replace(config, **overrides)
 
 
 class MaskedDiscrete(gym.spaces.Discrete):

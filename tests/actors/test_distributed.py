@@ -9,13 +9,13 @@ import msgpack
 import numpy as np
 import zenoh
 
-from l2e.actors.loop import run_actor
 from l2e.common.config import apply_overrides
 from l2e.common.mcaplog import read_messages
 from l2e.common.messages import decode_json, decode_weights
-from l2e.common.run_config import RunConfig
 from l2e.common.transport import Keys, TransportConfig, open_session
-from l2e.learner.loop import run_learner
+from l2e.runs.actor_loop import run_actor
+from l2e.runs.learner_loop import run_learner
+from l2e.runs.run_config import RunConfig
 
 
 def free_port() -> int:
@@ -245,7 +245,7 @@ def test_inspect_summarizes_a_run(tmp_path, capsys):
 
 
 def test_fig4_baseline_lines_are_the_baselines_on_the_training_home(tmp_path):
-    from l2e.inspect_logs import _baseline_lines
+    from l2e.runs.inspect import _baseline_lines
 
     rows = [
         {"home": "furnished_home_2", "planner": "nf", "explored_m2": 80.0},

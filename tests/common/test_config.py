@@ -53,14 +53,14 @@ def test_load_config_names_the_file(tmp_path):
     ids=lambda p: p.name,
 )
 def test_every_deploy_config_loads(path):
-    from l2e.common.run_config import RunConfig
+    from l2e.runs.run_config import RunConfig
 
     config = load_config(RunConfig(), str(path))
     assert config.run_name and config.transport.listen is not None
 
 
 def test_drawing_the_path_and_reading_it_go_together():
-    from l2e.common.run_config import RunConfig
+    from l2e.runs.run_config import RunConfig
 
     with pytest.raises(ValueError, match="path_in_image is True but learner.model.path_channel"):
         apply_overrides(RunConfig(), {"sim": {"state": {"path_in_image": True}}})

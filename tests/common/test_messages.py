@@ -13,7 +13,6 @@ from l2e.common.messages import (
     decode_weights,
     encode_rollout,
     encode_weights,
-    rollout_from_rows,
     rollout_to_batch,
 )
 from l2e.explore.state import StateConfig
@@ -23,10 +22,14 @@ from l2e.sim.env import SimConfig
 def _rollout(image_size_px=32, steps=70, home="empty_home_1"):
     sim = replace(SimConfig(home=home), state=StateConfig(image_size_px=image_size_px))
     runner = EnvRunner(sim, (home,), seed=0, actor_id=3)
-    rows, finished = runner.collect_rows(steps, ExpertActor().act)
-    return rollout_from_rows(rows["obs"], rows["next_obs"], actor_id=3, episode=runner.episode, policy_version=2,
-                             action=rows["action"], reward=rows["reward"], done=rows["done"], demo=True,
-                             finished=[vars(f) for f in finished]), rows  # fmt: skip
+    expert, seen = ExpertActor(), []
+
+    def act(observation, env):
+        seen.append(observation)  # the states the runner stepped from, to compare with
+        return expert.act(observation, env)
+
+    rollout = runner.collect(steps, act, policy_version=2, demo=True)
+    return rollout, {"obs": seen}
 
 
 def test_rollout_round_trip_and_state_sharing():
@@ -38,7 +41,8 @@ def test_rollout_round_trip_and_state_sharing():
     for t in range(70):
         for key in ("image", "viewpoints", "action_mask"):
             assert np.array_equal(batch.obs[key][t], rows["obs"][t][key])
-            assert np.array_equal(batch.next_obs[key][t], rows["next_obs"][t][key])
+            if t < 69 and not batch.done[t]:  # the next state is the one the runner stepped from next
+                assert np.array_equal(batch.next_obs[key][t], rows["obs"][t + 1][key])
     assert decoded.actor_id == 3 and decoded.policy_version == 2 and decoded.demo
     assert decoded.finished and decoded.finished[0]["home"] == "empty_home_1"
     assert batch.done.sum() == 1
@@ -111,9 +115,7 @@ def test_path_marks_pass_and_values_outside_the_palette_do_not():
 
     sim = SimConfig(home="empty_home_1", state=StateConfig(image_size_px=32, path_in_image=True))
     runner = EnvRunner(sim, ("empty_home_1",), seed=0, actor_id=1)
-    rows, _ = runner.collect_rows(12, ExpertActor().act)
-    rollout = rollout_from_rows(rows["obs"], rows["next_obs"], actor_id=1, episode=0, policy_version=0,
-                                action=rows["action"], reward=rows["reward"], done=rows["done"])  # fmt: skip
+    rollout = runner.collect(12, ExpertActor().act)
     assert (rollout.states["image"] & PATH_BIT).any()
     decoded = decode_rollout(encode_rollout(rollout), 32, 32)
     assert np.array_equal(decoded.states["image"], rollout.states["image"])

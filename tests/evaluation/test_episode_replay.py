@@ -8,8 +8,8 @@ behaviour fails here; update the values only knowingly, naming the change in the
 import pytest
 import torch
 
-from l2e.episode import evaluation_env, run_episode
-from l2e.explore.planners import make_planner
+from l2e.evaluation.episode import evaluation_env, run_episode
+from l2e.evaluation.planners import make_planner
 
 RECORDED = [
     ("l2e", "furnished_home_3", 0, 67.13500000000002, 200),

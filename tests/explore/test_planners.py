@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from l2e.explore.planners import make_planner
+from l2e.evaluation.planners import make_planner
 from l2e.explore.viewpoints import Viewpoint
 
 

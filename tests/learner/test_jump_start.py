@@ -9,11 +9,12 @@ import torch
 from l2e.actors.actor import ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.config import apply_overrides
-from l2e.common.run_config import RunConfig
+from l2e.common.messages import rollout_to_batch
 from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
 from l2e.learner.bc import BCConfig
 from l2e.learner.learner import Learner, LearnerConfig, to_tensors
 from l2e.learner.sac import SACConfig
+from l2e.runs.run_config import RunConfig
 from tests.learner.test_learning import SIM, _bandit_batch
 from tests.learner.test_model import TINY
 
@@ -37,7 +38,7 @@ def test_nfig_demonstrates_nfig_choices_and_bc_clones_them():
     expert = ExpertActor("nfig")
     actions, picks = [], []
     while runner.episode < 4:
-        batch, _ = runner.collect(1, expert.act)
+        batch = rollout_to_batch(runner.collect(1, expert.act))
         learner.add_demonstrations(batch, holdout=runner.episode >= 3)
         rows = np.arange(len(batch.action))
         actions += list(batch.action)

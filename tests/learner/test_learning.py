@@ -8,14 +8,15 @@ import torch
 from l2e.actors.actor import ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.config import apply_overrides
+from l2e.common.messages import rollout_to_batch
 from l2e.common.model import obs_to_torch
-from l2e.common.run_config import RunConfig
+from l2e.common.spec import Batch
 from l2e.explore.state import VIEWPOINT_FEATURES, StateConfig
 from l2e.learner.bc import BCConfig
 from l2e.learner.learner import Learner, LearnerConfig, to_tensors
-from l2e.learner.replay import Batch
 from l2e.learner.sac import SACConfig
-from l2e.learner.serial import run_serial
+from l2e.runs.run_config import RunConfig
+from l2e.runs.serial import run_serial
 from l2e.sim.env import SimConfig
 from tests.learner.test_model import TINY
 
@@ -29,7 +30,7 @@ def test_bc_agrees_with_nf_on_held_out_demonstrations():
     runner = EnvRunner(SIM, ("empty_home_1",), seed=1)
     expert = ExpertActor()
     while runner.episode < 4:
-        batch, _ = runner.collect(1, expert.act)
+        batch = rollout_to_batch(runner.collect(1, expert.act))
         learner.add_demonstrations(batch, holdout=runner.episode >= 3)
     for _ in range(300):
         learner.bc_step()
@@ -148,7 +149,7 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
     assert picked["scores"][picked["best"]] == max(picked["scores"].values())
     assert picked["smooth"] == 1 and len(picked["scores"]) == 2
     # the second stage: each temperature on a fresh seed, the best recorded for --planner l2e
-    from l2e.actors.actor import PolicyPlanner
+    from l2e.evaluation.policy_planner import PolicyPlanner
 
     means = picked["temperature_means"]
     assert set(means) == {"1", "0.5", "0"} and picked["temperature_seeds"] == [1001]
@@ -163,8 +164,8 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
 
 
 def test_export_writes_a_small_checkpoint_the_planner_loads(tmp_path):
-    from l2e.actors.actor import PolicyPlanner
     from l2e.cli import main
+    from l2e.evaluation.policy_planner import PolicyPlanner
 
     config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
     learner = Learner(config, 32, 4)
@@ -191,8 +192,8 @@ def test_the_shipped_policy_explores_out_of_the_box(capsys):
 
 
 def test_sampled_policy_repeats_per_seed_and_greedy_is_the_argmax():
-    from l2e.episode import evaluation_env, run_episode
-    from l2e.explore.planners import make_planner
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
 
     sampled, greedy = make_planner("l2e"), make_planner("l2e-greedy")
     assert sampled.sampled and not greedy.sampled
@@ -205,8 +206,8 @@ def test_sampled_policy_repeats_per_seed_and_greedy_is_the_argmax():
 
 
 def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
-    from l2e.episode import evaluation_env
-    from l2e.explore.planners import make_planner
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.planners import make_planner
 
     planner = make_planner("l2e@0.25")
     assert planner.sampled and planner.temperature == 0.25
@@ -234,7 +235,7 @@ def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
 
 
 def test_export_keeps_the_recorded_temperature(tmp_path):
-    from l2e.actors.actor import TEMPERATURE_KEY
+    from l2e.common.policy import TEMPERATURE_KEY
     from l2e.learner.learner import acting_copy
 
     state = {"model": {}, "version": 3, "critic": {}, "extra": {"config": {}, TEMPERATURE_KEY: 0.5}}
@@ -243,7 +244,7 @@ def test_export_keeps_the_recorded_temperature(tmp_path):
 
 
 def test_pick_epoch_ranks_a_plateau_over_a_lucky_snapshot():
-    from l2e.train_cli import smoothed
+    from l2e.cli.train import smoothed
 
     means = [80.0, 95.0, 78.0, 90.0, 91.0, 89.0]
     assert smoothed(means, 0) == means
@@ -253,7 +254,7 @@ def test_pick_epoch_ranks_a_plateau_over_a_lucky_snapshot():
 
 
 def test_a_checkpoint_from_another_feature_set_is_refused_with_a_clear_message(tmp_path):
-    from l2e.actors.actor import PolicyPlanner
+    from l2e.evaluation.policy_planner import PolicyPlanner
 
     config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
     learner = Learner(config, 32, 4)
@@ -275,7 +276,7 @@ def test_n_step_replay_holds_discounted_returns_of_a_real_episode_stream():
     runner = EnvRunner(replace(SIM, time_budget_s=20.0), ("empty_home_1",), seed=2)
     expert, rewards, dones = ExpertActor(), [], []
     for _ in range(5):  # several messages per episode, and an episode end
-        batch, _ = runner.collect(6, expert.act)
+        batch = rollout_to_batch(runner.collect(6, expert.act))
         learner.add(batch, source=7)
         rewards += batch.reward.tolist()
         dones += batch.done.tolist()
@@ -291,7 +292,7 @@ def test_n_step_replay_holds_discounted_returns_of_a_real_episode_stream():
 
 
 def test_temperature_candidates_are_numbers_from_zero_up():
-    from l2e.train_cli import parse_temperatures
+    from l2e.cli.train import parse_temperatures
 
     assert parse_temperatures("1, 0.5,0,1") == [1.0, 0.5, 0.0]  # 0 is argmax; each once
     for bad in ["1,-0.5", "warm", ""]:
@@ -300,8 +301,8 @@ def test_temperature_candidates_are_numbers_from_zero_up():
 
 
 def test_an_ensemble_averages_its_members_distributions(tmp_path):
-    from l2e.episode import evaluation_env, run_episode
-    from l2e.explore.planners import make_planner
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
 
     config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
     extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
@@ -331,8 +332,8 @@ def test_an_ensemble_averages_its_members_distributions(tmp_path):
 
 
 def test_the_value_planner_takes_the_critics_pessimistic_argmax(tmp_path):
-    from l2e.episode import evaluation_env
-    from l2e.explore.planners import make_planner
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.planners import make_planner
 
     learner = Learner(LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1),
                       32, SIM.viewpoints.max_viewpoints)  # fmt: skip
@@ -355,8 +356,8 @@ def test_the_value_planner_takes_the_critics_pessimistic_argmax(tmp_path):
 
 
 def test_a_checkpoint_trained_on_path_images_is_evaluated_on_them(tmp_path):
-    from l2e.actors.actor import PolicyPlanner
-    from l2e.episode import evaluation_env
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.policy_planner import PolicyPlanner
     from l2e.explore.state import PATH_BIT
 
     config = LearnerConfig(model=replace(TINY, path_channel=True), pretrain=False, threads=1)

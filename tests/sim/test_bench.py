@@ -4,9 +4,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from l2e.benchmark import included_episodes, markdown_table, run_bench, write_outputs
 from l2e.cli import main
-from l2e.episode import EpisodeResult
+from l2e.evaluation.bench import included_episodes, markdown_table, run_bench, write_outputs
+from l2e.evaluation.episode import EpisodeResult
 from l2e.explore.state import StateConfig
 from l2e.sim.env import SimConfig
 

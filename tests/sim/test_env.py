@@ -7,7 +7,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import l2e.sim  # noqa: F401  (registers l2e/Explore-v0)
-from l2e.episode import run_episode
+from l2e.evaluation.episode import run_episode
 from l2e.explore.navigation import NavigationConfig, extract_path
 from l2e.explore.state import POSITION_COLUMNS, ROBOT_PX, VIEWPOINT_PX, StateConfig, to_rgb
 from l2e.explore.viewpoints import ViewpointConfig, line_of_sight
@@ -302,7 +302,8 @@ def test_blacklisted_goals_are_tried_again_rather_than_ending_with_frontiers_lef
     env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL))
     env.reset(seed=0)
     assert env.decision.viewpoints and env.decision.frontiers
-    env.blacklist = [v.xy_m for v in env.decision.viewpoints]  # as if every goal had stalled
-    env.budget_s = env.world.time_s  # no time left for the turn on the spot, which maps more
-    env._decide(spin_if_empty=False)
-    assert env.decision.viewpoints and env.blacklist == []
+    explorer = env.explorer
+    explorer.blacklist = [v.xy_m for v in env.decision.viewpoints]  # as if every goal had stalled
+    explorer.deadline_s = env.world.time_s  # no time left for the turn on the spot, which maps more
+    explorer.decide(spin_if_empty=False)
+    assert env.decision.viewpoints and explorer.blacklist == []

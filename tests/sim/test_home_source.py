@@ -77,7 +77,7 @@ def test_bench_runs_one_half_of_a_folder(tmp_path, capsys):
 
 
 def test_launch_refuses_a_bad_training_home_before_starting_anything(tmp_path):
-    from l2e.launch import resolve_launch_config
+    from l2e.runs.launch import resolve_launch_config
 
     path = tmp_path / "run.yaml"
     path.write_text(f"schedule:\n  train_homes: [furnished_home_2, 'plans:{tmp_path}/nowhere']\n")

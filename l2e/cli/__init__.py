@@ -60,15 +60,15 @@ def make_parser() -> argparse.ArgumentParser:
     homes.add_argument("--render-all", metavar="DIR", help="draw every built-in home into DIR")
     homes.set_defaults(func=_cmd_homes)
 
-    from l2e.explore_cli import add_explore_commands
+    from l2e.cli.explore import add_explore_commands
 
     add_explore_commands(sub)
 
-    from l2e.train_cli import add_train_command
+    from l2e.cli.train import add_train_command
 
     add_train_command(sub)
 
-    from l2e.distributed_cli import add_distributed_commands
+    from l2e.cli.distributed import add_distributed_commands
 
     add_distributed_commands(sub)
     return parser

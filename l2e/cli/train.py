@@ -9,7 +9,7 @@ from pathlib import Path
 
 def resolve_run_config(args: argparse.Namespace):
     from l2e.common.config import apply_overrides, load_config
-    from l2e.common.run_config import RunConfig
+    from l2e.runs.run_config import RunConfig
 
     config = load_config(RunConfig(), args.config)
     overrides: dict = {}
@@ -34,7 +34,7 @@ def resolve_run_config(args: argparse.Namespace):
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from l2e.learner.serial import run_serial
+    from l2e.runs.serial import run_serial
 
     config = resolve_run_config(args)
     if not args.serial:
@@ -133,7 +133,7 @@ def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_se
     checkpoint for `--planner l2e`."""
     import torch
 
-    from l2e.actors.actor import TEMPERATURE_KEY
+    from l2e.common.policy import TEMPERATURE_KEY
     from l2e.learner.learner import atomic_save
 
     seeds = list(range(first_seed, first_seed + args.temperature_seeds))
@@ -156,7 +156,7 @@ def mean_areas(home: str, specs: list[str], seeds: list[int], quiet: bool) -> di
     """Mean explored m2 of each planner spec over `seeds` of `home`, in the order of `specs`."""
     import numpy as np
 
-    from l2e.benchmark import run_bench
+    from l2e.evaluation.bench import run_bench
     from l2e.sim.env import SimConfig
 
     results = run_bench([home], specs, seeds, SimConfig(), progress=not quiet)

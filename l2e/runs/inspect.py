@@ -7,7 +7,7 @@ from collections import Counter, defaultdict
 from pathlib import Path
 
 from l2e.common.mcaplog import ReadResult, read_messages
-from l2e.explore.planners import LEARNED
+from l2e.evaluation.planners import LEARNED
 
 
 def _files(path: Path) -> list[Path]:

@@ -9,8 +9,8 @@ from pathlib import Path
 
 def _config(path: str | None):
     from l2e.common.config import load_config
-    from l2e.common.run_config import RunConfig
-    from l2e.launch import default_config_path
+    from l2e.runs.launch import default_config_path
+    from l2e.runs.run_config import RunConfig
 
     return load_config(RunConfig(), path or default_config_path())
 
@@ -27,7 +27,7 @@ def _stop_on_signals() -> threading.Event:
 
 def cmd_actor(args) -> int:
     stop = _stop_on_signals()
-    from l2e.actors.loop import run_actor
+    from l2e.runs.actor_loop import run_actor
 
     config = _config(args.config)
     run_dir = Path(args.run_dir or f"runs/{config.run_name}")
@@ -36,7 +36,7 @@ def cmd_actor(args) -> int:
 
 def cmd_learner(args) -> int:
     stop = _stop_on_signals()
-    from l2e.learner.loop import run_learner
+    from l2e.runs.learner_loop import run_learner
 
     config = _config(args.config)
     run_dir = Path(args.run_dir or f"runs/{config.run_name}")
@@ -46,7 +46,7 @@ def cmd_learner(args) -> int:
 
 
 def cmd_launch(args) -> int:
-    from l2e.launch import launch
+    from l2e.runs.launch import launch
 
     summary = launch(args.config, runs=args.runs, run_id=args.run_id, resume=args.resume,
                      progress=not args.quiet, max_seconds=args.max_seconds)  # fmt: skip
@@ -79,7 +79,7 @@ def cmd_router(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    from l2e.inspect_logs import inspect_path
+    from l2e.runs.inspect import inspect_path
 
     return inspect_path(args.path, episode=args.episode, export=args.export, plot=args.plot,
                         baselines=args.baselines)  # fmt: skip

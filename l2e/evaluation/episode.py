@@ -5,7 +5,8 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass, field
 
-from l2e.explore.planners import Planner, make_planner
+from l2e.evaluation.planners import make_planner
+from l2e.explore.planners import Planner
 from l2e.sim.env import ExplorationEnv, SimConfig
 
 

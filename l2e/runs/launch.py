@@ -19,7 +19,7 @@ from pathlib import Path
 import yaml
 
 from l2e.common.config import load_config, to_dict
-from l2e.common.run_config import RunConfig
+from l2e.runs.run_config import RunConfig
 from l2e.sim.home_source import check_home_spec
 
 GRACE_S = 8.0

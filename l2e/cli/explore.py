@@ -26,8 +26,8 @@ def _sim_config(args) -> object:
 
 
 def cmd_explore(args: argparse.Namespace) -> int:
-    from l2e.episode import evaluation_env, run_episode
-    from l2e.explore.planners import LEARNED, make_planner
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import LEARNED, make_planner
 
     planner_spec = args.planner
     if planner_spec in LEARNED and args.checkpoint:
@@ -37,7 +37,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
     env = evaluation_env(args.home, _sim_config(args), planner)
     recorder = None
     if args.render:
-        from l2e.render_run import RunRecorder
+        from l2e.evaluation.render_run import RunRecorder
 
         recorder = RunRecorder(args.render)
     result = run_episode(env, planner, args.seed, on_step=recorder.on_step if recorder else None)
@@ -79,7 +79,13 @@ def _parse_seeds(text: str) -> list[int]:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from l2e.benchmark import best_lambda, included_episodes, load_results, run_bench, write_outputs
+    from l2e.evaluation.bench import (
+        best_lambda,
+        included_episodes,
+        load_results,
+        run_bench,
+        write_outputs,
+    )
     from l2e.sim.home_source import plan_files, resolve_home
 
     if args.homes == "all":

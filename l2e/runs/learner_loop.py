@@ -29,9 +29,10 @@ from l2e.common.messages import (
     rollout_to_batch,
     weights_digest,
 )
-from l2e.common.run_config import RunConfig
+from l2e.runs.run_config import RunConfig
 from l2e.common.transport import Keys, close_session, open_session
 from l2e.learner.learner import Learner, epoch_snapshot
+from l2e.learner.schedule import UpdateSchedule
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -89,6 +90,7 @@ def run_learner(
     schedule, sim, loop = config.schedule, config.sim, config.learner_loop
     run_dir.mkdir(parents=True, exist_ok=True)
     keys = Keys(config.run_name)
+    updates = UpdateSchedule(schedule.updates_per_step, schedule.min_replay)
     learner = Learner(config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints)
     counters = {
         "sac_env_steps": 0,
@@ -196,12 +198,8 @@ def run_learner(
                     counters["rejected"] += 1
 
             # take a rollout when the updates have caught up with the data
-            caught_up = (
-                learner.phase == "bc"
-                or len(learner.replay)
-                < schedule.min_replay  # after a resume the replay starts empty
-                or learner.sac_updates >= counters["sac_env_steps"] * schedule.updates_per_step
-            )
+            due = updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))
+            caught_up = learner.phase == "bc" or due == 0
             sample = queue.try_recv() if caught_up else None
             if sample is not None:
                 ingest(sample)
@@ -225,9 +223,8 @@ def run_learner(
                 publish_weights()
                 save()
             elif learner.phase == "sac" and len(learner.replay) >= schedule.min_replay:
-                for _ in range(loop.max_updates_per_poll):
-                    if learner.sac_updates >= counters["sac_env_steps"] * schedule.updates_per_step:
-                        break
+                due = updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))
+                for _ in range(min(due, loop.max_updates_per_poll)):
                     metrics = learner.sac_step()
                     if learner.sac_updates % schedule.weights_every_updates == 0:
                         publish_weights()

@@ -13,15 +13,28 @@ from pathlib import Path
 
 import numpy as np
 
-from l2e.actors.actor import Actor, ExpertActor, PolicyPlanner
+from l2e.actors.actor import Actor, ExpertActor
+from l2e.evaluation.policy_planner import PolicyPlanner
 from l2e.actors.rollout import EnvRunner
 from l2e.common.config import to_dict
-from l2e.common.run_config import RunConfig
-from l2e.episode import run_episode
+from l2e.common.messages import Rollout, decode_rollout, encode_rollout, rollout_to_batch
+from l2e.common.spec import Batch
+from l2e.runs.run_config import RunConfig
+from l2e.evaluation.episode import run_episode
 from l2e.learner.learner import Learner, epoch_snapshot
+from l2e.learner.schedule import UpdateSchedule
 from l2e.sim.env import ExplorationEnv
 
 CHECKPOINT = "checkpoint.pt"
+
+
+def through_the_wire(rollout: Rollout, sim) -> Batch:
+    """The rollout encoded, decoded and validated as the learner process does it (well under a
+    millisecond), so serial training runs the wire format and its checks too."""
+    payload = encode_rollout(rollout)
+    return rollout_to_batch(
+        decode_rollout(payload, sim.state.image_size_px, sim.viewpoints.max_viewpoints)
+    )
 
 
 def evaluate(actor: Actor, config: RunConfig) -> dict[str, float]:
@@ -71,6 +84,7 @@ def run_serial(
     runner = EnvRunner(sim, schedule.train_homes, config.seed)
     actor = Actor(config.learner.model, config.seed)
     summary: dict = {}
+    updates = UpdateSchedule(schedule.updates_per_step, schedule.min_replay)
 
     def save() -> None:
         learner.save(run_dir / CHECKPOINT, {"counters": counters, "config": to_dict(config)})
@@ -86,17 +100,12 @@ def run_serial(
             task = bar.add_task(label, total=episodes, status="")
             while runner.episode < episodes:
                 holdout = runner.episode >= holdout_from
-                batch, finished = runner.collect(1, expert.act)
-                learner.add_demonstrations(batch, holdout=holdout)
-                for episode in finished:
-                    bar.update(task, advance=1, status=f"episode {episode.explored_m2:.1f} m2")
-                    log.write(
-                        {
-                            "phase": "demo",
-                            "actor/explored_m2": episode.explored_m2,
-                            "home": episode.home,
-                        }
-                    )
+                rollout = runner.collect(1, expert.act, demo=True)
+                learner.add_demonstrations(through_the_wire(rollout, sim), holdout=holdout)
+                for episode in rollout.finished:
+                    area = episode["explored_m2"]
+                    bar.update(task, advance=1, status=f"episode {area:.1f} m2")
+                    log.write({"phase": "demo", "actor/explored_m2": area, "home": episode["home"]})
             task = bar.add_task("behaviour cloning", total=config.learner.bc.updates, status="")
             for update in range(config.learner.bc.updates):
                 metrics = learner.bc_step()
@@ -130,20 +139,18 @@ def run_serial(
             counters["sac_env_steps"] // schedule.epoch_env_steps + 1
         ) * schedule.epoch_env_steps
         while counters["sac_env_steps"] < schedule.sac_env_steps:
-            batch, finished = runner.collect(4, lambda obs, env: actor.act(obs), actor.version)
-            learner.add(batch)
-            counters["sac_env_steps"] += len(batch.action)
-            for episode in finished:
+            rollout = runner.collect(4, lambda obs, env: actor.act(obs), actor.version)
+            learner.add(through_the_wire(rollout, sim))
+            counters["sac_env_steps"] += len(rollout)
+            for episode in rollout.finished:
                 counters["episodes"] += 1
-                last_episode = episode.explored_m2
-                log.write({"phase": "sac", "actor/explored_m2": episode.explored_m2, "home": episode.home,
-                           "policy_version": episode.policy_version, "env_steps": counters["sac_env_steps"]})  # fmt: skip
-            due = int(counters["sac_env_steps"] * schedule.updates_per_step) - learner.sac_updates
-            if len(learner.replay) >= schedule.min_replay:
-                for _ in range(max(due, 0)):
-                    metrics = learner.sac_step()
-                    if learner.sac_updates % schedule.weights_every_updates == 0:
-                        actor.load(learner.weights())
+                last_episode = episode["explored_m2"]
+                log.write({"phase": "sac", "actor/explored_m2": last_episode, "home": episode["home"],
+                           "policy_version": episode["policy_version"], "env_steps": counters["sac_env_steps"]})  # fmt: skip
+            for _ in range(updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))):
+                metrics = learner.sac_step()
+                if learner.sac_updates % schedule.weights_every_updates == 0:
+                    actor.load(learner.weights())
             rate = (learner.sac_updates - updates_at_start) / max(
                 time.perf_counter() - started, 1e-9
             )

@@ -27,10 +27,9 @@ from l2e.common.messages import (
     encode_json,
     encode_rollout,
     policy_state,
-    rollout_from_rows,
     weights_digest,
 )
-from l2e.common.run_config import RunConfig
+from l2e.runs.run_config import RunConfig
 from l2e.common.transport import Keys, close_session, open_session
 
 
@@ -155,20 +154,15 @@ def run_actor(
             # step the env and send the rollout
             demo = actor.version == 0
             policy = expert.act if demo else (lambda obs, env: actor.act(obs))
-            rows, finished = runner.collect_rows(
-                config.actors.steps_per_rollout, policy, actor.version
+            rollout = runner.collect(
+                config.actors.steps_per_rollout, policy, actor.version, demo=demo
             )
-            steps += len(rows["action"])
-            rollout = rollout_from_rows(
-                rows["obs"], rows["next_obs"], actor_id=actor_id, episode=runner.episode,
-                policy_version=actor.version, action=rows["action"], reward=rows["reward"], done=rows["done"],
-                demo=demo, finished=[vars(f) for f in finished],
-            )  # fmt: skip
+            steps += len(rollout)
             if len(unsent) == unsent.maxlen:
                 dropped += 1
             unsent.append(encode_rollout(rollout))
-            for episode in finished:
-                log.write("/actor/episode", vars(episode), schema_name="l2e.Episode")
+            for episode in rollout.finished:
+                log.write("/actor/episode", episode, schema_name="l2e.Episode")
             while learner_up and unsent and not stop.is_set():
                 if not may_send():
                     time.sleep(0.005)  # the learner has not taken our last rollouts yet: wait

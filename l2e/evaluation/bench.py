@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import scipy.stats
 
-from l2e.episode import EpisodeResult, evaluation_env, run_episode
-from l2e.explore.planners import make_planner
+from l2e.evaluation.episode import EpisodeResult, evaluation_env, run_episode
+from l2e.evaluation.planners import make_planner
 from l2e.sim.env import ExplorationEnv, SimConfig  # noqa: F401
 
 _ENVS: dict[str, ExplorationEnv] = {}

@@ -1,0 +1,1 @@
+"""Evaluation: episodes, the benchmark tables, planners by name (rules and learned), renders."""

@@ -1,0 +1,296 @@
+"""Explorer: the robot-side control loop around one planner's choices (explore_lite's node).
+
+Given a map, a pose and a clock, it turns a chosen viewpoint into a path and drives it, guards the
+drive near walls, replans when the path ahead closes, blacklists a goal that brings no progress,
+turns on the spot when the narrow sensor leaves frontiers without a viewpoint, and recovers
+through narrow doorways. It knows nothing of the simulator: a `Robot` gives it the pose and the
+clock and takes its drive commands, and the map it plans on fills as the robot's time passes.
+
+    explorer = Explorer(grid, robot, ExplorerConfig(...))
+    explorer.start()                       # the first decision (turning on the spot if needed)
+    while explorer.decision.viewpoints:
+        explorer.go_to(planner.select(explorer.decision.viewpoints, observation))
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from l2e.explore.decision import DecisionState, make_decision_state
+from l2e.explore.grid import OccupancyGrid
+from l2e.explore.navigation import (
+    NavigationConfig,
+    PathFollower,
+    compute_distance_field,
+    extract_path,
+)
+from l2e.explore.viewpoints import Viewpoint, ViewpointConfig
+
+CLOSE_MARGIN_M = 0.03
+"""the driving guard's clearance beyond the robot radius (the map is within about a cell of the
+walls, and paths keep the inflation margin, 0.08 m, so the guard acts only in a tight spot)"""
+PATH_CHECK_AHEAD_M = 1.0
+"""how far along the path an obstacle seen since the last decision makes the explorer replan"""
+PROGRESS_AREA_M2 = 0.05
+"""new area per decision that counts as progress towards the goal (the stuck clock restarts)"""
+PROGRESS_APPROACH_M = 0.1
+"""so does coming this much nearer the goal than ever before"""
+TIME_EPSILON_S = 1e-9
+
+
+class Robot(Protocol):
+    """What the explorer needs of a robot: the simulator's (`l2e.sim.robot_io`) or a real one's."""
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """x_m, y_m, heading_rad in the map frame"""
+
+    @property
+    def time_s(self) -> float:
+        """the robot's clock"""
+
+    def drive(self, v_mps: float, w_radps: float) -> None:
+        """hold this command until the next one"""
+
+    def advance(self, dt_s: float) -> None:
+        """let `dt_s` pass: the robot moves and the explorer's map takes in what its sensor saw"""
+
+
+@dataclass(frozen=True)
+class ExplorerConfig:
+    """The explorer's timing, the robot's size and speeds, and its planning settings."""
+
+    robot_radius_m: float
+    max_speed_mps: float
+    max_angular_speed_radps: float
+    decision_period_s: float = 1.0
+    control_period_s: float = 0.1
+    stuck_timeout_s: float = 4.0
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    viewpoints: ViewpointConfig = field(default_factory=ViewpointConfig)
+
+
+@dataclass
+class Goal:
+    """The goal being driven to and its stuck clock (explore_lite's progress timeout)."""
+
+    xy_m: tuple[float, float]
+    best_distance_m: float
+    """the nearest the robot has come to it"""
+    progress_s: float
+    """when it last made progress"""
+
+
+class Explorer:
+    """Decides, drives, replans, blacklists and recovers on `grid` with `robot`.
+
+    `deadline_s` bounds every drive (a simulated episode's budget; a robot can leave it at inf).
+    """
+
+    def __init__(
+        self,
+        grid: OccupancyGrid,
+        robot: Robot,
+        config: ExplorerConfig,
+        deadline_s: float = math.inf,
+    ) -> None:
+        self.grid = grid
+        self.robot = robot
+        self.config = config
+        self.deadline_s = deadline_s
+        self.follower = PathFollower(config.navigation)
+        self.blacklist: list[tuple[float, float]] = []
+        self.path_xy_m = np.zeros((0, 2))
+        self.trajectory: list[tuple[float, float, float]] = [robot.pose]
+        self.goal: Goal | None = None
+        self.viewpoint: Viewpoint | None = None
+        """the last chosen viewpoint"""
+        self.recovering = False
+        """planning with `navigation.recovery_margin_m` (a narrow doorway)"""
+        self.decision: DecisionState = DecisionState(None, [], [])
+
+    # --- the loop --------------------------------------------------------------------------
+    def start(self) -> None:
+        """The first decision, turning on the spot until viewpoints appear."""
+        self.decide(spin_if_empty=True)
+
+    def go_to(self, index: int) -> None:
+        """Drive towards viewpoint `index` of the current decision for one decision period, then
+        decide again."""
+        explored_before = self.grid.explored_m2
+        self._follow(self.decision.viewpoints[index])
+        self._drive(self.config.decision_period_s)
+        self._check_progress(explored_before)
+        self.decide(spin_if_empty=False)
+
+    @property
+    def goal_xy_m(self) -> tuple[float, float] | None:
+        """where the last chosen viewpoint stands (None before the first decision)"""
+        return self.viewpoint.xy_m if self.viewpoint is not None else None
+
+    def decide(self, spin_if_empty: bool) -> None:
+        self._update_decision()
+        # A narrow sensor may leave frontiers without a viewpoint (at the start, or after a turn in
+        # a tight spot): look around on the spot, up to one full turn, before giving up.
+        full_turn_s = 2 * math.pi / self.config.max_angular_speed_radps
+        spun_s = 0.0
+        while (
+            not self.decision.viewpoints
+            and (spin_if_empty or self.decision.frontiers)
+            and spun_s < full_turn_s
+            and self.robot.time_s < self.deadline_s - TIME_EPSILON_S
+        ):
+            self.follower.set_path(np.zeros((0, 2)))
+            self.robot.drive(0.0, self.config.max_angular_speed_radps)
+            self._drive_open_loop(self.config.decision_period_s)
+            spun_s += self.config.decision_period_s
+            self._update_decision()
+        if not self.decision.viewpoints and self.decision.frontiers and not self.recovering:
+            self._recover()
+        if not self.decision.viewpoints and self.decision.frontiers and self.blacklist:
+            # every goal left was blacklisted: try them again rather than stop with frontiers left
+            # (the map has grown since, and stopping early can only lose area)
+            self.blacklist.clear()
+            self._update_decision()
+            if not self.decision.viewpoints and not self.recovering:
+                self._recover()
+        self.robot.drive(0.0, 0.0)
+
+    # --- driving ---------------------------------------------------------------------------
+    def _drive(self, seconds: float) -> None:
+        config = self.config
+        end = min(self.robot.time_s + seconds, self.deadline_s)
+        while self.robot.time_s < end - TIME_EPSILON_S:
+            pose = self.robot.pose
+            v, w = self.follower.command(pose, config.max_speed_mps, config.max_angular_speed_radps)
+            if v > 0 and self._closes_in(pose, v, w):
+                v, w = self.follower.command(
+                    pose, config.max_speed_mps, config.max_angular_speed_radps, careful=True
+                )
+                if v > 0 and self._closes_in(pose, v, w):
+                    v = 0.0
+            self.robot.drive(v, w)
+            self.robot.advance(config.control_period_s)
+            self.trajectory.append(self.robot.pose)
+            if self._path_ahead_blocked():
+                self._replan()
+
+    def _drive_open_loop(self, seconds: float) -> None:
+        """Keep the current command for `seconds` (bounded by the deadline), sensing as usual."""
+        end = min(self.robot.time_s + seconds, self.deadline_s)
+        while self.robot.time_s < end - TIME_EPSILON_S:
+            self.robot.advance(self.config.control_period_s)
+            self.trajectory.append(self.robot.pose)
+
+    def _closes_in(self, pose, v: float, w: float) -> bool:
+        """Would (v, w), held for two control periods, bring the robot nearer than its radius plus
+        CLOSE_MARGIN_M to a mapped obstacle, and nearer than it is now? An obstacle first seen
+        beside the robot (outside the narrow view) can leave it closer to a wall than any path
+        goes, and a pure-pursuit arc then cuts the inside of the next bend."""
+        grid, (x, y, heading) = self.grid, pose
+        dt = 2 * self.config.control_period_s
+        heading_mid = heading + 0.5 * w * dt
+        ahead = (x + v * dt * math.cos(heading_mid), y + v * dt * math.sin(heading_mid))
+        here, there = grid.xy_to_ij(x, y), grid.xy_to_ij(*ahead)
+        if not (grid.contains(*here) and grid.contains(*there)):
+            return False
+        now, then = grid.obstacle_distance_m[here], grid.obstacle_distance_m[there]
+        return bool(then < self.config.robot_radius_m + CLOSE_MARGIN_M and then < now)
+
+    def _path_ahead_blocked(self) -> bool:
+        """An obstacle seen since the last decision may now lie on the path just ahead."""
+        ahead = self.follower.upcoming(PATH_CHECK_AHEAD_M)
+        if len(ahead) == 0:
+            return False
+        grid = self.grid
+        ij = ((ahead - grid.origin_xy_m) // grid.cell_size_m).astype(int)[:, ::-1]
+        return bool(grid.blocked_at(ij).any())
+
+    # --- goals and paths -------------------------------------------------------------------
+    def _follow(self, viewpoint: Viewpoint) -> None:
+        path = extract_path(self.decision.field, viewpoint.ij)
+        assert path is not None, "viewpoints are reachable by construction"
+        self._set_path(path, viewpoint)
+        self.viewpoint = viewpoint
+        new_goal = (
+            self.goal is None
+            or math.dist(self.goal.xy_m, viewpoint.xy_m) > self.config.viewpoints.blacklist_radius_m
+        )
+        if new_goal:  # a new goal restarts the stuck clock
+            self.goal = Goal(viewpoint.xy_m, viewpoint.distance_m, self.robot.time_s)
+
+    def _replan(self) -> None:
+        """Plan again to the same viewpoint on the updated map; stop if it cannot be reached."""
+        viewpoint = self.viewpoint
+        field = compute_distance_field(
+            self.grid, self.robot.pose[:2], self.config.navigation.proximity_weight
+        )
+        path = (
+            extract_path(field, viewpoint.ij)
+            if field is not None and self.grid.navigable()[viewpoint.ij]
+            else None
+        )
+        if path is None:
+            self.follower.set_path(np.zeros((0, 2)))
+            self.robot.drive(0.0, 0.0)
+            return
+        self._set_path(path, viewpoint)
+
+    def _set_path(self, path_ij, viewpoint: Viewpoint) -> None:
+        self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path_ij])
+        grid, (x, y, _) = self.grid, self.robot.pose
+        inside_margin = bool(grid.blocked_at(np.array([grid.xy_to_ij(x, y)]))[0])
+        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad, inside_margin)
+
+    def _check_progress(self, explored_before: float) -> None:
+        """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
+        goal, now_s = self.goal, self.robot.time_s
+        x, y, _ = self.robot.pose
+        remaining = math.dist((x, y), goal.xy_m)
+        gained = self.grid.explored_m2 - explored_before
+        if gained > PROGRESS_AREA_M2 or remaining < goal.best_distance_m - PROGRESS_APPROACH_M:
+            self.goal = Goal(goal.xy_m, min(goal.best_distance_m, remaining), now_s)
+        elif now_s - goal.progress_s >= self.config.stuck_timeout_s:
+            self.blacklist.append(goal.xy_m)
+            self.goal = None
+
+    # --- decisions -------------------------------------------------------------------------
+    def _update_decision(self) -> None:
+        """The decision with the usual margin; while recovering, the narrow one if that is empty."""
+        self.decision = self._decision_with_margin(self.config.navigation.inflation_margin_m)
+        if self.decision.viewpoints:
+            self.recovering = False
+        elif self.recovering:
+            self._recover()
+
+    def _recover(self) -> None:
+        """Frontiers remain but no viewpoint is reachable with the usual margin: plan with
+        `navigation.recovery_margin_m` until a decision finds viewpoints with the usual one again.
+        The map keeps the narrow margin meanwhile, so replanning and the path check agree with the
+        plan that squeezes through."""
+        navigation = self.config.navigation
+        if navigation.recovery_margin_m >= navigation.inflation_margin_m:
+            return
+        decision = self._decision_with_margin(navigation.recovery_margin_m)
+        self.recovering = bool(decision.viewpoints)
+        if self.recovering:
+            self.decision = decision
+        else:
+            self.grid.inflation_radius_m = (
+                self.config.robot_radius_m + navigation.inflation_margin_m
+            )
+
+    def _decision_with_margin(self, margin_m: float) -> DecisionState:
+        """Inflate the map by the robot radius plus `margin_m` (it stays so) and decide on it."""
+        self.grid.inflation_radius_m = self.config.robot_radius_m + margin_m
+        return make_decision_state(
+            self.grid,
+            self.robot.pose[:2],
+            self.config.viewpoints,
+            self.blacklist,
+            self.config.navigation.proximity_weight,
+        )
