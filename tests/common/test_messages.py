@@ -41,7 +41,9 @@ def test_rollout_round_trip_and_state_sharing():
     for t in range(70):
         for key in ("image", "viewpoints", "action_mask"):
             assert np.array_equal(batch.obs[key][t], rows["obs"][t][key])
-            if t < 69 and not batch.done[t]:  # the next state is the one the runner stepped from next
+            if (
+                t < 69 and not batch.done[t]
+            ):  # the next state is the one the runner stepped from next
                 assert np.array_equal(batch.next_obs[key][t], rows["obs"][t + 1][key])
     assert decoded.actor_id == 3 and decoded.policy_version == 2 and decoded.demo
     assert decoded.finished and decoded.finished[0]["home"] == "empty_home_1"
