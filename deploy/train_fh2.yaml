@@ -27,7 +27,3 @@ learner_loop:
 actors:
   count: 1
   log_maps_every: 10
-transport:
-  listen: ["tcp/127.0.0.1:7450"]
-actor_transport:
-  connect: ["tcp/127.0.0.1:7450"]

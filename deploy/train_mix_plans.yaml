@@ -35,7 +35,3 @@ learner_loop:
 actors:
   count: 1
   log_maps_every: 10
-transport:
-  listen: ["tcp/127.0.0.1:7484"]
-actor_transport:
-  connect: ["tcp/127.0.0.1:7484"]

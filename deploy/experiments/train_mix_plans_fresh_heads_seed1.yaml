@@ -2,40 +2,7 @@
 # encoder is kept, Sec. II-E) and so no critic warm-up, but NF+IG still demonstrates. Against the
 # full run it measures keeping the cloned head; against the paper's start, the expert. Seed 1.
 # `l2e launch deploy/experiments/train_mix_plans_fresh_heads_seed1.yaml --run-id train_mix_plans_fresh_heads_seed1`
+base: train_mix_plans_fresh_heads.yaml
 run_name: train_mix_plans_fresh_heads_seed1
-seed: 1                       # the actors' envs and sampling; the learner's below
-sim:
-  home: furnished_home_2
-  switch_penalty_m2: 0.5      # about one second of exploring: leaving a live goal must pay for itself
-  state:
-    image_size_px: 96         # 1.5x the updates/s of 128 px on 2 cores (bench/learner_speed.py)
-learner:
-  seed: 1
-  threads: 2                  # the actor waits for credits most of the time: give the learner both cores
-  replay_capacity: 40000
-  bc:
-    demo_episodes: 8
-    updates: 1500
-    expert: nfig              # ours; the heads start afresh after BC (Sec. II-E), no critic warm-up
-  sac:
-    # kappa 0.8 (the default) kept the policy near uniform over ~10 viewpoints; sampled afresh each
-    # second, the robot dithered between goals and training episodes fell to 40 m2 (docs/results.md)
-    target_entropy_scale: 0.15
-schedule:
-  sac_env_steps: 9600          # 40 epochs of 240 decisions (about 4 min of sim interaction each)
-  updates_per_step: 1.0        # the actor waits for the learner (credits): one update per decision
-  weights_every_updates: 50
-  # half the episodes in real apartments: a random plan of the shared folder's train half (a hash
-  # of the file name picks the half; `l2e bench --homes plans:...#heldout` judges the other half),
-  # a quarter in furnished_home_2 and a quarter in generated (furnished) homes. The path is taken
-  # from the directory `l2e launch` runs in (the repository root).
-  train_homes: [furnished_home_2, "plans:../shared/maps/floorplans#train", generated, "plans:../shared/maps/floorplans#train"]
-learner_loop:
-  checkpoint_period_s: 60
-actors:
-  count: 1
-  log_maps_every: 10
-transport:
-  listen: ["tcp/127.0.0.1:7510"]
-actor_transport:
-  connect: ["tcp/127.0.0.1:7510"]
+learner: {seed: 1}
+seed: 1

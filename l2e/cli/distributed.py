@@ -1,4 +1,4 @@
-"""The `l2e actor`, `l2e learner`, `l2e launch`, `l2e router` and `l2e inspect` commands."""
+"""The `l2e actor`, `l2e learner`, `l2e launch`, `l2e router`, `l2e config` and `l2e inspect` commands."""
 
 from __future__ import annotations
 
@@ -6,13 +6,22 @@ import json
 import threading
 from pathlib import Path
 
+from l2e.cli.options import add_config_args, run_config
 
-def _config(path: str | None):
-    from l2e.common.config import load_config
-    from l2e.runs.launch import default_config_path
-    from l2e.runs.run_config import RunConfig
 
-    return load_config(RunConfig(), path or default_config_path())
+def _config(args, role: str):
+    """The run config of a standalone learner or actor: it must say where to meet (only
+    `l2e launch` picks a port)."""
+    from l2e.runs.run_config import pins_no_port
+
+    config = run_config(args)
+    if pins_no_port(config):
+        raise ValueError(
+            f"the config pins no port, so this {role} could not meet the others: set "
+            "transport.listen and actor_transport.connect (--set 'transport.listen=[tcp/127.0.0.1:7447]' "
+            "--set 'actor_transport.connect=[tcp/127.0.0.1:7447]'), or start the run with `l2e launch`"
+        )
+    return config
 
 
 def _stop_on_signals() -> threading.Event:
@@ -29,7 +38,7 @@ def cmd_actor(args) -> int:
     stop = _stop_on_signals()
     from l2e.runs.actor_loop import run_actor
 
-    config = _config(args.config)
+    config = _config(args, "actor")
     run_dir = Path(args.run_dir or f"runs/{config.run_name}")
     return run_actor(config, args.id, run_dir, stop=stop)
 
@@ -38,7 +47,7 @@ def cmd_learner(args) -> int:
     stop = _stop_on_signals()
     from l2e.runs.learner_loop import run_learner
 
-    config = _config(args.config)
+    config = _config(args, "learner")
     run_dir = Path(args.run_dir or f"runs/{config.run_name}")
     counters = run_learner(config, run_dir, resume=args.resume, stop=stop)
     print(json.dumps(counters))
@@ -49,7 +58,7 @@ def cmd_launch(args) -> int:
     from l2e.runs.launch import launch
 
     summary = launch(args.config, runs=args.runs, run_id=args.run_id, resume=args.resume,
-                     progress=not args.quiet, max_seconds=args.max_seconds)  # fmt: skip
+                     progress=not args.quiet, max_seconds=args.max_seconds, sets=tuple(args.sets))  # fmt: skip
     print(json.dumps({k: summary[k] for k in ("run_dir", "restarts")}))
     print(f"inspect the logs: l2e inspect {summary['run_dir']}")
     return 0
@@ -62,7 +71,7 @@ def cmd_router(args) -> int:
 
     listen = tuple(args.listen or ["tcp/127.0.0.1:7447"])
     # TLS and user/password settings come from the config's transport section, if one is given
-    base = _config(args.config).transport if args.config else TransportConfig()
+    base = run_config(args).transport if args.config else TransportConfig()
     session = open_session(replace(base, mode="router", listen=listen, connect=()))
     print(f"zenoh router listening on {', '.join(listen)} (Ctrl-C stops it)", flush=True)
     stop = threading.Event()
@@ -85,13 +94,32 @@ def cmd_inspect(args) -> int:
                         baselines=args.baselines)  # fmt: skip
 
 
+def cmd_config(args) -> int:
+    """Print what a config resolves to (its base chain and --set flags applied), as YAML."""
+    import yaml
+
+    from l2e.common.config import to_dict
+    from l2e.runs.run_config import default_config_path
+
+    if args.path:
+        print(default_config_path())
+        return 0
+    print(yaml.safe_dump(to_dict(run_config(args)), sort_keys=False), end="")
+    return 0
+
+
 def add_distributed_commands(sub) -> None:
+    config = sub.add_parser(
+        "config", help="print a run config resolved (base chain and --set applied) as YAML"
+    )
+    add_config_args(config)
+    config.add_argument("--path", action="store_true", help="print the built-in default's path")
+    config.set_defaults(func=cmd_config)
+
     actor = sub.add_parser(
         "actor", help="run one actor process (simulations -> transitions over zenoh)"
     )
-    actor.add_argument(
-        "config", nargs="?", help="deploy config (default: the embedded deploy/local.yaml)"
-    )
+    add_config_args(actor)
     actor.add_argument("--id", type=int, default=0, help="actor id (distinct per actor)")
     actor.add_argument(
         "--run-dir", help="where the actor's MCAP file goes (default runs/<run_name>)"
@@ -101,9 +129,7 @@ def add_distributed_commands(sub) -> None:
     learner = sub.add_parser(
         "learner", help="run the learner process (replay, BC and SAC, weights)"
     )
-    learner.add_argument(
-        "config", nargs="?", help="deploy config (default: the embedded deploy/local.yaml)"
-    )
+    add_config_args(learner)
     learner.add_argument("--run-dir", help="checkpoints and MCAP (default runs/<run_name>)")
     learner.add_argument(
         "--resume", action="store_true", help="continue from RUN_DIR/checkpoint.pt"
@@ -113,9 +139,7 @@ def add_distributed_commands(sub) -> None:
     launch = sub.add_parser(
         "launch", help="start the learner and the actors of a deploy config, with live progress"
     )
-    launch.add_argument(
-        "config", nargs="?", help="deploy config (default: the embedded deploy/local.yaml)"
-    )
+    add_config_args(launch)
     launch.add_argument("--runs", default="runs", help="folder of runs")
     launch.add_argument("--run-id", help="name of this run's folder (default <run_name>-<date>)")
     launch.add_argument(
@@ -126,9 +150,7 @@ def add_distributed_commands(sub) -> None:
     launch.set_defaults(func=cmd_launch)
 
     router = sub.add_parser("router", help="run a zenoh router (zenohd is not on PyPI)")
-    router.add_argument(
-        "config", nargs="?", help="deploy config: its transport section gives TLS/auth"
-    )
+    add_config_args(router, help="run config: its transport section gives TLS/auth")
     router.add_argument(
         "--listen", action="append", help="endpoint, e.g. tcp/0.0.0.0:7447 (repeatable)"
     )

@@ -6,15 +6,14 @@ import argparse
 import json
 from pathlib import Path
 
+from l2e.cli.options import add_config_args, sim_config
 from l2e.sim.homes import BUILTIN_HOMES
 
 
 def _sim_config(args) -> object:
-    from l2e.common.config import load_config
-    from l2e.sim.env import SimConfig
-
-    config = load_config(SimConfig(), getattr(args, "config", None))
     from dataclasses import replace
+
+    config = sim_config(args)
 
     if getattr(args, "sensor", None):
         config = replace(config, sensor_profile=args.sensor)
@@ -142,7 +141,7 @@ def add_explore_commands(sub) -> None:
     explore.add_argument("--seed", type=int, default=0, help="start-pose seed")
     explore.add_argument("--sensor", choices=["narrow", "lidar"], help="robot sensor profile")
     explore.add_argument("--budget", type=float, help="time budget in s (default: the home's)")
-    explore.add_argument("--config", help="YAML overrides for SimConfig")
+    add_config_args(explore, positional=False, help="run config YAML: its sim section sets the env")
     explore.add_argument(
         "--render", metavar="OUT", help="draw the run: .gif (animation) or .png (final map)"
     )
@@ -177,7 +176,7 @@ def add_explore_commands(sub) -> None:
     bench.add_argument("--budget", type=float, help="time budget in s for every home")
     bench.add_argument("--budget-scale", type=float,
                        help="multiply every home's budget, e.g. 0.5 where the baselines saturate")  # fmt: skip
-    bench.add_argument("--config", help="YAML overrides for SimConfig")
+    add_config_args(bench, positional=False, help="run config YAML: its sim section sets the env")
     bench.add_argument("--out", default="runs/bench", help="output folder")
     bench.add_argument("--include", metavar="EPISODES_JSON",
                        help="add the episodes of an earlier run (same seeds) to the table, e.g. the baselines")  # fmt: skip

@@ -6,12 +6,10 @@ import argparse
 import json
 from pathlib import Path
 
+from l2e.cli.options import add_config_args, run_config
+
 
 def resolve_run_config(args: argparse.Namespace):
-    from l2e.common.config import apply_overrides, load_config
-    from l2e.runs.run_config import RunConfig
-
-    config = load_config(RunConfig(), args.config)
     overrides: dict = {}
     if args.steps is not None:
         overrides.setdefault("schedule", {})["sac_env_steps"] = args.steps
@@ -30,7 +28,7 @@ def resolve_run_config(args: argparse.Namespace):
         overrides.setdefault("learner", {})["seed"] = args.seed
     if args.name:
         overrides["run_name"] = args.name
-    return apply_overrides(config, overrides)
+    return run_config(args, overrides)
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -49,10 +47,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def add_train_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "config", nargs="?", help="YAML overrides of RunConfig (sim, learner, schedule)"
-    )
-    parser.add_argument("--config", dest="config", help=argparse.SUPPRESS)
+    add_config_args(parser)
     parser.add_argument(
         "--name", help="run name: files go to RUNS/NAME (default from the config: l2e)"
     )

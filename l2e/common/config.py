@@ -71,6 +71,8 @@ def _coerce(value: Any, hint: Any, path: str) -> Any:
         return value
     if hint is float and isinstance(value, int | float) and not isinstance(value, bool):
         return float(value)
+    if hint in (int, float) and isinstance(value, bool):  # YAML's true is an int to Python
+        raise ConfigError(f"{path}: expected {hint.__name__}, got {value!r}")
     if hint is bool and not isinstance(value, bool):
         raise ConfigError(f"{path}: expected true or false, got {value!r}")
     if isinstance(hint, type) and not isinstance(value, hint):
@@ -78,28 +80,84 @@ def _coerce(value: Any, hint: Any, path: str) -> Any:
     return value
 
 
-def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping; a missing or malformed file is a ConfigError naming it."""
+BASE_KEY = "base"
+"""a config file's `base:` names the file it varies (a path relative to it): an experiment is a
+short delta over the run it changes"""
+
+
+def load_yaml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """Read a YAML mapping, merged over its `base:` chain; a missing or malformed file (or a
+    circle of bases) is a ConfigError naming it."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"config file not found: {path}")
+    if path.resolve() in _seen:
+        chain = " -> ".join(str(p) for p in (*_seen, path.resolve()))
+        raise ConfigError(f"{path}: a circle of base configs ({chain})")
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as error:
         raise ConfigError(f"{path}: not valid YAML: {error}") from error
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
-    return data
+    base = data.pop(BASE_KEY, None)
+    if base is None:
+        return data
+    if not isinstance(base, str) or not base:
+        raise ConfigError(f"{path}: base must be a file path, got {base!r}")
+    return merge(load_yaml(path.parent / base, (*_seen, path.resolve())), data)
 
 
-def load_config(default: T, path: str | Path | None) -> T:
-    """The `default` dataclass with the overrides of the YAML file at `path` (if any)."""
-    if path is None:
-        return default
-    try:
-        return apply_overrides(default, load_yaml(path))
-    except ConfigError as error:
-        raise ConfigError(f"{path}: {error}") from None
+def merge(base: dict[str, Any], delta: dict[str, Any]) -> dict[str, Any]:
+    """`delta` over `base`: mappings merge key by key, anything else (lists included) replaces."""
+    out = dict(base)
+    for key, value in delta.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def parse_sets(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """`--set section.key=value` flags as one nested mapping; values are YAML (`3`, `true`,
+    `[a, b]`, `null`), so they are checked like a file's."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, equals, text = item.partition("=")
+        if not equals or not key or any(not part for part in key.split(".")):
+            raise ConfigError(f"--set {item!r}: expected section.key=value")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {item!r}: the value is not valid YAML") from None
+        nested: dict[str, Any] = {}
+        cursor = nested
+        *sections, last = key.split(".")
+        for section in sections:
+            cursor = cursor.setdefault(section, {})
+        cursor[last] = value
+        out = merge(out, nested)
+    return out
+
+
+def load_config(default: T, path: str | Path | None, sets: list[str] | tuple[str, ...] = ()) -> T:
+    """The `default` dataclass with the overrides of the YAML file at `path` (if any, with its
+    bases), then the `--set` flags."""
+    config = default
+    if path is not None:
+        try:
+            config = apply_overrides(config, load_yaml(path))
+        except ConfigError as error:
+            message = str(error)
+            where = message if message.startswith(str(path)) else f"{path}: {message}"
+            raise ConfigError(where) from None
+    if sets:
+        try:
+            config = apply_overrides(config, parse_sets(sets))
+        except ConfigError as error:
+            raise ConfigError(f"--set: {error}") from None
+    return config
 
 
 def to_dict(config: Any) -> dict[str, Any]:

@@ -13,24 +13,23 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 
 import yaml
 
-from l2e.common.config import load_config, to_dict
-from l2e.runs.run_config import RunConfig
+from l2e.common.config import to_dict
+from l2e.runs.run_config import RunConfig, load_run_config, pins_no_port, with_free_port
 from l2e.sim.home_source import check_home_spec
 
 GRACE_S = 8.0
 
 
-def default_config_path() -> Path:
-    return Path(str(resources.files("l2e") / "deploy_default" / "local.yaml"))
-
-
-def resolve_launch_config(path: str | None, run_id: str | None) -> tuple[RunConfig, str]:
-    config = load_config(RunConfig(), path or default_config_path())
+def resolve_launch_config(
+    path: str | None, run_id: str | None, sets: tuple[str, ...] = ()
+) -> tuple[RunConfig, str]:
+    config = load_run_config(path, sets)
+    if pins_no_port(config):
+        config = with_free_port(config)
     for home in config.schedule.train_homes:
         check_home_spec(home)  # before any process starts: a bad name is the user's, not a crash
     run_id = run_id or f"{config.run_name}-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -56,8 +55,9 @@ class Child:
 
 
 def launch(config_path: str | None, runs: str = "runs", run_id: str | None = None, resume: bool = False,
-           progress: bool = True, max_seconds: float | None = None, stop: threading.Event | None = None) -> dict:  # fmt: skip
-    config, run_id = resolve_launch_config(config_path, run_id)
+           progress: bool = True, max_seconds: float | None = None, stop: threading.Event | None = None,
+           sets: tuple[str, ...] = ()) -> dict:  # fmt: skip
+    config, run_id = resolve_launch_config(config_path, run_id, sets)
     run_dir = Path(runs) / run_id
     run_dir.mkdir(parents=True, exist_ok=True)
     resolved = run_dir / "config.yaml"

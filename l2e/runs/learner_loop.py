@@ -1,4 +1,4 @@
-"""run_learner: the learner process, top to bottom (set up, loop, shut down).
+"""run_learner: the learner process, top to bottom (set up, loop, shut down), around LearnerProcess.
 
 Rollouts arrive through a bounded queue; the learner takes the next one only when its updates
 have caught up with the data (`schedule.updates_per_step`), so a slow learner fills the queue and
@@ -29,10 +29,10 @@ from l2e.common.messages import (
     rollout_to_batch,
     weights_digest,
 )
-from l2e.runs.run_config import RunConfig
 from l2e.common.transport import Keys, close_session, open_session
 from l2e.learner.learner import Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
+from l2e.runs.run_config import RunConfig
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -83,182 +83,230 @@ class WeightsPublisher:
         self._thread.join(timeout=2.0)
 
 
+class LearnerProcess:
+    """The Learner and what the process keeps around it: counters, the run's MCAP log, the zenoh
+    endpoints. `run_learner` drives it; each method is one step of that loop."""
+
+    def __init__(self, config: RunConfig, run_dir: Path, resume: bool) -> None:
+        sim = config.sim
+        self.config, self.run_dir = config, run_dir
+        self.keys = Keys(config.run_name)
+        self.updates = UpdateSchedule(config.schedule.updates_per_step, config.schedule.min_replay)
+        self.learner = Learner(
+            config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints
+        )
+        self.counters = {"sac_env_steps": 0, "epoch": 0, "demo_episodes": 0, "episodes": 0,
+                         "received": 0, "rejected": 0}  # fmt: skip
+        if resume and (run_dir / CHECKPOINT).is_file():
+            self.counters |= self.learner.load(run_dir / CHECKPOINT).get("counters", {})
+        self.alive: set[str] = set()
+        self.versions: dict[int, int] = {}
+        """the weights version each actor last acted with"""
+        self.consumed: dict[int, int] = {}
+        """rollouts taken per actor: the credits that open the actors' windows"""
+        self.recent: deque[float] = deque(maxlen=20)
+        self.epoch = int.from_bytes(os.urandom(6), "little")  # tells actors a new learner started
+        self.metrics: dict = {}
+        self.start = time.monotonic()
+        self.received_at_start = self.counters["received"]
+        self.updates_at_start = self.learner.sac_updates
+
+    def open(self, session: zenoh.Session, log: McapLog) -> None:
+        """Liveliness, the bounded transitions queue, actor presence, errors, status, weights."""
+        keys, capacity = self.keys, self.config.learner_loop.queue_capacity
+        self.session, self.log = session, log
+        self.queue = session.declare_subscriber(
+            keys.transitions_all, zenoh.handlers.FifoChannel(capacity)
+        )
+        self.presence = session.liveliness().declare_subscriber(
+            keys.alive_actors, zenoh.handlers.RingChannel(256), history=True
+        )
+        self.errors = session.declare_subscriber(keys.errors_all, zenoh.handlers.RingChannel(16))
+        self.status_pub = session.declare_publisher(keys.status)
+        self.credits_pub = session.declare_publisher(keys.credits)
+        self.weights = WeightsPublisher(session, keys)
+        if self.learner.phase == "sac":
+            self.publish_weights()
+        # last: actors that see this learner appear query its weights at once
+        self.token = session.liveliness().declare_token(keys.alive_learner)
+
+    def close(self) -> None:
+        self.save()
+        self.queue.undeclare()  # unblocks actors waiting in a Block put before the session closes
+        self.weights.close()
+        self.token.undeclare()
+
+    # --- what arrives ----------------------------------------------------------------------
+    def poll_peers(self) -> None:
+        """Actors coming and going, and actor errors."""
+        while (sample := self.presence.try_recv()) is not None:
+            (self.alive.add if sample.kind == zenoh.SampleKind.PUT else self.alive.discard)(
+                str(sample.key_expr)
+            )
+        while (sample := self.errors.try_recv()) is not None:
+            try:
+                self.log.write(
+                    "/learner/actor_error", decode_json(sample.payload.to_bytes(), "error")
+                )
+            except MessageError:
+                self.counters["rejected"] += 1
+
+    def take_rollout(self) -> bool:
+        """Take the next rollout when the updates have caught up with the data (a slow learner
+        fills the queue and the actors wait: nothing is dropped). True if one was taken."""
+        learner, counters = self.learner, self.counters
+        due = self.updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))
+        sample = self.queue.try_recv() if learner.phase == "bc" or due == 0 else None
+        if sample is not None:
+            self.ingest(sample)
+        return sample is not None
+
+    def ingest(self, sample) -> None:
+        """Validate one rollout and put it in replay (demonstrations also in the BC set)."""
+        sim, counters, learner = self.config.sim, self.counters, self.learner
+        try:
+            rollout = decode_rollout(
+                sample.payload.to_bytes(), sim.state.image_size_px, sim.viewpoints.max_viewpoints
+            )
+        except MessageError as error:
+            counters["rejected"] += 1
+            self.log.write("/learner/rejected", {"reason": str(error)[:200]})
+            return
+        counters["received"] += len(rollout)
+        self.consumed[rollout.actor_id] = self.consumed.get(rollout.actor_id, 0) + 1
+        self.send_credits()
+        self.versions[rollout.actor_id] = rollout.policy_version
+        batch = rollout_to_batch(rollout)
+        if learner.phase == "bc" and rollout.demo:
+            holdout = counters["demo_episodes"] >= self.config.learner.bc.first_holdout_episode()
+            learner.add_demonstrations(batch, holdout=holdout, source=rollout.actor_id)
+            counters["demo_episodes"] += len(rollout.finished)
+        else:
+            learner.add(batch, source=rollout.actor_id)
+            if learner.phase == "sac" and not rollout.demo:
+                counters["sac_env_steps"] += len(rollout)
+                self._snapshot_epochs()
+        for episode in rollout.finished:
+            counters["episodes"] += 1
+            self.recent.append(float(episode.get("explored_m2", 0.0)))
+            self.log.write("/learner/episode", episode)
+
+    def _snapshot_epochs(self) -> None:
+        epoch = self.counters["sac_env_steps"] // self.config.schedule.epoch_env_steps
+        if epoch > self.counters["epoch"]:
+            self.counters["epoch"] = epoch
+            self.learner.save_policy(
+                epoch_snapshot(self.run_dir, epoch), {"config": to_dict(self.config)}
+            )
+
+    # --- training --------------------------------------------------------------------------
+    def demos_complete(self) -> bool:
+        bc = self.config.learner.bc
+        return self.learner.phase == "bc" and self.counters["demo_episodes"] >= bc.demo_episodes
+
+    def clone(self, stop: threading.Event) -> None:
+        """Behaviour cloning on the demonstrations, then SAC starts and its weights go out."""
+        learner = self.learner
+        for update in range(self.config.learner.bc.updates):
+            metrics = learner.bc_step()
+            # keep draining: a full queue would stall zenoh's receive thread (and queries)
+            while (sample := self.queue.try_recv()) is not None:
+                self.ingest(sample)
+            if update % 50 == 0:
+                self.log.write("/learner/metrics", {"phase": "bc", "update": update, **metrics})
+            if stop.is_set():
+                break
+        agreement = learner.holdout_agreement()
+        self.log.write("/learner/metrics", {"phase": "bc_done", "bc/holdout_agreement": agreement})
+        learner.finish_bc()
+        self.publish_weights()
+        self.save()
+
+    def can_update(self) -> bool:
+        return self.learner.phase == "sac" and len(self.learner.replay) >= self.updates.min_replay
+
+    def update(self) -> None:
+        """The SAC updates owed to the data, at most `max_updates_per_poll` before looking at the
+        queue again, so the loop stays responsive."""
+        learner, counters = self.learner, self.counters
+        due = self.updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))
+        for _ in range(min(due, self.config.learner_loop.max_updates_per_poll)):
+            self.metrics = learner.sac_step()
+            if learner.sac_updates % self.config.schedule.weights_every_updates == 0:
+                self.publish_weights()
+
+    # --- what goes out ---------------------------------------------------------------------
+    def publish_weights(self) -> None:
+        served = self.learner.weights()
+        digest = weights_digest(served.state)
+        self.log.write("/learner/weights", {"version": served.version, "digest": digest})
+        self.weights.publish(served)
+
+    def send_credits(self) -> None:
+        consumed = {str(k): v for k, v in self.consumed.items()}
+        self.credits_pub.put(encode_json("credits", {"epoch": self.epoch, "consumed": consumed}))
+
+    def publish_status(self) -> bool:
+        """Status for `l2e launch` and the log; True once the SAC phase has its env steps."""
+        learner, counters = self.learner, self.counters
+        elapsed = max(time.monotonic() - self.start, 1e-9)
+        status = {
+            "phase": learner.phase,
+            "transitions_per_s": (counters["received"] - self.received_at_start) / elapsed,
+            "updates_per_s": (learner.sac_updates - self.updates_at_start) / elapsed,
+            "sac_updates": learner.sac_updates, "bc_updates": learner.bc_updates,
+            "replay": len(learner.replay), "weights_version": self.weights.published_version,
+            "actor_versions": {str(k): v for k, v in self.versions.items()},
+            "alive_actors": len(self.alive), "recent_explored_m2": list(self.recent)[-5:],
+            **counters, "done": counters["sac_env_steps"] >= self.config.schedule.sac_env_steps,
+        }  # fmt: skip
+        self.status_pub.put(encode_json("status", status))
+        self.send_credits()
+        self.log.write(
+            "/learner/metrics", {**status, **self.metrics}, schema_name="l2e.LearnerMetrics"
+        )
+        return status["done"]
+
+    def save(self) -> None:
+        extra = {"counters": self.counters, "config": to_dict(self.config)}
+        self.learner.save(self.run_dir / CHECKPOINT, extra)
+
+
 def run_learner(
     config: RunConfig, run_dir: Path, resume: bool = False, stop: threading.Event | None = None
 ) -> dict:
     stop = stop or threading.Event()  # `l2e actor`/`l2e learner` set it on SIGTERM and Ctrl-C
-    schedule, sim, loop = config.schedule, config.sim, config.learner_loop
     run_dir.mkdir(parents=True, exist_ok=True)
-    keys = Keys(config.run_name)
-    updates = UpdateSchedule(schedule.updates_per_step, schedule.min_replay)
-    learner = Learner(config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints)
-    counters = {
-        "sac_env_steps": 0,
-        "epoch": 0,
-        "demo_episodes": 0,
-        "episodes": 0,
-        "received": 0,
-        "rejected": 0,
-    }
-    if resume and (run_dir / CHECKPOINT).is_file():
-        counters |= learner.load(run_dir / CHECKPOINT).get("counters", {})
+    process = LearnerProcess(config, run_dir, resume)
     session = open_session(config.transport)
     log = McapLog(run_dir / "learner.mcap")
+    loop = config.learner_loop
     try:
-        # set up: liveliness, bounded transitions queue, actor presence, errors, weights
-        token = session.liveliness().declare_token(keys.alive_learner)
-        queue = session.declare_subscriber(
-            keys.transitions_all, zenoh.handlers.FifoChannel(loop.queue_capacity)
-        )
-        presence = session.liveliness().declare_subscriber(keys.alive_actors, zenoh.handlers.RingChannel(256),
-                                                           history=True)  # fmt: skip
-        errors = session.declare_subscriber(keys.errors_all, zenoh.handlers.RingChannel(16))
-        status_pub = session.declare_publisher(keys.status)
-        credits_pub = session.declare_publisher(keys.credits)
-        epoch = int.from_bytes(os.urandom(6), "little")  # tells actors a new learner started
-        consumed: dict[int, int] = {}
-
-        def send_credits() -> None:
-            credits_pub.put(
-                encode_json(
-                    "credits",
-                    {"epoch": epoch, "consumed": {str(k): v for k, v in consumed.items()}},
-                )
-            )
-
-        weights = WeightsPublisher(session, keys)
-
-        def publish_weights() -> None:
-            served = learner.weights()
-            digest = weights_digest(served.state)
-            log.write("/learner/weights", {"version": served.version, "digest": digest})
-            weights.publish(served)
-
-        if learner.phase == "sac":
-            publish_weights()
-        alive: set[str] = set()
-        versions: dict[int, int] = {}
-        recent: deque[float] = deque(maxlen=20)
-        bc = config.learner.bc
-        holdout_from = bc.first_holdout_episode()
-        start = last_status = last_checkpoint = time.monotonic()
-        received_at_start, updates_at_start = counters["received"], learner.sac_updates
-        metrics: dict = {}
-
-        def save() -> None:
-            learner.save(run_dir / CHECKPOINT, {"counters": counters, "config": to_dict(config)})
-
-        def ingest(sample) -> None:
-            """Validate one rollout and put it in replay (demonstrations also in the BC set)."""
-            try:
-                rollout = decode_rollout(
-                    sample.payload.to_bytes(),
-                    sim.state.image_size_px,
-                    sim.viewpoints.max_viewpoints,
-                )
-            except MessageError as error:
-                counters["rejected"] += 1
-                log.write("/learner/rejected", {"reason": str(error)[:200]})
-                return
-            counters["received"] += len(rollout)
-            consumed[rollout.actor_id] = consumed.get(rollout.actor_id, 0) + 1
-            send_credits()
-            versions[rollout.actor_id] = rollout.policy_version
-            batch = rollout_to_batch(rollout)
-            if learner.phase == "bc" and rollout.demo:
-                holdout = counters["demo_episodes"] >= holdout_from
-                learner.add_demonstrations(batch, holdout=holdout, source=rollout.actor_id)
-                counters["demo_episodes"] += len(rollout.finished)
-            else:
-                learner.add(batch, source=rollout.actor_id)
-                if learner.phase == "sac" and not rollout.demo:
-                    counters["sac_env_steps"] += len(rollout)
-                    epoch = counters["sac_env_steps"] // schedule.epoch_env_steps
-                    if epoch > counters["epoch"]:
-                        counters["epoch"] = epoch
-                        learner.save_policy(
-                            epoch_snapshot(run_dir, epoch), {"config": to_dict(config)}
-                        )
-            for episode in rollout.finished:
-                counters["episodes"] += 1
-                recent.append(float(episode.get("explored_m2", 0.0)))
-                log.write("/learner/episode", episode)
-
+        process.open(session, log)
+        last_status = last_checkpoint = time.monotonic()
         while not stop.is_set():
-            # actors coming and going, and actor errors
-            while (sample := presence.try_recv()) is not None:
-                (alive.add if sample.kind == zenoh.SampleKind.PUT else alive.discard)(
-                    str(sample.key_expr)
-                )
-            while (sample := errors.try_recv()) is not None:
-                try:
-                    body = decode_json(sample.payload.to_bytes(), "error")
-                    log.write("/learner/actor_error", body)
-                except MessageError:
-                    counters["rejected"] += 1
-
-            # take a rollout when the updates have caught up with the data
-            due = updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))
-            caught_up = learner.phase == "bc" or due == 0
-            sample = queue.try_recv() if caught_up else None
-            if sample is not None:
-                ingest(sample)
+            process.poll_peers()
+            took = process.take_rollout()
 
             # behaviour cloning once the demonstrations are in, then SAC updates
-            if learner.phase == "bc" and counters["demo_episodes"] >= bc.demo_episodes:
-                for update in range(bc.updates):
-                    metrics = learner.bc_step()
-                    # keep draining: a full queue would stall zenoh's receive thread (and queries)
-                    while (sample := queue.try_recv()) is not None:
-                        ingest(sample)
-                    if update % 50 == 0:
-                        log.write("/learner/metrics", {"phase": "bc", "update": update, **metrics})
-                    if stop.is_set():
-                        break
-                agreement = learner.holdout_agreement()
-                log.write(
-                    "/learner/metrics", {"phase": "bc_done", "bc/holdout_agreement": agreement}
-                )
-                learner.finish_bc()
-                publish_weights()
-                save()
-            elif learner.phase == "sac" and len(learner.replay) >= schedule.min_replay:
-                due = updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))
-                for _ in range(min(due, loop.max_updates_per_poll)):
-                    metrics = learner.sac_step()
-                    if learner.sac_updates % schedule.weights_every_updates == 0:
-                        publish_weights()
-            elif sample is None:
+            if process.demos_complete():
+                process.clone(stop)
+            elif process.can_update():
+                process.update()
+            elif not took:
                 time.sleep(0.005)
 
             # status, metrics and checkpoints
             now = time.monotonic()
             if now - last_status >= loop.status_period_s:
                 last_status = now
-                elapsed = max(now - start, 1e-9)
-                status = {
-                    "phase": learner.phase, "transitions_per_s": (counters["received"] - received_at_start) / elapsed,
-                    "updates_per_s": (learner.sac_updates - updates_at_start) / elapsed, "sac_updates": learner.sac_updates,
-                    "bc_updates": learner.bc_updates, "replay": len(learner.replay), "weights_version": weights.published_version,
-                    "actor_versions": {str(k): v for k, v in versions.items()}, "alive_actors": len(alive),
-                    "recent_explored_m2": list(recent)[-5:], **counters,
-                    "done": counters["sac_env_steps"] >= schedule.sac_env_steps,
-                }  # fmt: skip
-                status_pub.put(encode_json("status", status))
-                send_credits()
-                log.write(
-                    "/learner/metrics", {**status, **metrics}, schema_name="l2e.LearnerMetrics"
-                )
-                if status["done"]:
+                if process.publish_status():
                     stop.set()
             if now - last_checkpoint >= loop.checkpoint_period_s:
                 last_checkpoint = now
-                save()
-        save()
-        queue.undeclare()  # unblocks actors waiting in a Block put before the session closes
-        weights.close()
-        token.undeclare()
-        return counters
+                process.save()
+        process.close()
+        return process.counters
     finally:
         log.close()
         close_session(session)

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import socket
 from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
 
+from l2e.common.config import load_config
 from l2e.common.transport import TransportConfig
 from l2e.explore.state import StateConfig
 from l2e.learner.learner import LearnerConfig
@@ -100,3 +104,37 @@ class RunConfig:
                 f"sim.state.path_in_image is {drawn} but learner.model.path_channel is {read}: "
                 "set both, or neither"
             )
+
+
+def default_config_path() -> Path:
+    """The built-in default run (l2e/runs/default.yaml, installed with the package)."""
+    return Path(str(resources.files("l2e") / "runs" / "default.yaml"))
+
+
+def load_run_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...] = ()) -> RunConfig:
+    """The one resolver: RunConfig's defaults, the file (the built-in default if none) with its
+    `base:` chain, then `--set section.key=value` flags."""
+    return load_config(RunConfig(), path or default_config_path(), sets)
+
+
+def pins_no_port(config: RunConfig) -> bool:
+    """Peer to peer with neither a listen nor a connect endpoint: `l2e launch` picks the port."""
+    learner, actors = config.transport, config.actor_transport
+    return (
+        learner.mode == "peer" and not learner.listen and not learner.connect
+        and actors.mode == "peer" and not actors.listen and not actors.connect
+    )  # fmt: skip
+
+
+def with_free_port(config: RunConfig, host: str = "127.0.0.1") -> RunConfig:
+    """The learner listens on a port the OS has just handed out on `host`; the actors connect to
+    it. (The port is free when chosen; the learner binds it a moment later.)"""
+    with socket.socket() as probe:
+        probe.bind((host, 0))
+        port = probe.getsockname()[1]
+    endpoint = f"tcp/{host}:{port}"
+    return replace(
+        config,
+        transport=replace(config.transport, listen=(endpoint,)),
+        actor_transport=replace(config.actor_transport, connect=(endpoint,)),
+    )

@@ -24,8 +24,13 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def tiny_config(run: str, port: int, **schedule) -> RunConfig:
-    return apply_overrides(RunConfig(), {
+def tiny_config(run: str, port: int | None, **schedule) -> RunConfig:
+    """A run small enough for a test; `port` None leaves the port to `l2e launch`."""
+    transport = {} if port is None else {
+        "transport": {"listen": [f"tcp/127.0.0.1:{port}"]},
+        "actor_transport": {"connect": [f"tcp/127.0.0.1:{port}"]},
+    }  # fmt: skip
+    return apply_overrides(RunConfig(), transport | {
         "run_name": run,
         "sim": {"home": "empty_home_1", "state": {"image_size_px": 32}},
         "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
@@ -35,8 +40,6 @@ def tiny_config(run: str, port: int, **schedule) -> RunConfig:
         "schedule": {"sac_env_steps": 160, "min_replay": 16, "weights_every_updates": 5,
                      "train_homes": ["empty_home_1"], **schedule},
         "learner_loop": {"status_period_s": 0.2, "checkpoint_period_s": 2.0},
-        "transport": {"listen": [f"tcp/127.0.0.1:{port}"]},
-        "actor_transport": {"connect": [f"tcp/127.0.0.1:{port}"]},
     })  # fmt: skip
 
 
@@ -190,6 +193,36 @@ def test_late_actor_gets_current_weights_at_once(tmp_path):
         session.close()
         first.join(20)
         learner.join(20)
+
+
+def _served(run_dir) -> dict[int, str]:
+    log = read_messages(run_dir / "learner.mcap").messages
+    return {r["version"]: r["digest"] for t, _, r in log if t == "/learner/weights"}
+
+
+def test_a_fresh_learner_gets_demonstrations_from_an_actor_that_kept_running(tmp_path):
+    """The actor holds weights of the first learner; a second learner without --resume starts in
+    behaviour cloning: the actor must demonstrate again, and then act with the new weights."""
+    port = free_port()
+    config = tiny_config("fresh", port, sac_env_steps=100_000)
+    first = Running(run_learner, config, tmp_path / "first", False)
+    actor = Running(run_actor, config, 0, tmp_path / "actor")
+    try:
+        wait_for(lambda: (tmp_path / "first" / "learner.mcap").is_file() and len(_served(tmp_path / "first")) >= 3,
+                 120, "the first learner's weights")  # fmt: skip
+        first.join(20)
+        second = Running(run_learner, config, tmp_path / "second", False)  # fresh: BC again
+        wait_for(lambda: (tmp_path / "second" / "learner.mcap").is_file() and len(_served(tmp_path / "second")) >= 2,
+                 120, "the second learner to clone and train")  # fmt: skip
+        second.join(20)
+    finally:
+        actor.join(20)
+    held = [r for t, _, r in read_messages(tmp_path / "actor" / "actor-0.mcap").messages
+            if t == "/actor/weights"]  # fmt: skip
+    first_digests, second_digests = _served(tmp_path / "first"), _served(tmp_path / "second")
+    # the actor's last weights are the second learner's, version for version
+    assert held[-1]["digest"] == second_digests[held[-1]["version"]]
+    assert held[-1]["digest"] not in first_digests.values()
 
 
 def test_through_a_router_in_client_mode(tmp_path):

@@ -31,7 +31,7 @@ def _metrics(path):
 
 
 def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
-    config = tiny_config("launch", free_port(), sac_env_steps=100_000)
+    config = tiny_config("launch", None, sac_env_steps=100_000)  # launch picks the port
     config_path = tmp_path / "config.yaml"
     config_path.write_text(yaml.safe_dump(to_dict(config)))
     runs = tmp_path / "runs"

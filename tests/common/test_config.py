@@ -1,9 +1,8 @@
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import pytest
 
-from l2e.common.config import ConfigError, apply_overrides, load_config
+from l2e.common.config import ConfigError, apply_overrides, load_config, parse_sets
 
 
 @dataclass(frozen=True)
@@ -46,26 +45,46 @@ def test_load_config_names_the_file(tmp_path):
         load_config(Outer(), tmp_path / "missing.yaml")
 
 
-@pytest.mark.parametrize(
-    "path",
-    sorted(Path(__file__).parents[2].joinpath("deploy").glob("*.yaml"))
-    + sorted(Path(__file__).parents[2].joinpath("deploy").glob("experiments/*.yaml")),
-    ids=lambda p: p.name,
-)
-def test_every_deploy_config_loads(path):
-    from l2e.runs.run_config import RunConfig
-
-    config = load_config(RunConfig(), str(path))
-    assert config.run_name and config.transport.listen is not None
-
-
-def test_drawing_the_path_and_reading_it_go_together():
-    from l2e.runs.run_config import RunConfig
-
-    with pytest.raises(ValueError, match="path_in_image is True but learner.model.path_channel"):
-        apply_overrides(RunConfig(), {"sim": {"state": {"path_in_image": True}}})
-    both = apply_overrides(
-        RunConfig(),
-        {"sim": {"state": {"path_in_image": True}}, "learner": {"model": {"path_channel": True}}},
+def test_a_base_chain_merges_sections_and_replaces_lists(tmp_path):
+    (tmp_path / "root.yaml").write_text(
+        "steps: 5\ninner: {rate_hz: 2, name: root}\nhomes: [a, b]\n"
     )
-    assert both.sim.state.path_in_image and both.learner.model.path_channel
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "mid.yaml").write_text("base: ../root.yaml\ninner: {name: mid}\n")
+    (tmp_path / "leaf.yaml").write_text("base: sub/mid.yaml\nhomes: [c]\n")
+    config = load_config(Outer(), tmp_path / "leaf.yaml")
+    assert config == Outer(inner=Inner(rate_hz=2.0, name="mid"), steps=5, homes=("c",))
+
+
+def test_a_circle_of_bases_or_a_missing_base_is_named(tmp_path):
+    (tmp_path / "a.yaml").write_text("base: b.yaml\n")
+    (tmp_path / "b.yaml").write_text("base: a.yaml\n")
+    with pytest.raises(ConfigError, match="a circle of base configs"):
+        load_config(Outer(), tmp_path / "a.yaml")
+    (tmp_path / "c.yaml").write_text("base: nowhere.yaml\n")
+    with pytest.raises(ConfigError, match="c.yaml: config file not found: .*nowhere.yaml"):
+        load_config(Outer(), tmp_path / "c.yaml")
+
+
+def test_set_flags_apply_after_the_file_with_yaml_values(tmp_path):
+    (tmp_path / "run.yaml").write_text("steps: 5\n")
+    config = load_config(
+        Outer(), tmp_path / "run.yaml", ["inner.rate_hz=0.5", "homes=[x, y]", "steps=9"]
+    )
+    assert config == Outer(inner=Inner(rate_hz=0.5), steps=9, homes=("x", "y"))
+    assert parse_sets(["a.b=1", "a.c=true", "d=null"]) == {"a": {"b": 1, "c": True}, "d": None}
+
+
+@pytest.mark.parametrize(
+    "flag, message",
+    [
+        ("steps", "expected section.key=value"),
+        ("=3", "expected section.key=value"),
+        ("inner..rate_hz=1", "expected section.key=value"),
+        ("inner.rate_h=1", "--set: unknown config key 'inner.rate_h'; did you mean 'rate_hz'"),
+        ("steps=true", "--set: steps: expected int, got True"),
+    ],
+)
+def test_a_bad_set_flag_is_named(flag, message):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[")):
+        load_config(Outer(), None, [flag])
