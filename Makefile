@@ -19,6 +19,7 @@ run: setup
 lint: setup
 	$(BIN)/ruff check l2e tests bench
 	$(BIN)/ruff format --check l2e tests bench
+	$(BIN)/lint-imports
 
 test: lint
 	$(BIN)/pytest
@@ -37,7 +38,7 @@ clean:
 
 # Baseline table and plots of docs/baselines.md
 baselines: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs --seeds 10 --out runs/baselines
+	$(BIN)/l2e bench --homes all --planners $(BASELINES) --seeds 10 --out runs/baselines
 
 # The NF+IG lambda sweep of docs/baselines.md
 lambda-sweep: setup
@@ -49,6 +50,10 @@ lambda-sweep: setup
 RUN ?= train_mix_plans
 config = $(firstword $(wildcard deploy/$(1).yaml deploy/experiments/$(1).yaml) deploy/$(1).yaml)
 CKPT ?= runs/$(RUN)/best.pt
+# every table's planners: the four baselines and the policy sampled at its picked temperature, as
+# trained (T 1) and greedy
+BASELINES := nf,ig,nfig,rs
+PLANNERS = $(BASELINES),l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT)
 # start seeds per home for Tables I and II (0..SEEDS-1); 20 narrows the intervals about 1.4x
 SEEDS ?= 10
 PICK = --home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3
@@ -59,28 +64,28 @@ train: setup
 	$(BIN)/l2e pick-epoch runs/$(RUN) $(PICK)
 
 table1: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds $(SEEDS) --out runs/table1
+	$(BIN)/l2e bench --homes all --planners $(PLANNERS) --seeds $(SEEDS) --out runs/table1
 
 # the same comparison with half the budgets, where the baselines leave area unexplored
 table1-tight: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds $(SEEDS) --budget-scale 0.5 --out runs/table1_tight
+	$(BIN)/l2e bench --homes all --planners $(PLANNERS) --seeds $(SEEDS) --budget-scale 0.5 --out runs/table1_tight
 
 fig4: setup
 	$(BIN)/l2e inspect runs/$(RUN) --plot docs/results/fig4.png --baselines runs/table1/episodes.json
 
 floorplans: setup
-	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds 1 --out runs/floorplans
+	$(BIN)/l2e bench --homes ../shared/maps/floorplans --planners $(PLANNERS) --seeds 1 --out runs/floorplans
 
 # the half of the floor plans that deploy/train_mix_plans.yaml (and deploy/experiments/) never trains
 # in (a hash of the name)
 # (PLAN_SEEDS=0-2: three start seeds per plan, the measure of the summary in docs/results.md)
 PLAN_SEEDS ?= 1
 floorplans-heldout: setup
-	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners nf,ig,nfig,rs,l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT) --seeds $(PLAN_SEEDS) --out runs/floorplans_heldout
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners $(PLANNERS) --seeds $(PLAN_SEEDS) --out runs/floorplans_heldout
 
 # how much of each home there is to explore: the baselines with four times the budgets
 headroom: setup
-	$(BIN)/l2e bench --homes all --planners nf,ig,nfig,rs --seeds 3 --budget-scale 4 --out runs/headroom
+	$(BIN)/l2e bench --homes all --planners $(BASELINES) --seeds 3 --budget-scale 4 --out runs/headroom
 
 # Table II: the shipped config (deploy/$(RUN).yaml) without pretraining, without entropy, with the
 # paper's start (NF demonstrations, fresh heads, no critic warm-up), with fresh heads alone (NF+IG
@@ -103,8 +108,8 @@ table2: setup
 	$(MAKE) table2-eval
 
 table2-eval: setup
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --out runs/table2 --planners nf,ig,nfig,rs,$(TABLE2_PLANNERS)
-	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --out runs/table2_heldout --planners nf,ig,nfig,rs,$(TABLE2_PLANNERS)
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --out runs/table2 --planners $(BASELINES),$(TABLE2_PLANNERS)
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --out runs/table2_heldout --planners $(BASELINES),$(TABLE2_PLANNERS)
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch

@@ -1,11 +1,24 @@
-"""Tiny real instances shared by the tests: a two-room plan and a fully known grid of a plan."""
+"""Tiny real instances shared by the tests: a two-room plan, grids, a small model and env, a tiny
+run config, and bounded waits for the loops that run in threads."""
 
 from __future__ import annotations
 
+import socket
+import threading
+import time
+from dataclasses import replace
+
 import numpy as np
 import pytest
+import torch
 
+from l2e.common.config import apply_overrides
+from l2e.common.model import ModelConfig
+from l2e.common.spec import Batch
 from l2e.explore.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES, StateConfig
+from l2e.runs.run_config import RunConfig
+from l2e.sim.env import SimConfig
 from l2e.sim.floorplan import FloorPlan, PlanBuilder
 from l2e.sim.raster import rasterize
 
@@ -55,3 +68,100 @@ def grid_from_ascii(picture: str, cell_size_m: float = 0.05, inflation_radius_m:
     )
     grid.set_cells(data)
     return grid, robot
+
+
+TINY = ModelConfig(
+    cnn_channels=(8, 8, 8, 8), image_feature_dim=16, robot_feature_dim=8, hidden_dim=16
+)
+
+
+def _obs(batch, k, valid, size=32, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    mask = torch.zeros(batch, k, dtype=torch.int8)
+    for b, n in enumerate(valid):
+        mask[b, :n] = 1
+    return {
+        "image": torch.randint(0, 6, (batch, size, size), generator=g, dtype=torch.uint8),
+        "robot": torch.randn(batch, ROBOT_FEATURES, generator=g),
+        "viewpoints": torch.randn(batch, k, VIEWPOINT_FEATURES, generator=g) * mask.unsqueeze(2),
+        "action_mask": mask,
+    }
+
+
+SIM = replace(SimConfig(home="empty_home_1"), state=StateConfig(image_size_px=32))
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def tiny_config(run: str, port: int | None, **schedule) -> RunConfig:
+    """A run small enough for a test; `port` None leaves the port to `l2e launch`."""
+    transport = {} if port is None else {
+        "transport": {"listen": [f"tcp/127.0.0.1:{port}"]},
+        "actor_transport": {"connect": [f"tcp/127.0.0.1:{port}"]},
+    }  # fmt: skip
+    return apply_overrides(RunConfig(), transport | {
+        "run_name": run,
+        "sim": {"home": "empty_home_1", "state": {"image_size_px": 32}},
+        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+                              "hidden_dim": 16},
+                    "bc": {"demo_episodes": 1, "updates": 5, "batch_size": 16}, "sac": {"batch_size": 16},
+                    "replay_capacity": 2000, "threads": 1},
+        "schedule": {"sac_env_steps": 160, "min_replay": 16, "weights_every_updates": 5,
+                     "train_homes": ["empty_home_1"], **schedule},
+        "learner_loop": {"status_period_s": 0.2, "checkpoint_period_s": 2.0},
+    })  # fmt: skip
+
+
+class Running:
+    """A thread running a loop function, with its stop event and a bounded join."""
+
+    def __init__(self, target, *args) -> None:
+        self.stop = threading.Event()
+        self.result = None
+        self.error = None
+
+        def body():
+            try:
+                self.result = target(*args, stop=self.stop)
+            except BaseException as error:  # reported by join()
+                self.error = error
+
+        self.thread = threading.Thread(target=body, daemon=True)
+        self.thread.start()
+
+    def join(self, timeout: float = 30.0):
+        self.stop.set()
+        self.thread.join(timeout)
+        assert not self.thread.is_alive(), "loop did not stop in time"
+        if self.error:
+            raise self.error
+        return self.result
+
+
+def wait_for(predicate, timeout: float, what: str):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _bandit_batch(n, k, rng):
+    """One-step problems: the viewpoint whose feature 4 is largest pays 1, the others 0."""
+    viewpoints = rng.normal(size=(n, k, VIEWPOINT_FEATURES)).astype(np.float32)
+    action = rng.integers(0, k, size=n)
+    best = viewpoints[:, :, 4].argmax(axis=1)
+    obs = {
+        "image": np.zeros((n, 32, 32), np.uint8),
+        "robot": np.zeros((n, 8), np.float32),
+        "viewpoints": viewpoints,
+        "action_mask": np.ones((n, k), np.int8),
+    }
+    return Batch(
+        obs, action, (action == best).astype(np.float32), obs, np.ones(n, np.float32)
+    ), best

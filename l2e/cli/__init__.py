@@ -1,4 +1,7 @@
-"""The `l2e` command: homes, explore, bench, train."""
+"""The `l2e` command: argparse only, each subcommand turning its flags into a config and one call.
+
+homes and config here; explore and bench in `explore.py`; train, export and pick-epoch in `train.py`;
+actor, learner, launch, router and inspect in `distributed.py`."""
 
 from __future__ import annotations
 

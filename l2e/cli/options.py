@@ -15,8 +15,9 @@ def add_config_args(
 ) -> None:
     """CONFIG (positional, or --config) and repeatable --set section.key=value."""
     if positional:
-        parser.add_argument("config", nargs="?", help=help)
-        parser.add_argument("--config", dest="config", help=argparse.SUPPRESS)
+        # SUPPRESS: an absent positional must not overwrite a --config given before it
+        parser.add_argument("config", nargs="?", default=argparse.SUPPRESS, help=help)
+        parser.add_argument("--config", dest="config", default=None, help=argparse.SUPPRESS)
     else:
         parser.add_argument("--config", help=help)
     parser.add_argument(

@@ -23,16 +23,6 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 OPEN_SCHEMA = {"type": "object"}
-GRID_SCHEMA = {
-    "type": "object",
-    "title": "foxglove.Grid",
-    "properties": {
-        "timestamp": {"type": "object"}, "frame_id": {"type": "string"}, "pose": {"type": "object"},
-        "column_count": {"type": "integer"}, "cell_size": {"type": "object"}, "row_stride": {"type": "integer"},
-        "cell_stride": {"type": "integer"}, "fields": {"type": "array"},
-        "data": {"type": "string", "contentEncoding": "base64"},
-    },
-}  # fmt: skip
 
 
 class McapLog:

@@ -291,28 +291,26 @@ class WeightsAnnouncement:
     """Small message: a new weights version is available from the learner's queryable."""
 
     version: int
-    phase: str
 
 
 def encode_announcement(a: WeightsAnnouncement) -> bytes:
-    return msgpack.packb(
-        {"schema": SCHEMA_VERSION, "kind": "announce", "version": a.version, "phase": a.phase}
-    )
+    return msgpack.packb({"schema": SCHEMA_VERSION, "kind": "announce", "version": a.version})
 
 
 def decode_announcement(payload: bytes) -> WeightsAnnouncement:
     m = _unpack(payload, "announce")
-    if not isinstance(m.get("version"), int) or not isinstance(m.get("phase"), str):
-        raise MessageError("announce: bad version or phase")
-    return WeightsAnnouncement(m["version"], m["phase"])
+    version = m.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 0:
+        raise MessageError(f"announce: version must be a non-negative integer, got {version!r}")
+    return WeightsAnnouncement(version)
 
 
-def encode_json(kind: str, body: dict) -> bytes:
+def encode_body(kind: str, body: dict) -> bytes:
     """Small status and error messages (still msgpack, still versioned)."""
     return msgpack.packb({"schema": SCHEMA_VERSION, "kind": kind, "body": body})
 
 
-def decode_json(payload: bytes, kind: str) -> dict:
+def decode_body(payload: bytes, kind: str) -> dict:
     body = _unpack(payload, kind).get("body")
     if not isinstance(body, dict):
         raise MessageError(f"{kind}: body must be a map")

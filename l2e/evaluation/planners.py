@@ -25,7 +25,7 @@ def make_planner(spec: str) -> Planner:
             return NearestFrontierInformationGain(lambda_m=float(argument))
         except ValueError:
             raise ValueError(
-                f"planner '{spec}': lambda must be a number, got '{argument}'"
+                f"planner '{spec}': lambda must be a number >= 0, got '{argument}'"
             ) from None
     name, at, temperature = name.partition("@")
     if at and name != "l2e":

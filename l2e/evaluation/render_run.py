@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
 
+from l2e.explore.grid import FREE, OCCUPIED  # noqa: E402
 from l2e.sim.env import ExplorationEnv  # noqa: E402
 
 
@@ -18,8 +19,8 @@ def draw_frame(env: ExplorationEnv, title: str = "") -> np.ndarray:
     """One RGB frame of the env's current state."""
     grid = env.grid
     image = np.zeros(grid.shape + (3,))
-    image[grid.data == 0] = 1.0
-    image[grid.data == 100] = (0.0, 0.5, 0.5)
+    image[grid.data == FREE] = 1.0
+    image[grid.data == OCCUPIED] = (0.0, 0.5, 0.5)
     image[grid.data < 0] = 0.1
     for v in env.decision.viewpoints:
         image[v.frontier_cells[:, 0], v.frontier_cells[:, 1]] = (0.5, 0.0, 0.5)

@@ -53,6 +53,7 @@ def make_decision_state(
                 midpoint_ij=frontier.midpoint_ij,
                 midpoint_xy_m=grid.ij_to_xy(*frontier.midpoint_ij),
                 frontier_cells=np.asarray(frontier.cells, dtype=np.int64),
+                cell_size_m=grid.cell_size_m,
             )
         )
     viewpoints.sort(key=lambda v: (v.distance_m, -v.frontier_size, v.ij))

@@ -6,6 +6,7 @@ The learned policy (`l2e.evaluation.policy_planner.PolicyPlanner`) implements th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,17 +61,22 @@ class NearestFrontierInformationGain(Planner):
     """NF+IG: argmax of lambda * I(v) - D(v), with I in metres of frontier (cells x cell size)."""
 
     lambda_m: float = NFIG_LAMBDA_M
-    cell_size_m: float = 0.05
     name = "nfig"
 
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lambda_m) and self.lambda_m >= 0):
+            raise ValueError(f"NF+IG lambda must be a number >= 0, got {self.lambda_m}")
+
     def select(self, viewpoints, observation=None) -> int:
-        return int(np.argmax(nfig_scores(viewpoints, self.lambda_m, self.cell_size_m)))
+        return int(np.argmax(nfig_scores(viewpoints, self.lambda_m)))
 
 
-def nfig_scores(viewpoints: list[Viewpoint], lambda_m: float, cell_size_m: float) -> np.ndarray:
-    """NF+IG's lambda * I(v) - D(v) per viewpoint, in metres (the planner's and a state feature)."""
+def nfig_scores(viewpoints: list[Viewpoint], lambda_m: float) -> np.ndarray:
+    """NF+IG's lambda * I(v) - D(v) per viewpoint, in metres (the planner's and a state feature);
+    I(v) in metres of frontier on the grid each viewpoint was found on."""
     sizes = np.array([v.frontier_size for v in viewpoints], dtype=np.float64)
-    return lambda_m * sizes * cell_size_m - np.array([v.distance_m for v in viewpoints])
+    cells_m = np.array([v.cell_size_m for v in viewpoints], dtype=np.float64)
+    return lambda_m * sizes * cells_m - np.array([v.distance_m for v in viewpoints])
 
 
 class RandomSample(Planner):

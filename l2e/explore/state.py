@@ -241,7 +241,7 @@ def viewpoint_features(
     cos_h, sin_h = math.cos(heading), math.sin(heading)
     distances = np.array([v.distance_m for v in viewpoints])
     sizes = np.array([v.frontier_size for v in viewpoints])
-    nfig_m = nfig_scores(viewpoints, NFIG_LAMBDA_M, c)
+    nfig_m = nfig_scores(viewpoints, NFIG_LAMBDA_M)
     nearest, largest, nfig_pick = np.argmin(distances), np.argmax(sizes), np.argmax(nfig_m)
     unknown_m2, wide_unknown_m2 = _unknown_near(
         grid, [v.midpoint_ij for v in viewpoints], (window_m, 2 * window_m)

@@ -49,6 +49,8 @@ class Viewpoint:
     midpoint_xy_m: tuple[float, float]
     frontier_cells: np.ndarray
     """(n, 2) int array of the frontier's cells"""
+    cell_size_m: float
+    """of the grid it was found on: I(v) in metres is frontier_size x cell_size_m"""
 
     @property
     def heading_to_frontier_rad(self) -> float:

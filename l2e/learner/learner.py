@@ -1,9 +1,10 @@
 """Learner: replay, behaviour cloning then discrete SAC updates, weights and checkpoints.
 
-It does not know how transitions arrive: the serial loop and the zenoh loop both call `add`.
+It does not know how transitions arrive: the serial run and the learner process both call `add`
+with the Batch of a decoded Rollout.
 
-    learner = Learner(config)
-    learner.add_demonstrations(batch)     # NF (observation, action) pairs, also put in replay
+    learner = Learner(config, image_size_px=128, max_viewpoints=32)
+    learner.add_demonstrations(batch)     # the expert's transitions (NF unless bc.expert), also in replay
     metrics = learner.bc_step()           # ... then learner.finish_bc()
     metrics = learner.sac_step()
     weights = learner.weights()           # Weights(version, state) for the actors

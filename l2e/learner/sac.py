@@ -1,4 +1,5 @@
-"""Discrete Soft Actor-Critic losses and one update (reads like CleanRL's sac_atari.py).
+"""Discrete Soft Actor-Critic: the losses of one batch and the Polyak update of the targets (the
+optimizer steps are `Learner.sac_step`; the maths reads like CleanRL's sac_atari.py).
 
 The encoder is shared: the critics train it, the actor sees it detached. The soft value is the
 exact expectation over the policy's probabilities (no sampling). The target entropy is per state:

@@ -23,9 +23,9 @@ from l2e.common.mcaplog import McapLog, grid_msg, pose_msg, stamp, viewpoints_ms
 from l2e.common.messages import (
     MessageError,
     decode_announcement,
-    decode_json,
+    decode_body,
     decode_weights,
-    encode_json,
+    encode_body,
     encode_rollout,
     policy_state,
     weights_digest,
@@ -140,7 +140,7 @@ class ActorProcess:
         flow = self.flow
         while (sample := self.credits.try_recv()) is not None:
             try:
-                body = decode_json(sample.payload.to_bytes(), "credits")
+                body = decode_body(sample.payload.to_bytes(), "credits")
                 taken = int(body["consumed"].get(str(self.actor_id), 0))
                 if body["epoch"] != flow["epoch"]:  # a new learner: nothing of ours is in flight
                     flow.update(epoch=body["epoch"], sent=taken, acked=taken)
@@ -215,7 +215,7 @@ def run_actor(
         # tell the learner why this actor dies, then die
         session.put(
             Keys(config.run_name).errors(actor_id),
-            encode_json("error", {"actor_id": actor_id, "traceback": traceback.format_exc()}),
+            encode_body("error", {"actor_id": actor_id, "traceback": traceback.format_exc()}),
         )
         raise
     finally:

@@ -139,7 +139,7 @@ def _stop_all(children: list[Child]) -> None:
 
 def _status_listener(config: RunConfig, status: dict):
 
-    from l2e.common.messages import MessageError, decode_json
+    from l2e.common.messages import MessageError, decode_body
     from l2e.common.transport import Keys, open_session
 
     session = open_session(replace(config.actor_transport, listen=()))
@@ -147,7 +147,7 @@ def _status_listener(config: RunConfig, status: dict):
     def on_status(sample) -> None:
         try:
             status.clear()
-            status.update(decode_json(sample.payload.to_bytes(), "status"))
+            status.update(decode_body(sample.payload.to_bytes(), "status"))
         except MessageError:
             pass
 

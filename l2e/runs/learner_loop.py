@@ -21,10 +21,10 @@ from l2e.common.messages import (
     MessageError,
     Weights,
     WeightsAnnouncement,
-    decode_json,
+    decode_body,
     decode_rollout,
     encode_announcement,
-    encode_json,
+    encode_body,
     encode_weights,
     rollout_to_batch,
     weights_digest,
@@ -75,7 +75,7 @@ class WeightsPublisher:
             with self._lock:
                 self._latest = payload
             self.published_version = weights.version
-            self.announcer.put(encode_announcement(WeightsAnnouncement(weights.version, "sac")))
+            self.announcer.put(encode_announcement(WeightsAnnouncement(weights.version)))
 
     def close(self) -> None:
         self._closed = True
@@ -146,7 +146,7 @@ class LearnerProcess:
         while (sample := self.errors.try_recv()) is not None:
             try:
                 self.log.write(
-                    "/learner/actor_error", decode_json(sample.payload.to_bytes(), "error")
+                    "/learner/actor_error", decode_body(sample.payload.to_bytes(), "error")
                 )
             except MessageError:
                 self.counters["rejected"] += 1
@@ -244,7 +244,7 @@ class LearnerProcess:
 
     def send_credits(self) -> None:
         consumed = {str(k): v for k, v in self.consumed.items()}
-        self.credits_pub.put(encode_json("credits", {"epoch": self.epoch, "consumed": consumed}))
+        self.credits_pub.put(encode_body("credits", {"epoch": self.epoch, "consumed": consumed}))
 
     def publish_status(self) -> bool:
         """Status for `l2e launch` and the log; True once the SAC phase has its env steps."""
@@ -260,7 +260,7 @@ class LearnerProcess:
             "alive_actors": len(self.alive), "recent_explored_m2": list(self.recent)[-5:],
             **counters, "done": counters["sac_env_steps"] >= self.config.schedule.sac_env_steps,
         }  # fmt: skip
-        self.status_pub.put(encode_json("status", status))
+        self.status_pub.put(encode_body("status", status))
         self.send_credits()
         self.log.write(
             "/learner/metrics", {**status, **self.metrics}, schema_name="l2e.LearnerMetrics"

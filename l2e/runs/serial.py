@@ -14,15 +14,15 @@ from pathlib import Path
 import numpy as np
 
 from l2e.actors.actor import Actor, ExpertActor
-from l2e.evaluation.policy_planner import PolicyPlanner
 from l2e.actors.rollout import EnvRunner
 from l2e.common.config import to_dict
 from l2e.common.messages import Rollout, decode_rollout, encode_rollout, rollout_to_batch
 from l2e.common.spec import Batch
-from l2e.runs.run_config import RunConfig
 from l2e.evaluation.episode import run_episode
+from l2e.evaluation.policy_planner import PolicyPlanner
 from l2e.learner.learner import Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
+from l2e.runs.run_config import RunConfig
 from l2e.sim.env import ExplorationEnv
 
 CHECKPOINT = "checkpoint.pt"
@@ -62,72 +62,85 @@ class MetricsLog:
         self.handle.close()
 
 
-def run_serial(
-    config: RunConfig, run_dir: Path, resume: bool = False, progress: bool = True
-) -> dict:
-    from rich.progress import Progress, TextColumn
+class SerialRun:
+    """The actor and learner objects of one process, their counters and the run's files.
+    `run_serial` drives it: demonstrations and cloning (unless resumed past them), then SAC."""
 
-    schedule, sim = config.schedule, config.sim
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.json").write_text(json.dumps(to_dict(config), indent=2))
-    learner = Learner(config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints)
-    print(
-        f"replay: {config.learner.replay_capacity} transitions, {learner.replay.nbytes / 1e6:.0f} MB"
-    )
-    counters = {"sac_env_steps": 0, "epoch": 0, "episodes": 0}
-    if resume:
-        if not (run_dir / CHECKPOINT).is_file():
-            raise ValueError(f"--resume: no checkpoint at {run_dir / CHECKPOINT}")
-        counters = learner.load(run_dir / CHECKPOINT)["counters"]
-        print(f"resumed {run_dir / CHECKPOINT}: {counters}, phase {learner.phase}")
-    log = MetricsLog(run_dir / "metrics.jsonl")
-    runner = EnvRunner(sim, schedule.train_homes, config.seed)
-    actor = Actor(config.learner.model, config.seed)
-    summary: dict = {}
-    updates = UpdateSchedule(schedule.updates_per_step, schedule.min_replay)
+    def __init__(self, config: RunConfig, run_dir: Path, resume: bool) -> None:
+        sim = config.sim
+        self.config, self.run_dir = config, run_dir
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "config.json").write_text(json.dumps(to_dict(config), indent=2))
+        self.learner = Learner(
+            config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints
+        )
+        megabytes = self.learner.replay.nbytes / 1e6
+        print(f"replay: {config.learner.replay_capacity} transitions, {megabytes:.0f} MB")
+        self.counters = {"sac_env_steps": 0, "epoch": 0, "episodes": 0}
+        if resume:
+            if not (run_dir / CHECKPOINT).is_file():
+                raise ValueError(f"--resume: no checkpoint at {run_dir / CHECKPOINT}")
+            self.counters = self.learner.load(run_dir / CHECKPOINT)["counters"]
+            print(f"resumed {run_dir / CHECKPOINT}: {self.counters}, phase {self.learner.phase}")
+        self.log = MetricsLog(run_dir / "metrics.jsonl")
+        self.runner = EnvRunner(sim, config.schedule.train_homes, config.seed)
+        self.actor = Actor(config.learner.model, config.seed)
+        self.updates = UpdateSchedule(config.schedule.updates_per_step, config.schedule.min_replay)
+        self.summary: dict = {}
 
-    def save() -> None:
-        learner.save(run_dir / CHECKPOINT, {"counters": counters, "config": to_dict(config)})
+    def save(self) -> None:
+        extra = {"counters": self.counters, "config": to_dict(self.config)}
+        self.learner.save(self.run_dir / CHECKPOINT, extra)
 
-    columns = [*Progress.get_default_columns(), TextColumn("{task.fields[status]}")]
-    with Progress(*columns, disable=not progress) as bar:
-        # demonstrations and behaviour cloning
-        if learner.phase == "bc":
-            expert = ExpertActor(config.learner.bc.expert)
-            episodes = config.learner.bc.demo_episodes
-            holdout_from = config.learner.bc.first_holdout_episode()
-            label = f"demonstrations ({config.learner.bc.expert.upper()})"
-            task = bar.add_task(label, total=episodes, status="")
-            while runner.episode < episodes:
-                holdout = runner.episode >= holdout_from
-                rollout = runner.collect(1, expert.act, demo=True)
-                learner.add_demonstrations(through_the_wire(rollout, sim), holdout=holdout)
-                for episode in rollout.finished:
-                    area = episode["explored_m2"]
-                    bar.update(task, advance=1, status=f"episode {area:.1f} m2")
-                    log.write({"phase": "demo", "actor/explored_m2": area, "home": episode["home"]})
-            task = bar.add_task("behaviour cloning", total=config.learner.bc.updates, status="")
-            for update in range(config.learner.bc.updates):
-                metrics = learner.bc_step()
-                if update % 50 == 0 or update == config.learner.bc.updates - 1:
-                    bar.update(task, completed=update + 1, status=f"loss {metrics['bc/loss']:.3f}")
-                    log.write({"phase": "bc", "update": update, **metrics})
-            agreement = learner.holdout_agreement()
-            actor.load(learner.weights())
-            bc_eval = evaluate(actor, config)
-            summary["bc"] = {"holdout_agreement": agreement, "eval_explored_m2": bc_eval}
-            log.write({"phase": "bc_done", "bc/holdout_agreement": agreement, "eval": bc_eval})
-            expert_name = config.learner.bc.expert.upper()
-            print(
-                f"BC: agreement with {expert_name} on held-out demonstrations {agreement}, "
-                f"explored {bc_eval}"
+    # --- demonstrations and behaviour cloning ----------------------------------------------
+    def demonstrate(self, bar) -> None:
+        bc, runner = self.config.learner.bc, self.runner
+        expert = ExpertActor(bc.expert)
+        task = bar.add_task(
+            f"demonstrations ({bc.expert.upper()})", total=bc.demo_episodes, status=""
+        )
+        while runner.episode < bc.demo_episodes:
+            holdout = runner.episode >= bc.first_holdout_episode()
+            rollout = runner.collect(1, expert.act, demo=True)
+            self.learner.add_demonstrations(
+                through_the_wire(rollout, self.config.sim), holdout=holdout
             )
-            learner.finish_bc()
-            runner.episode = 0
-            runner.observation = None
-            save()
+            for episode in rollout.finished:
+                area = episode["explored_m2"]
+                bar.update(task, advance=1, status=f"episode {area:.1f} m2")
+                self.log.write(
+                    {"phase": "demo", "actor/explored_m2": area, "home": episode["home"]}
+                )
 
-        # discrete SAC
+    def clone(self, bar) -> None:
+        """BC updates, the held-out agreement and an evaluation, then SAC starts."""
+        bc, learner = self.config.learner.bc, self.learner
+        task = bar.add_task("behaviour cloning", total=bc.updates, status="")
+        for update in range(bc.updates):
+            metrics = learner.bc_step()
+            if update % 50 == 0 or update == bc.updates - 1:
+                bar.update(task, completed=update + 1, status=f"loss {metrics['bc/loss']:.3f}")
+                self.log.write({"phase": "bc", "update": update, **metrics})
+        agreement = learner.holdout_agreement()
+        self.actor.load(learner.weights())
+        bc_eval = evaluate(self.actor, self.config)
+        self.summary["bc"] = {"holdout_agreement": agreement, "eval_explored_m2": bc_eval}
+        self.log.write({"phase": "bc_done", "bc/holdout_agreement": agreement, "eval": bc_eval})
+        print(f"BC: agreement with {bc.expert.upper()} on held-out demonstrations {agreement}, "
+              f"explored {bc_eval}")  # fmt: skip
+        learner.finish_bc()
+        self.runner.episode = 0
+        self.runner.observation = None
+        self.save()
+
+    # --- discrete SAC ----------------------------------------------------------------------
+    def train_sac(self, bar) -> None:
+        schedule, counters, learner, actor = (
+            self.config.schedule,
+            self.counters,
+            self.learner,
+            self.actor,
+        )
         actor.load(learner.weights())
         task = bar.add_task(
             "SAC", total=schedule.sac_env_steps, completed=counters["sac_env_steps"], status=""
@@ -139,45 +152,75 @@ def run_serial(
             counters["sac_env_steps"] // schedule.epoch_env_steps + 1
         ) * schedule.epoch_env_steps
         while counters["sac_env_steps"] < schedule.sac_env_steps:
-            rollout = runner.collect(4, lambda obs, env: actor.act(obs), actor.version)
-            learner.add(through_the_wire(rollout, sim))
+            rollout = self.runner.collect(4, lambda obs, env: actor.act(obs), actor.version)
+            learner.add(through_the_wire(rollout, self.config.sim))
             counters["sac_env_steps"] += len(rollout)
             for episode in rollout.finished:
                 counters["episodes"] += 1
                 last_episode = episode["explored_m2"]
-                log.write({"phase": "sac", "actor/explored_m2": last_episode, "home": episode["home"],
-                           "policy_version": episode["policy_version"], "env_steps": counters["sac_env_steps"]})  # fmt: skip
-            for _ in range(updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))):
+                self.log.write(
+                    {
+                        "phase": "sac",
+                        "actor/explored_m2": last_episode,
+                        "home": episode["home"],
+                        "policy_version": episode["policy_version"],
+                        "env_steps": counters["sac_env_steps"],
+                    }
+                )
+            for _ in range(
+                self.updates.due(
+                    counters["sac_env_steps"], learner.sac_updates, len(learner.replay)
+                )
+            ):
                 metrics = learner.sac_step()
                 if learner.sac_updates % schedule.weights_every_updates == 0:
                     actor.load(learner.weights())
             rate = (learner.sac_updates - updates_at_start) / max(
                 time.perf_counter() - started, 1e-9
             )
-            bar.update(task, completed=counters["sac_env_steps"], status=(
-                f"episode {last_episode:.1f} m2 | qf {metrics.get('losses/qf_loss', float('nan')):.3f} "
-                f"| alpha {metrics.get('losses/alpha', float('nan')):.3f} "
-                f"| entropy {metrics.get('losses/entropy', float('nan')):.2f} | {rate:.1f} updates/s"))  # fmt: skip
-            if (
-                counters["sac_env_steps"] >= next_epoch
-                or counters["sac_env_steps"] >= schedule.sac_env_steps
-            ):
-                counters["epoch"] += 1
+            bar.update(
+                task,
+                completed=counters["sac_env_steps"],
+                status=(
+                    f"episode {last_episode:.1f} m2 | qf {metrics.get('losses/qf_loss', float('nan')):.3f} "
+                    f"| alpha {metrics.get('losses/alpha', float('nan')):.3f} "
+                    f"| entropy {metrics.get('losses/entropy', float('nan')):.2f} | {rate:.1f} updates/s"
+                ),
+            )
+            done = counters["sac_env_steps"] >= schedule.sac_env_steps
+            if counters["sac_env_steps"] >= next_epoch or done:
                 next_epoch += schedule.epoch_env_steps
-                actor.load(learner.weights())
-                scores = evaluate(actor, config)
-                log.write({"phase": "epoch", "epoch": counters["epoch"], "env_steps": counters["sac_env_steps"],
-                           "sac_updates": learner.sac_updates, "eval": scores, "updates_per_s": rate, **metrics})  # fmt: skip
-                bar.console.print(
-                    f"epoch {counters['epoch']}: eval {scores}, {learner.sac_updates} updates"
-                )
-                summary.setdefault("epochs", []).append(scores)
-                save()
-                learner.save_policy(
-                    epoch_snapshot(run_dir, counters["epoch"]), {"config": to_dict(config)}
-                )
-    save()
-    log.close()
-    summary["counters"] = counters
-    summary["sac_updates"] = learner.sac_updates
-    return summary
+                self.end_epoch(bar, metrics, rate)
+
+    def end_epoch(self, bar, metrics: dict, rate: float) -> None:
+        """Evaluate, log, checkpoint, and keep the acting copy for `l2e pick-epoch`."""
+        counters, learner = self.counters, self.learner
+        counters["epoch"] += 1
+        self.actor.load(learner.weights())
+        scores = evaluate(self.actor, self.config)
+        self.log.write({"phase": "epoch", "epoch": counters["epoch"], "env_steps": counters["sac_env_steps"],
+                        "sac_updates": learner.sac_updates, "eval": scores, "updates_per_s": rate, **metrics})  # fmt: skip
+        bar.console.print(
+            f"epoch {counters['epoch']}: eval {scores}, {learner.sac_updates} updates"
+        )
+        self.summary.setdefault("epochs", []).append(scores)
+        self.save()
+        snapshot = epoch_snapshot(self.run_dir, counters["epoch"])
+        learner.save_policy(snapshot, {"config": to_dict(self.config)})
+
+
+def run_serial(
+    config: RunConfig, run_dir: Path, resume: bool = False, progress: bool = True
+) -> dict:
+    from rich.progress import Progress, TextColumn
+
+    run = SerialRun(config, run_dir, resume)
+    columns = [*Progress.get_default_columns(), TextColumn("{task.fields[status]}")]
+    with Progress(*columns, disable=not progress) as bar:
+        if run.learner.phase == "bc":
+            run.demonstrate(bar)
+            run.clone(bar)
+        run.train_sac(bar)
+    run.save()
+    run.log.close()
+    return run.summary | {"counters": run.counters, "sac_updates": run.learner.sac_updates}

@@ -6,7 +6,7 @@ import torch
 from l2e.actors.actor import Actor
 from l2e.common.messages import decode_weights, encode_weights, policy_state, weights_digest
 from l2e.learner.learner import Learner, LearnerConfig
-from tests.learner.test_model import TINY, _obs
+from tests.conftest import TINY, _obs
 
 
 def test_loaded_weights_change_the_actors_outputs_to_the_learners():

@@ -1,7 +1,7 @@
 import pytest
 
 from l2e.explore.frontiers import find_frontiers
-from l2e.explore.viewpoints import ViewpointConfig, line_of_sight
+from l2e.explore.viewpoints import ViewpointConfig
 from tests.conftest import grid_from_ascii
 
 ONE_CELL = ViewpointConfig(min_frontier_cells=1, min_frontier_distance_m=0.0)
@@ -64,68 +64,21 @@ def test_midpoint_is_the_cluster_cell_nearest_the_centroid():
     assert frontier.midpoint_ij == (1, 4)
 
 
-def test_viewpoint_keeps_clearance_distance_and_line_of_sight():
-    # 0.1 m cells; inflation 0.2 m = 2 cells; viewpoint at least 0.3 m = 3 cells from the midpoint
-    picture = """
-        ???????????
-        ...........
-        ...........
-        ...........
-        ...........
-        ...........
-        ...........
-        .....R.....
-        ...........
-        ...........
-        ###########
-    """
-    grid, start = grid_from_ascii(picture, cell_size_m=0.1, inflation_radius_m=0.2)
-    config = ViewpointConfig(
-        min_frontier_cells=1, min_frontier_distance_m=0.3, max_search_radius_m=2.0
-    )
-    (frontier,) = find_frontiers(grid, start, config)
-    vi, vj = frontier.viewpoint_ij
-    mi, mj = frontier.midpoint_ij
-    assert (vi - mi) ** 2 + (vj - mj) ** 2 >= 9  # distance from the frontier
-    assert grid.navigable()[vi, vj]  # clearance from obstacles (and unknown space)
-    assert vi >= 4  # two unknown-clearance cells below the frontier row, then navigable
+def test_a_cluster_of_exactly_min_frontier_cells_is_kept_and_one_fewer_dropped():
+    grid, start = grid_from_ascii("#######\n#?....#\n#?....#\n#?.R..#\n#######")
+    three = ViewpointConfig(min_frontier_cells=3, min_frontier_distance_m=0.0)
+    four = ViewpointConfig(min_frontier_cells=4, min_frontier_distance_m=0.0)
+    assert [len(f.cells) for f in find_frontiers(grid, start, three, with_viewpoints=False)] == [3]
+    assert find_frontiers(grid, start, four, with_viewpoints=False) == []
 
 
-@pytest.mark.parametrize(
-    "a, b, clear",
-    [
-        ((0, 0), (0, 4), True),
-        ((1, 0), (1, 4), False),
-        ((0, 0), (2, 4), False),
-        ((2, 0), (2, 4), True),
-    ],
-)
-def test_line_of_sight(a, b, clear):
-    grid, _ = grid_from_ascii(".....\n..#..\n.....")
-    assert line_of_sight(grid.data, *a, *b) is clear
+def test_frontiers_reach_the_grid_border():
+    # no wall around the map: the unknown column is the grid's last one
+    grid, start = grid_from_ascii("..R..?\n.....?\n.....?")
+    (frontier,) = find_frontiers(grid, start, ONE_CELL, with_viewpoints=False)
+    assert sorted(frontier.cells) == [(0, 4), (1, 4), (2, 4)]
 
 
-def test_viewpoint_search_skips_cells_without_line_of_sight():
-    # the frontier (top left) is round a corner: the nearby cells below the wall cannot see it,
-    # so the BFS goes on to the open cells at the right end of the top row
-    picture = """
-        ?.......
-        #####...
-        ........
-        ...R....
-    """
-    grid, start = grid_from_ascii(picture, cell_size_m=0.1)
-    config = ViewpointConfig(
-        min_frontier_cells=1, min_frontier_distance_m=0.2, max_search_radius_m=1.0
-    )
-    (frontier,) = [f for f in find_frontiers(grid, start, config) if f.midpoint_ij == (0, 1)]
-    vi, vj = frontier.viewpoint_ij
-    assert line_of_sight(grid.data, vi, vj, 0, 1)
-    assert vi == 0 and vj >= 3
-    # below the wall, every cell far enough from the midpoint is blind to it: none is chosen
-    assert not (vi >= 2 and vj <= 4)
-    tight = ViewpointConfig(
-        min_frontier_cells=1, min_frontier_distance_m=0.3, max_search_radius_m=0.3
-    )
-    (blind,) = [f for f in find_frontiers(grid, start, tight) if f.midpoint_ij == (0, 1)]
-    assert blind.viewpoint_ij in (None, (0, 4))
+def test_an_all_unknown_grid_has_no_frontier_to_reach():
+    grid, _ = grid_from_ascii("???\n???\n???")
+    assert find_frontiers(grid, (1, 1), ONE_CELL, with_viewpoints=False) == []

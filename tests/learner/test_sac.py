@@ -10,7 +10,7 @@ import torch
 from l2e.common.model import L2EModel, masked_policy
 from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES
 from l2e.learner.sac import SACConfig, polyak_update, sac_losses
-from tests.learner.test_model import TINY
+from tests.conftest import TINY
 
 K = 5
 

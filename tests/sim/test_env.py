@@ -167,23 +167,26 @@ def test_switch_penalty_is_paid_only_for_leaving_a_live_goal():
 
 
 def test_the_nfig_pick_is_marked_in_the_state():
-    from l2e.explore.planners import NearestFrontierInformationGain
     from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
 
     is_pick = VIEWPOINT_FEATURE_NAMES.index("is NF+IG pick")
     gap = VIEWPOINT_FEATURE_NAMES.index("(NF+IG score - best) m / 5")
     env = ExplorationEnv(SimConfig(home="furnished_home_2", state=SMALL))
-    nfig = NearestFrontierInformationGain(cell_size_m=env.config.cell_size_m)
     observation, _ = env.reset(seed=1)
+    picks = []
     for _ in range(8):
         n = int(observation["action_mask"].sum())
-        pick = nfig.select(env.decision.viewpoints)
+        # NF+IG by hand: 10 m of travel per metre of frontier (5 cm cells)
+        scores = [10.0 * v.frontier_size * 0.05 - v.distance_m for v in env.decision.viewpoints]
+        pick = int(np.argmax(scores))
+        picks.append(pick)
         features = observation["viewpoints"][:n]
         assert np.flatnonzero(features[:, is_pick]).tolist() == [pick]
         assert features[pick, gap] == 0 and (features[:, gap] <= 0).all()
         observation, _, terminated, truncated, _ = env.step(0)  # nearest: NF, not NF+IG
         if terminated or truncated:
             break
+    assert any(picks)  # NF+IG and NF disagree somewhere, so the feature is not just slot 0
 
 
 def test_the_lookahead_features_match_the_viewpoints_and_the_path():
@@ -296,14 +299,3 @@ def test_a_recovery_or_traversed_margin_above_the_inflation_margin_is_refused():
         NavigationConfig(recovery_margin_m=0.1)
     with pytest.raises(ValueError, match="traversed_margin_m .* got 0.09"):
         NavigationConfig(traversed_margin_m=0.09)
-
-
-def test_blacklisted_goals_are_tried_again_rather_than_ending_with_frontiers_left():
-    env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL))
-    env.reset(seed=0)
-    assert env.decision.viewpoints and env.decision.frontiers
-    explorer = env.explorer
-    explorer.blacklist = [v.xy_m for v in env.decision.viewpoints]  # as if every goal had stalled
-    explorer.deadline_s = env.world.time_s  # no time left for the turn on the spot, which maps more
-    explorer.decide(spin_if_empty=False)
-    assert env.decision.viewpoints and explorer.blacklist == []

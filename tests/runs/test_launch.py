@@ -13,7 +13,7 @@ from l2e.common.config import to_dict
 from l2e.common.mcaplog import read_messages
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner  # noqa: F401  (imported to fail early if broken)
-from tests.actors.test_distributed import Running, free_port, tiny_config, wait_for
+from tests.conftest import Running, free_port, tiny_config, wait_for
 
 
 def _alive(pid: int) -> bool:

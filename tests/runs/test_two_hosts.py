@@ -11,7 +11,7 @@ import yaml
 
 from l2e.common.config import apply_overrides, to_dict
 from l2e.common.mcaplog import read_messages
-from tests.actors.test_distributed import tiny_config
+from tests.conftest import tiny_config
 
 
 def _namespaces_unavailable() -> str | None:

@@ -3,24 +3,8 @@ import pytest
 import torch
 
 from l2e.common.model import L2EModel, ModelConfig, masked_policy
-from l2e.explore.state import POSITION_COLUMNS, ROBOT_FEATURES, VIEWPOINT_FEATURES
-
-TINY = ModelConfig(
-    cnn_channels=(8, 8, 8, 8), image_feature_dim=16, robot_feature_dim=8, hidden_dim=16
-)
-
-
-def _obs(batch, k, valid, size=32, seed=0):
-    g = torch.Generator().manual_seed(seed)
-    mask = torch.zeros(batch, k, dtype=torch.int8)
-    for b, n in enumerate(valid):
-        mask[b, :n] = 1
-    return {
-        "image": torch.randint(0, 6, (batch, size, size), generator=g, dtype=torch.uint8),
-        "robot": torch.randn(batch, ROBOT_FEATURES, generator=g),
-        "viewpoints": torch.randn(batch, k, VIEWPOINT_FEATURES, generator=g) * mask.unsqueeze(2),
-        "action_mask": mask,
-    }
+from l2e.explore.state import POSITION_COLUMNS
+from tests.conftest import TINY, _obs
 
 
 def _scores(model, obs):

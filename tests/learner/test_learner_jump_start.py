@@ -15,8 +15,7 @@ from l2e.learner.bc import BCConfig
 from l2e.learner.learner import Learner, LearnerConfig, to_tensors
 from l2e.learner.sac import SACConfig
 from l2e.runs.run_config import RunConfig
-from tests.learner.test_learning import SIM, _bandit_batch
-from tests.learner.test_model import TINY
+from tests.conftest import SIM, TINY, _bandit_batch
 
 NFIG_PICK = VIEWPOINT_FEATURE_NAMES.index("is NF+IG pick")
 

@@ -1,0 +1,57 @@
+"""`l2e export`, `l2e pick-epoch` and their parts."""
+
+import numpy as np
+import pytest
+
+from l2e.learner.learner import Learner, LearnerConfig, to_tensors
+from tests.conftest import TINY, _bandit_batch
+
+
+def test_export_writes_a_small_checkpoint_the_planner_loads(tmp_path):
+    from l2e.cli import main
+    from l2e.evaluation.policy_planner import PolicyPlanner
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    learner = Learner(config, 32, 4)
+    full = learner.save(tmp_path / "full.pt", {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8],
+        "image_feature_dim": 16, "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}})  # fmt: skip
+    assert main(["export", str(full), str(tmp_path / "small.pt")]) == 0
+    assert (tmp_path / "small.pt").stat().st_size < full.stat().st_size
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "small.pt"))
+    assert planner.image_size_px == 32
+    obs = to_tensors(_bandit_batch(1, 4, np.random.default_rng(0))[0])["obs"]
+    observation = {k: v[0].numpy() for k, v in obs.items()}
+    # the small copy acts exactly as the full checkpoint does
+    original = PolicyPlanner.from_checkpoint(str(full))
+    np.testing.assert_array_equal(
+        planner.distribution(observation), original.distribution(observation)
+    )
+    assert planner.select([], observation) == original.select([], observation)
+
+
+def test_export_keeps_the_recorded_temperature(tmp_path):
+    from l2e.common.policy import TEMPERATURE_KEY
+    from l2e.learner.learner import acting_copy
+
+    state = {"model": {}, "version": 3, "critic": {}, "extra": {"config": {}, TEMPERATURE_KEY: 0.5}}
+    assert acting_copy(state) == {"model": {}, "version": 3,
+                                  "extra": {"config": {}, TEMPERATURE_KEY: 0.5}}  # fmt: skip
+
+
+def test_pick_epoch_ranks_a_plateau_over_a_lucky_snapshot():
+    from l2e.cli.train import smoothed
+
+    means = [80.0, 95.0, 78.0, 90.0, 91.0, 89.0]
+    assert smoothed(means, 0) == means
+    scores = smoothed(means, 1)
+    assert scores[0] == (80 + 95) / 2 and scores[-1] == (91 + 89) / 2  # edges: the neighbours there
+    assert max(range(6), key=scores.__getitem__) == 4  # the plateau, not the 95 between 80 and 78
+
+
+def test_temperature_candidates_are_numbers_from_zero_up():
+    from l2e.cli.train import parse_temperatures
+
+    assert parse_temperatures("1, 0.5,0,1") == [1.0, 0.5, 0.0]  # 0 is argmax; each once
+    for bad in ["1,-0.5", "warm", ""]:
+        with pytest.raises(ValueError, match=f"numbers >= 0 separated by commas, got '{bad}'"):
+            parse_temperatures(bad)

@@ -1,0 +1,157 @@
+"""The learned policy as a planner: the shipped checkpoint, sampling, temperature, ensembles."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from l2e.common.model import obs_to_torch
+from l2e.learner.learner import Learner, LearnerConfig
+from l2e.sim.env import SimConfig
+from tests.conftest import SIM, TINY
+
+
+def test_the_shipped_policy_explores_out_of_the_box(capsys):
+    from l2e.cli import main
+
+    assert (
+        main(["explore", "--planner", "l2e", "--home", "empty_home_1", "--budget", "20", "--json"])
+        == 0
+    )
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["explored_m2"] > 10 and result["collisions"] == 0
+
+
+def test_sampled_policy_repeats_per_seed_and_greedy_is_the_argmax():
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
+
+    sampled, greedy = make_planner("l2e"), make_planner("l2e-greedy")
+    assert sampled.sampled and not greedy.sampled
+    env = evaluation_env("empty_home_1", SimConfig(time_budget_s=15), sampled)
+    first, again = (run_episode(env, sampled, seed=4).area_curve for _ in range(2))
+    assert first == again  # seeded per episode: a run repeats
+    observation, _ = env.reset(seed=4)
+    probabilities = greedy.actor.probabilities(observation)
+    assert greedy.select(env.decision.viewpoints, observation) == int(np.argmax(probabilities))
+
+
+def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.planners import make_planner
+
+    planner = make_planner("l2e@0.25")
+    assert planner.sampled and planner.temperature == 0.25
+    # what model selection recorded in the shipped checkpoint
+    assert make_planner("l2e").temperature == 0.5
+    assert make_planner("l2e@1").temperature == 1.0  # the policy as trained
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=15), planner)
+    observation, _ = env.reset(seed=2)
+    valid = observation["action_mask"] > 0
+    assert valid.sum() >= 2
+    plain = planner.actor.probabilities(observation)
+    sharp = planner.actor.probabilities(observation, temperature=0.25)
+    assert np.argmax(sharp) == np.argmax(plain) and sharp.max() > plain.max()
+    assert np.allclose(sharp.sum(), 1) and np.all(sharp[~valid] == 0)
+    order = np.argsort(-plain[valid], kind="stable")
+    assert np.all(np.diff(sharp[valid][order]) <= 1e-9)  # the same order, only sharper
+    # T 0, the limit of sharpening, is argmax: a candidate of the temperature stage like any other
+    argmax = make_planner("l2e@0")
+    argmax.reset(seed=5)
+    assert argmax.select(env.decision.viewpoints, observation) == int(np.argmax(plain))
+    for spec, message in [("l2e@-1", "temperature must be a number >= 0, got '-1'"),
+                          ("l2e@warm", "got 'warm'"), ("l2e-greedy@0.5", "only the sampled")]:  # fmt: skip
+        with pytest.raises(ValueError, match=message):
+            make_planner(spec)
+
+
+def test_a_checkpoint_from_another_feature_set_is_refused_with_a_clear_message(tmp_path):
+    from l2e.evaluation.policy_planner import PolicyPlanner
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    learner = Learner(config, 32, 4)
+    model_config = {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+        "hidden_dim": 16}  # fmt: skip
+    path = learner.save(tmp_path / "full.pt", {"config": {"learner": {"model": model_config}}})
+    state = torch.load(path, weights_only=True)
+    first = state["model"]["policy.net.0.weight"]
+    state["model"]["policy.net.0.weight"] = first[:, :-1]  # one viewpoint feature fewer
+    torch.save(state, path)
+    with pytest.raises(ValueError, match="trained with other state features"):
+        PolicyPlanner.from_checkpoint(str(path))
+
+
+def test_an_ensemble_averages_its_members_distributions(tmp_path):
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
+        "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}}  # fmt: skip
+    paths = []
+    for seed in (0, 1):  # two different random policies
+        learner = Learner(replace(config, seed=seed), 32, SIM.viewpoints.max_viewpoints)
+        paths.append(str(learner.save(tmp_path / f"m{seed}.pt", extra)))
+    ensemble = make_planner(f"l2e@0.5:{paths[0]}+{paths[1]}")
+    first, second = (make_planner(f"l2e@0.5:{path}") for path in paths)
+    assert len(ensemble.members) == 2 and ensemble.image_size_px == 32
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=10), ensemble)
+    observation, _ = env.reset(seed=3)
+    mean = (
+        first.actor.probabilities(observation, 0.5) + second.actor.probabilities(observation, 0.5)
+    ) / 2
+    assert np.allclose(ensemble.probabilities(observation), mean)
+    assert not np.allclose(mean, first.actor.probabilities(observation, 0.5))  # the members differ
+    greedy = make_planner(f"l2e-greedy:{paths[0]}+{paths[1]}")
+    assert greedy.select(env.decision.viewpoints, observation) == int(np.argmax(mean))
+    once, again = (run_episode(env, ensemble, seed=4).area_curve for _ in range(2))
+    assert once == again  # seeded per episode, like one policy
+    with pytest.raises(ValueError, match="an empty checkpoint path"):
+        make_planner(f"l2e:{paths[0]}+")
+    with pytest.raises(ValueError, match="checkpoint not found: nowhere.pt"):
+        make_planner(f"l2e:{paths[0]}+nowhere.pt")
+
+
+def test_the_value_planner_takes_the_critics_pessimistic_argmax(tmp_path):
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.planners import make_planner
+
+    learner = Learner(LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1),
+                      32, SIM.viewpoints.max_viewpoints)  # fmt: skip
+    extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
+        "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}}  # fmt: skip
+    path = learner.save(tmp_path / "m.pt", extra)
+    planner = make_planner(f"l2e-q:{path}")
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=10), planner)
+    observation, _ = env.reset(seed=3)
+    obs = obs_to_torch(observation)
+    with torch.no_grad():
+        q1, q2 = learner.model.q_values(learner.model.world(obs), obs)
+    valid = observation["action_mask"] > 0
+    pessimistic = torch.minimum(q1, q2)[0].numpy()
+    assert valid.sum() > 1 and not valid.all()  # a real choice, with masked slots
+    expected = int(np.argmax(np.where(valid, pessimistic, -np.inf)))
+    assert planner.select(env.decision.viewpoints, observation) == expected
+    assert np.array_equal(planner.distribution(observation), np.eye(len(valid))[expected])
+    assert np.isinf(planner.actor.values(observation)[~valid]).all()
+
+
+def test_a_checkpoint_trained_on_path_images_is_evaluated_on_them(tmp_path):
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.policy_planner import PolicyPlanner
+    from l2e.explore.state import PATH_BIT
+
+    config = LearnerConfig(model=replace(TINY, path_channel=True), pretrain=False, threads=1)
+    learner = Learner(config, 32, 4)
+    model = {k: list(v) if isinstance(v, tuple) else v for k, v in vars(config.model).items()}
+    sim = {"state": {"image_size_px": 32, "path_in_image": True}}
+    learner.save(tmp_path / "path.pt", {"config": {"learner": {"model": model}, "sim": sim}})
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "path.pt"))
+    assert planner.path_in_image and planner.image_size_px == 32
+    env = evaluation_env("empty_home_1", SimConfig(time_budget_s=10), planner)
+    observation, _ = env.reset(seed=0)
+    for _ in range(3):
+        observation, *_ = env.step(planner.select(env.decision.viewpoints, observation))
+    assert (observation["image"] & PATH_BIT).any()

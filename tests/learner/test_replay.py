@@ -1,0 +1,35 @@
+"""The replay buffer fed through the n-step window by a real episode stream."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from l2e.actors.actor import ExpertActor
+from l2e.actors.rollout import EnvRunner
+from l2e.common.messages import rollout_to_batch
+from l2e.learner.learner import Learner, LearnerConfig
+from l2e.learner.sac import SACConfig
+from tests.conftest import SIM, TINY
+
+
+def test_n_step_replay_holds_discounted_returns_of_a_real_episode_stream():
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=500, threads=1,
+                           sac=SACConfig(batch_size=16, n_step=3, gamma=0.9))  # fmt: skip
+    learner = Learner(config, 32, SIM.viewpoints.max_viewpoints)
+    runner = EnvRunner(replace(SIM, time_budget_s=20.0), ("empty_home_1",), seed=2)
+    expert, rewards, dones = ExpertActor(), [], []
+    for _ in range(5):  # several messages per episode, and an episode end
+        batch = rollout_to_batch(runner.collect(6, expert.act))
+        learner.add(batch, source=7)
+        rewards += batch.reward.tolist()
+        dones += batch.done.tolist()
+    replay, n = learner.replay, len(learner.replay)
+    assert n == len(rewards) - 2 * (not dones[-1])  # the last two wait for more steps
+    end = dones.index(1.0)
+    for t in range(end + 1):
+        horizon = min(3, end + 1 - t)
+        assert replay.horizon[t] == horizon and replay.done[t] == (t + horizon > end)
+        expected = sum(0.9**k * rewards[t + k] for k in range(horizon))
+        assert replay.reward[t] == pytest.approx(expected, rel=1e-5)
+    assert np.isfinite(learner.sac_step()["losses/qf_loss"])
