@@ -1,0 +1,55 @@
+"""`l2e inspect` on a real run's logs."""
+
+import json
+import socket
+import threading
+import time
+import msgpack
+import numpy as np
+import zenoh
+from l2e.common.config import apply_overrides
+from l2e.common.mcaplog import read_messages
+from l2e.common.messages import decode_body, decode_weights
+from l2e.common.transport import Keys, TransportConfig, open_session
+from l2e.runs.actor_loop import run_actor
+from l2e.runs.learner_loop import run_learner
+from l2e.runs.run_config import RunConfig
+from tests.conftest import SIM, TINY, Running, _obs, free_port, tiny_config, wait_for
+
+
+def test_inspect_summarizes_a_run(tmp_path, capsys):
+    from l2e.cli import main
+
+    config = tiny_config("inspect", free_port(), sac_env_steps=40)
+    learner = Running(run_learner, config, tmp_path, False)
+    actor = Running(run_actor, config, 0, tmp_path)
+    wait_for(lambda: not learner.thread.is_alive(), 180, "the run to finish")
+    actor.join(20)
+    learner.join(5)
+    assert (
+        main(["inspect", str(tmp_path), "--export", "csv", "--plot", str(tmp_path / "curve.png")])
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "/actor/step" in out and "/learner/metrics" in out and "episodes" in out
+    assert (tmp_path / "steps.csv").read_text().count("\n") > 40 and (
+        tmp_path / "curve.png"
+    ).stat().st_size > 0
+    assert main(["inspect", str(tmp_path), "--episode", "0"]) == 0
+    assert "episode 0: actor 0" in capsys.readouterr().out
+    assert main(["inspect", str(tmp_path / "missing")]) == 2
+
+
+def test_fig4_baseline_lines_are_the_baselines_on_the_training_home(tmp_path):
+    from l2e.runs.inspect import _baseline_lines
+
+    rows = [
+        {"home": "furnished_home_2", "planner": "nf", "explored_m2": 80.0},
+        {"home": "furnished_home_2", "planner": "nf", "explored_m2": 90.0},
+        {"home": "furnished_home_2", "planner": "l2e:best.pt", "explored_m2": 99.0},
+        {"home": "empty_home_1", "planner": "ig", "explored_m2": 40.0},
+    ]
+    path = tmp_path / "episodes.json"
+    path.write_text(json.dumps(rows))
+    lines = _baseline_lines(str(path), [{"home": "furnished_home_2"}])
+    assert lines == {"nf": 85.0}  # other homes and learned planners are not baselines

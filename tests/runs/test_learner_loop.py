@@ -1,0 +1,99 @@
+"""The real learner and actor loops over zenoh on loopback; every wait is bounded."""
+
+import json
+import socket
+import threading
+import time
+import msgpack
+import numpy as np
+import zenoh
+from l2e.common.config import apply_overrides
+from l2e.common.mcaplog import read_messages
+from l2e.common.messages import decode_body, decode_weights
+from l2e.common.transport import Keys, TransportConfig, open_session
+from l2e.runs.actor_loop import run_actor
+from l2e.runs.learner_loop import run_learner
+from l2e.runs.run_config import RunConfig
+from tests.conftest import SIM, TINY, Running, _obs, free_port, tiny_config, wait_for
+
+
+def test_learner_and_two_actors(tmp_path):
+    config = tiny_config("two", free_port(), epoch_env_steps=80)
+    learner = Running(run_learner, config, tmp_path, False)
+    actors = [Running(run_actor, config, k, tmp_path) for k in (0, 1)]
+    wait_for(lambda: not learner.thread.is_alive(), 240, "the learner to finish its schedule")
+    started = time.monotonic()
+    for actor in actors:
+        actor.join(20)
+    counters = learner.join(5)
+    assert time.monotonic() - started < 10  # clean shutdown
+    learner_log = read_messages(tmp_path / "learner.mcap")
+    versions_seen = {}
+    for k in (0, 1):
+        result = read_messages(tmp_path / f"actor-{k}.mcap")
+        assert result.complete
+        steps = [r for t, _, r in result.messages if t == "/actor/step"]
+        (shutdown,) = [r for t, _, r in result.messages if t == "/actor/shutdown"]
+        assert len(steps) == shutdown["steps"]  # every step the actor took is in its log
+        versions_seen[k] = max(s["policy_version"] for s in steps)
+        assert any(t == "/map" for t, _, _ in result.messages)
+    assert min(versions_seen.values()) >= 2
+    # the weights were really applied: what each actor's model held after every load is what the
+    # learner served under that version
+    served = {
+        r["version"]: r["digest"] for t, _, r in learner_log.messages if t == "/learner/weights"
+    }
+    for k in (0, 1):
+        held = [r for t, _, r in read_messages(tmp_path / f"actor-{k}.mcap").messages
+                if t == "/actor/weights"]  # fmt: skip
+        assert held and all(r["digest"] == served[r["version"]] for r in held)
+    assert len(set(served.values())) == len(served)  # training changed the weights every time
+    senders = {r["actor_id"] for t, _, r in learner_log.messages if t == "/learner/episode"}
+    assert senders == {0, 1}  # transitions from both arrived
+    assert counters["sac_env_steps"] >= 160 and counters["rejected"] == 0
+    assert (tmp_path / "checkpoint.pt").is_file()
+    snapshots = sorted(p.name for p in (tmp_path / "epochs").glob("*.pt"))
+    assert snapshots[:2] == ["epoch-001.pt", "epoch-002.pt"]  # one acting copy per SAC epoch
+
+
+def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
+    port = free_port()
+    config = tiny_config("garbage", port, sac_env_steps=100_000)
+    learner = Running(run_learner, config, tmp_path, False)
+    actor = Running(run_actor, config, 0, tmp_path)
+    keys = Keys("garbage")
+    session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
+    statuses = []
+    status_sub = session.declare_subscriber(
+        keys.status, lambda s: statuses.append(decode_body(s.payload.to_bytes(), "status"))
+    )
+    try:
+        wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 120, "SAC updates")
+        publisher = session.declare_publisher(
+            keys.transitions(99), congestion_control=zenoh.CongestionControl.BLOCK
+        )
+        rng = np.random.default_rng(0)
+        for k in range(1000):
+            kind = k % 3
+            if kind == 0:
+                payload = rng.bytes(int(rng.integers(1, 200)))
+            elif kind == 1:
+                payload = msgpack.packb({"schema": 1, "kind": "rollout", "actor_id": 1})[
+                    : int(rng.integers(1, 30))
+                ]
+            else:
+                payload = msgpack.packb({"schema": 0, "kind": "rollout"})
+            publisher.put(payload)
+        updates_before = statuses[-1]["sac_updates"]
+        wait_for(lambda: statuses[-1]["rejected"] >= 1000, 60, "1000 rejections")
+        wait_for(
+            lambda: statuses[-1]["sac_updates"] > updates_before,
+            60,
+            "more updates after the garbage",
+        )
+        assert statuses[-1]["rejected"] == 1000
+    finally:
+        status_sub.undeclare()
+        session.close()
+        actor.join(20)
+        learner.join(20)

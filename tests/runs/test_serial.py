@@ -1,0 +1,85 @@
+"""`l2e train --serial`: demonstrations, BC and SAC in one process, and its resume."""
+
+import json
+from dataclasses import replace
+import numpy as np
+import pytest
+import torch
+from l2e.actors.actor import ExpertActor
+from l2e.actors.rollout import EnvRunner
+from l2e.common.config import apply_overrides
+from l2e.common.messages import rollout_to_batch
+from l2e.common.model import obs_to_torch
+from l2e.common.spec import Batch
+from l2e.explore.state import VIEWPOINT_FEATURES, StateConfig
+from l2e.learner.bc import BCConfig
+from l2e.learner.learner import Learner, LearnerConfig, to_tensors
+from l2e.learner.sac import SACConfig
+from l2e.runs.run_config import RunConfig
+from l2e.runs.serial import run_serial
+from l2e.sim.env import SimConfig
+from tests.conftest import TINY
+from tests.conftest import SIM, TINY, Running, _obs, free_port, tiny_config, wait_for
+
+
+def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
+    config = apply_overrides(RunConfig(sim=SIM), {
+        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+                              "hidden_dim": 16},
+                    "bc": {"demo_episodes": 1, "updates": 5, "batch_size": 16},
+                    "sac": {"batch_size": 16}, "replay_capacity": 1000, "threads": 1},
+        "schedule": {"sac_env_steps": 200, "epoch_env_steps": 100, "min_replay": 32, "weights_every_updates": 20,
+                     "train_homes": ["empty_home_1"], "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+    })  # fmt: skip
+    summary = run_serial(config, tmp_path / "run", progress=False)
+    assert summary["sac_updates"] >= 1 and summary["counters"]["sac_env_steps"] >= 200
+    assert "holdout_agreement" in summary["bc"] and len(summary["epochs"]) == 2
+    state = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)
+    assert state["bc_updates"] == 5 and state["version"] >= 2
+    assert (
+        json.loads((tmp_path / "run" / "config.json").read_text())["schedule"]["sac_env_steps"]
+        == 200
+    )
+    # an acting copy per epoch, and pick-epoch keeps the best of them
+    from l2e.cli import main
+
+    epochs = sorted((tmp_path / "run" / "epochs").glob("epoch-*.pt"))
+    assert [p.name for p in epochs] == ["epoch-001.pt", "epoch-002.pt"]
+    assert (
+        main(
+            [
+                "pick-epoch",
+                str(tmp_path / "run"),
+                "--home",
+                "empty_home_1",
+                "--seeds",
+                "1",
+                "--temperatures",
+                "1,0.5,0",
+                "--temperature-seeds",
+                "1",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    picked = json.loads((tmp_path / "run" / "pick_epoch.json").read_text())
+    assert set(picked["means"]) == {"epoch-001", "epoch-002"}
+    best = torch.load(tmp_path / "run" / "epochs" / f"{picked['best']}.pt", weights_only=True)
+    kept = torch.load(tmp_path / "run" / "best.pt", weights_only=True)
+    assert all(torch.equal(kept["model"][k], v) for k, v in best["model"].items())
+    assert picked["scores"][picked["best"]] == max(picked["scores"].values())
+    assert picked["smooth"] == 1 and len(picked["scores"]) == 2
+    # the second stage: each temperature on a fresh seed, the best recorded for --planner l2e
+    from l2e.evaluation.policy_planner import PolicyPlanner
+
+    means = picked["temperature_means"]
+    assert set(means) == {"1", "0.5", "0"} and picked["temperature_seeds"] == [1001]
+    assert means[f"{picked['temperature']:g}"] == max(means.values())
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "run" / "best.pt"), sampled=True)
+    assert planner.temperature == picked["temperature"]
+    # resume with a longer schedule: SAC continues from the saved counters, no new BC
+    longer = apply_overrides(config, {"schedule": {"sac_env_steps": 240}})
+    again = run_serial(longer, tmp_path / "run", resume=True, progress=False)
+    assert "bc" not in again and again["counters"]["sac_env_steps"] >= 240
+    assert again["sac_updates"] > summary["sac_updates"]
