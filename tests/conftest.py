@@ -143,6 +143,8 @@ class Running:
 
 
 def wait_for(predicate, timeout: float, what: str):
+    """Poll `predicate` until it holds; the deadline stays inside pytest's 120 s per test."""
+    assert timeout <= 100, f"a {timeout} s wait outlives pytest's 120 s timeout"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if predicate():

@@ -7,6 +7,7 @@ SCHEMA_VERSION; decoding validates everything and raises MessageError, never any
 from __future__ import annotations
 
 import hashlib
+import math
 import zlib
 from dataclasses import dataclass
 
@@ -19,6 +20,10 @@ from l2e.explore.state import PATH_BIT, VIEWPOINT_PX
 
 SCHEMA_VERSION = 1
 ALLOWED_DTYPES = {"uint8", "int8", "int64", "float32"}
+MAX_ARRAY_DIMS = 4
+MAX_ARRAY_BYTES = 256 << 20
+"""no array of a message is larger (a 4,096-state rollout of 224 px images is 205 MB)"""
+MAX_WEIGHT_TENSORS = 1024
 MAX_ABS_REWARD = 1000.0
 """no decision explores or costs more m2 than this (rewards are m2, less any switch penalty)"""
 
@@ -73,27 +78,47 @@ def pack_array(array: np.ndarray, compress: bool = False) -> dict:
     return {"dtype": array.dtype.name, "shape": list(array.shape), "z": compress, "data": data}
 
 
-def unpack_array(packed, name: str = "array") -> np.ndarray:
+def unpack_array(packed, name: str = "array", max_bytes: int = MAX_ARRAY_BYTES) -> np.ndarray:
+    """A packed array, checked before any allocation: dtype from the allow-list, shape of plain
+    ints whose product (Python ints: no overflow) stays under `max_bytes`, and compressed data
+    inflated no further than that size."""
     if not isinstance(packed, dict) or not {"dtype", "shape", "data"} <= packed.keys():
         raise MessageError(f"{name}: not a packed array")
     dtype, shape, data = packed["dtype"], packed["shape"], packed["data"]
-    if dtype not in ALLOWED_DTYPES:
+    if not isinstance(dtype, str) or dtype not in ALLOWED_DTYPES:
         raise MessageError(f"{name}: dtype {dtype!r} not allowed")
-    if not isinstance(shape, list) or not all(
-        isinstance(s, int) and 0 <= s < 1 << 24 for s in shape
+    if (
+        not isinstance(shape, list)
+        or len(shape) > MAX_ARRAY_DIMS
+        or not all(_is_int(s) and 0 <= s < 1 << 24 for s in shape)
     ):
         raise MessageError(f"{name}: bad shape {shape!r}")
+    expected = math.prod(shape) * np.dtype(dtype).itemsize
+    if expected > max_bytes:
+        raise MessageError(
+            f"{name}: {expected} bytes for shape {shape}, over the {max_bytes} allowed"
+        )
     if not isinstance(data, bytes):
         raise MessageError(f"{name}: data is not bytes")
-    if packed.get("z"):
+    compressed = packed.get("z", False)
+    if not isinstance(compressed, bool):
+        raise MessageError(f"{name}: z must be true or false, got {compressed!r}")
+    if compressed:
+        inflater = zlib.decompressobj()
         try:
-            data = zlib.decompressobj().decompress(data, 1 << 28)
+            data = inflater.decompress(data, expected + 1)  # never more than the shape needs
         except zlib.error as error:
             raise MessageError(f"{name}: bad compressed data ({error})") from None
-    expected = int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+        if inflater.unconsumed_tail:
+            raise MessageError(f"{name}: compressed data inflates beyond shape {shape}")
     if len(data) != expected:
         raise MessageError(f"{name}: {len(data)} bytes for shape {shape} of {dtype}")
     return np.frombuffer(data, dtype=dtype).reshape(shape)
+
+
+def _is_int(value) -> bool:
+    """An integer, not a bool (msgpack's true is not a count)."""
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def encode_weights(weights: Weights) -> bytes:
@@ -112,11 +137,14 @@ def decode_weights(payload: bytes) -> Weights:
     message = _unpack(payload, "weights")
     version = message.get("version")
     state = message.get("state")
-    if not isinstance(version, int) or version < 0 or not isinstance(state, dict):
+    if not _is_int(version) or version < 0 or not isinstance(state, dict):
         raise MessageError("weights: bad version or state")
-    return Weights(
-        version, {str(k): unpack_array(v, k).astype(np.float32) for k, v in state.items()}
-    )
+    if len(state) > MAX_WEIGHT_TENSORS:
+        raise MessageError(f"weights: {len(state)} tensors, at most {MAX_WEIGHT_TENSORS}")
+    arrays = {str(k): unpack_array(v, str(k)).astype(np.float32) for k, v in state.items()}
+    if not all(np.isfinite(a).all() for a in arrays.values()):
+        raise MessageError("weights: non-finite values")
+    return Weights(version, arrays)
 
 
 def _unpack(payload: bytes, kind: str) -> dict:
@@ -126,10 +154,10 @@ def _unpack(payload: bytes, kind: str) -> dict:
         raise MessageError(f"{kind}: not msgpack ({type(error).__name__})") from None
     if not isinstance(message, dict):
         raise MessageError(f"{kind}: expected a map")
-    if message.get("schema") != SCHEMA_VERSION:
+    if not _is_int(message.get("schema")) or message["schema"] != SCHEMA_VERSION:
         raise MessageError(f"{kind}: schema {message.get('schema')!r}, expected {SCHEMA_VERSION}")
-    if message.get("kind") != kind:
-        raise MessageError(f"expected a {kind} message, got {message.get('kind')!r}")
+    if not isinstance(message.get("kind"), str) or message["kind"] != kind:
+        raise MessageError(f"expected a {kind} message, got {message.get('kind')!r:.40}")
     return message
 
 
@@ -210,12 +238,17 @@ def encode_rollout(rollout: Rollout) -> bytes:
     )
 
 
-def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> Rollout:
-    """Decode and validate; any problem raises MessageError naming it."""
+def decode_rollout(
+    payload: bytes, image_size_px: int, max_viewpoints: int, max_steps: int = MAX_ROLLOUT_STEPS
+) -> Rollout:
+    """Decode and validate; any problem raises MessageError naming it. `max_steps` is what the
+    run's actors send (actors.steps_per_rollout): a longer rollout is not one of theirs."""
     m = _unpack(payload, "rollout")
     for key in ("actor_id", "episode", "policy_version"):
-        if not isinstance(m.get(key), int) or m[key] < 0:
-            raise MessageError(f"rollout: {key} must be a non-negative integer, got {m.get(key)!r}")
+        if not _is_int(m.get(key)) or not 0 <= m[key] < 1 << 62:
+            raise MessageError(
+                f"rollout: {key} must be a non-negative integer, got {m.get(key)!r:.40}"
+            )
     states_in = m.get("states")
     if not isinstance(states_in, dict) or set(states_in) != set(ROLLOUT_DTYPES):
         raise MessageError("rollout: states must hold image, robot, viewpoints, action_mask")
@@ -237,8 +270,10 @@ def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> R
         for k in ("obs_index", "next_index", "action", "reward", "done")
     }
     n = arrays["action"].shape[0] if arrays["action"].ndim == 1 else -1
-    if not 1 <= n <= MAX_ROLLOUT_STEPS:
-        raise MessageError(f"rollout: {n} transitions, expected 1 to {MAX_ROLLOUT_STEPS}")
+    if not 1 <= n <= min(max_steps, MAX_ROLLOUT_STEPS):
+        raise MessageError(
+            f"rollout: {n} transitions, expected 1 to {min(max_steps, MAX_ROLLOUT_STEPS)}"
+        )
     wanted = {
         "obs_index": "int64",
         "next_index": "int64",
@@ -265,14 +300,79 @@ def decode_rollout(payload: bytes, image_size_px: int, max_viewpoints: int) -> R
         raise MessageError(f"rollout: reward outside [-{MAX_ABS_REWARD:g}, {MAX_ABS_REWARD:g}]")
     if not np.isin(arrays["done"], (0.0, 1.0)).all():
         raise MessageError("rollout: done must be 0 or 1")
-    finished = m.get("finished", [])
-    if not isinstance(finished, list) or not all(isinstance(f, dict) for f in finished):
-        raise MessageError("rollout: finished must be a list of maps")
+    finished = check_finished(m.get("finished", []), n)
+    demo = m.get("demo", False)
+    if not isinstance(demo, bool):
+        raise MessageError(f"rollout: demo must be true or false, got {demo!r:.40}")
     return Rollout(
         actor_id=m["actor_id"], episode=m["episode"], policy_version=m["policy_version"], states=states,
         obs_index=arrays["obs_index"], next_index=arrays["next_index"], action=action, reward=reward,
-        done=arrays["done"], demo=bool(m.get("demo", False)), finished=finished,
+        done=arrays["done"], demo=demo, finished=finished,
     )  # fmt: skip
+
+
+EPISODE_FIELDS = {
+    "actor_id": int, "episode": int, "home": str, "explored_m2": float, "collisions": int,
+    "steps": int, "policy_version": int,
+}  # fmt: skip
+"""a finished episode's summary (actors.rollout.EpisodeSummary), exactly these fields"""
+MAX_TEXT_CHARS = 256
+MAX_EXPLORED_M2 = 1e5
+
+
+def check_finished(finished, steps: int) -> list[dict]:
+    """The summaries of the episodes that ended in a rollout of `steps` steps (at most one per
+    step), each with exactly EPISODE_FIELDS: typed, non-negative, finite, short."""
+    if not isinstance(finished, list) or len(finished) > steps:
+        raise MessageError(f"rollout: finished must be a list of at most {steps} summaries")
+    for summary in finished:
+        if not isinstance(summary, dict) or set(summary) != set(EPISODE_FIELDS):
+            raise MessageError(f"rollout: a finished summary must hold {sorted(EPISODE_FIELDS)}")
+        for key, kind in EPISODE_FIELDS.items():
+            value = summary[key]
+            if kind is int and not (_is_int(value) and 0 <= value < 1 << 62):
+                raise MessageError(f"rollout: finished {key} must be a non-negative integer")
+            if kind is float and not (
+                isinstance(value, int | float)
+                and not isinstance(value, bool)
+                and 0 <= value <= MAX_EXPLORED_M2
+            ):
+                raise MessageError(
+                    f"rollout: finished {key} must be a number in [0, {MAX_EXPLORED_M2:g}]"
+                )
+            if kind is str and not (isinstance(value, str) and len(value) <= MAX_TEXT_CHARS):
+                raise MessageError(
+                    f"rollout: finished {key} must be text of at most {MAX_TEXT_CHARS} characters"
+                )
+    return finished
+
+
+MAX_TRACEBACK_CHARS = 20_000
+
+
+def decode_error(payload: bytes) -> dict:
+    """An actor's last words: its id and a traceback (text, cut to MAX_TRACEBACK_CHARS)."""
+    body = decode_body(payload, "error")
+    actor_id, text = body.get("actor_id"), body.get("traceback")
+    if (
+        not _is_int(actor_id)
+        or actor_id < 0
+        or not isinstance(text, str)
+        or set(body) != {"actor_id", "traceback"}
+    ):
+        raise MessageError("error: expected actor_id (an integer) and traceback (text)")
+    return {"actor_id": actor_id, "traceback": text[-MAX_TRACEBACK_CHARS:]}
+
+
+def decode_credits(payload: bytes) -> tuple[int, dict[str, int]]:
+    """A learner's credits: its epoch and the rollouts it took per actor id."""
+    body = decode_body(payload, "credits")
+    epoch, consumed = body.get("epoch"), body.get("consumed")
+    if not _is_int(epoch) or not isinstance(consumed, dict):
+        raise MessageError("credits: expected an integer epoch and a consumed map")
+    if not all(isinstance(k, str) and _is_int(v) and v >= 0 for k, v in consumed.items()):
+        raise MessageError("credits: consumed maps actor ids to counts")
+    return epoch, consumed
 
 
 def rollout_to_batch(rollout: Rollout):

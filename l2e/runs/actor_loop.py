@@ -23,7 +23,7 @@ from l2e.common.mcaplog import McapLog, grid_msg, pose_msg, stamp, viewpoints_ms
 from l2e.common.messages import (
     MessageError,
     decode_announcement,
-    decode_body,
+    decode_credits,
     decode_weights,
     encode_body,
     encode_rollout,
@@ -140,14 +140,14 @@ class ActorProcess:
         flow = self.flow
         while (sample := self.credits.try_recv()) is not None:
             try:
-                body = decode_body(sample.payload.to_bytes(), "credits")
-                taken = int(body["consumed"].get(str(self.actor_id), 0))
-                if body["epoch"] != flow["epoch"]:  # a new learner: nothing of ours is in flight
-                    flow.update(epoch=body["epoch"], sent=taken, acked=taken)
-                    self.fetch_weights(from_new_learner=True)
-                flow["acked"] = max(flow["acked"], taken)
-            except (MessageError, KeyError, TypeError, ValueError, AttributeError):
-                pass
+                epoch, consumed = decode_credits(sample.payload.to_bytes())
+            except MessageError:
+                continue
+            taken = consumed.get(str(self.actor_id), 0)
+            if epoch != flow["epoch"]:  # a new learner: nothing of ours is in flight
+                flow.update(epoch=epoch, sent=taken, acked=taken)
+                self.fetch_weights(from_new_learner=True)
+            flow["acked"] = max(flow["acked"], taken)
 
     def may_send(self) -> bool:
         self.read_credits()

@@ -21,7 +21,7 @@ from l2e.common.messages import (
     MessageError,
     Weights,
     WeightsAnnouncement,
-    decode_body,
+    decode_error,
     decode_rollout,
     encode_announcement,
     encode_body,
@@ -145,9 +145,7 @@ class LearnerProcess:
             )
         while (sample := self.errors.try_recv()) is not None:
             try:
-                self.log.write(
-                    "/learner/actor_error", decode_body(sample.payload.to_bytes(), "error")
-                )
+                self.log.write("/learner/actor_error", decode_error(sample.payload.to_bytes()))
             except MessageError:
                 self.counters["rejected"] += 1
 
@@ -166,8 +164,9 @@ class LearnerProcess:
         sim, counters, learner = self.config.sim, self.counters, self.learner
         try:
             rollout = decode_rollout(
-                sample.payload.to_bytes(), sim.state.image_size_px, sim.viewpoints.max_viewpoints
-            )
+                sample.payload.to_bytes(), sim.state.image_size_px, sim.viewpoints.max_viewpoints,
+                max_steps=self.config.actors.steps_per_rollout,
+            )  # fmt: skip
         except MessageError as error:
             counters["rejected"] += 1
             self.log.write("/learner/rejected", {"reason": str(error)[:200]})

@@ -111,7 +111,9 @@ def default_config_path() -> Path:
     return Path(str(resources.files("l2e") / "runs" / "default.yaml"))
 
 
-def load_run_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...] = ()) -> RunConfig:
+def load_run_config(
+    path: str | Path | None = None, sets: list[str] | tuple[str, ...] = ()
+) -> RunConfig:
     """The one resolver: RunConfig's defaults, the file (the built-in default if none) with its
     `base:` chain, then `--set section.key=value` flags."""
     return load_config(RunConfig(), path or default_config_path(), sets)

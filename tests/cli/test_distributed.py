@@ -29,7 +29,7 @@ def test_through_a_router_in_client_mode(tmp_path):
         })  # fmt: skip
         learner = Running(run_learner, config, tmp_path, False)
         actor = Running(run_actor, config, 0, tmp_path)
-        wait_for(lambda: not learner.thread.is_alive(), 180, "the routed run to finish")
+        wait_for(lambda: not learner.thread.is_alive(), 90, "the routed run to finish")
         actor.join(20)
         assert learner.join(5)["sac_env_steps"] >= 80
     finally:

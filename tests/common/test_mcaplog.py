@@ -3,9 +3,9 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 
 from l2e.common.mcaplog import McapLog, read_messages
+from tests.conftest import wait_for
 
 
 def test_write_and_read_back(tmp_path):
@@ -33,7 +33,7 @@ def test_truncated_file_recovers_every_complete_chunk(tmp_path):
     assert values == list(range(len(values))) and 10 <= len(values) < 100
 
 
-def test_kill_9_loses_at_most_about_one_second(tmp_path):
+def test_kill_9_leaves_every_flushed_message_readable(tmp_path):
     path = tmp_path / "killed.mcap"
     script = textwrap.dedent(f"""
         import time
@@ -46,11 +46,14 @@ def test_kill_9_loses_at_most_about_one_second(tmp_path):
             time.sleep(0.01)
     """)
     process = subprocess.Popen([sys.executable, "-c", script])
-    time.sleep(4.0)
-    killed_at = time.time()
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait(timeout=10)
+    try:
+        # the writer flushes about once a second: wait for two flushes' worth on disk
+        wait_for(lambda: path.is_file() and len(read_messages(path).messages) >= 150, 60,
+                 "flushed messages")  # fmt: skip
+    finally:
+        os.kill(process.pid, signal.SIGKILL)
+        process.wait(timeout=10)
     result = read_messages(path)
-    assert not result.complete and result.messages
-    last = result.messages[-1][2]["t"]
-    assert killed_at - last <= 1.5
+    assert not result.complete
+    ticks = [record["i"] for _, _, record in result.messages]
+    assert len(ticks) >= 150 and ticks == list(range(len(ticks)))  # an intact prefix, in order

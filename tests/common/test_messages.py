@@ -1,21 +1,30 @@
+import functools
+import re
+import zlib
 from dataclasses import replace
 
 import msgpack
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from l2e.actors.actor import ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.messages import (
     MessageError,
     Weights,
+    decode_announcement,
+    decode_credits,
+    decode_error,
     decode_rollout,
     decode_weights,
+    encode_body,
     encode_rollout,
     encode_weights,
     rollout_to_batch,
 )
-from l2e.explore.state import StateConfig
+from l2e.explore.state import ObservationSpec, StateConfig
 from l2e.sim.env import SimConfig
 
 
@@ -55,43 +64,6 @@ def test_bytes_per_transition_at_128_px():
     assert len(encode_rollout(rollout)) / 40 <= 4096
 
 
-def _mutations(payload: bytes, rng):
-    message = msgpack.unpackb(payload)
-    yield b""
-    yield b"\x00" * 10
-    yield payload[: len(payload) // 2]
-    yield msgpack.packb({**message, "schema": 99})
-    yield msgpack.packb({**message, "kind": "weights"})
-    yield msgpack.packb([1, 2, 3])
-    for key in ("actor_id", "action", "reward", "done", "obs_index", "states"):
-        yield msgpack.packb({**message, key: "x"})
-    bad = dict(message)
-    bad["action"] = {
-        **message["action"],
-        "data": np.full(len(message["reward"]["data"]) // 4, 31, np.int64).tobytes(),
-    }
-    yield msgpack.packb(bad)  # masked actions
-    for _ in range(1000):
-        data = bytearray(payload)
-        for _ in range(rng.integers(1, 20)):
-            data[rng.integers(len(data))] = rng.integers(256)
-        yield bytes(data[: rng.integers(1, len(data) + 1)])
-
-
-def test_garbage_truncated_and_wrong_version_messages_are_rejected():
-    rollout, _ = _rollout(steps=10)
-    payload = encode_rollout(rollout)
-    rng = np.random.default_rng(0)
-    accepted = 0
-    for bad in _mutations(payload, rng):
-        try:
-            decode_rollout(bad, 32, 32)
-            accepted += 1  # a flipped byte in float data can still be a valid message
-        except MessageError:
-            pass
-    assert accepted < 200
-
-
 def test_weights_round_trip_and_rejection():
     weights = Weights(5, {"encoder.w": np.arange(6, dtype=np.float32).reshape(2, 3)})
     decoded = decode_weights(encode_weights(weights))
@@ -127,3 +99,180 @@ def test_path_marks_pass_and_values_outside_the_palette_do_not():
         broken = replace(rollout, states={**rollout.states, "image": image})
         with pytest.raises(MessageError, match="outside the palette"):
             decode_rollout(encode_rollout(broken), 32, 32)
+
+
+# --- hostile input, one message at a time -----------------------------------------------------
+def _valid_message(steps: int = 6) -> dict:
+    rollout, _ = _rollout(steps=steps)
+    return msgpack.unpackb(encode_rollout(rollout))
+
+
+@functools.cache
+def crash_messages() -> dict[str, bytes]:
+    """The single messages that each ended an earlier learner (issue 24), as bytes on the wire."""
+    message = _valid_message()
+    finished = [{**EPISODE, "explored_m2": 12.5}]
+    return {
+        "an action dtype that is a list": msgpack.packb(
+            {**message, "action": {**message["action"], "dtype": ["int64"]}}
+        ),
+        "a shape whose product overflows to 0": msgpack.packb(
+            {**message, "action": {"dtype": "int64", "shape": [2**23] * 3, "z": False, "data": b""}}
+        ),
+        "explored_m2 as text": msgpack.packb(
+            {**message, "finished": [{**finished[0], "explored_m2": "lots"}]}
+        ),
+        "bytes in finished": msgpack.packb(
+            {**message, "finished": [{**finished[0], "home": b"\xff"}]}
+        ),
+        "a forged episode map": msgpack.packb({**message, "finished": [{}] * 3}),
+    }
+
+
+EPISODE = {"actor_id": 3, "episode": 0, "home": "empty_home_1", "explored_m2": 1.0,
+           "collisions": 0, "steps": 6, "policy_version": 2}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(crash_messages()))
+def test_each_message_that_crashed_a_learner_is_rejected(name):
+    with pytest.raises(MessageError):
+        decode_rollout(crash_messages()[name], 32, 32)
+
+
+def test_an_error_body_with_bytes_or_the_wrong_fields_is_rejected_and_a_good_one_kept():
+    good = encode_body("error", {"actor_id": 2, "traceback": "Traceback ...\nValueError: x"})
+    assert decode_error(good)["actor_id"] == 2
+    for body in ({"actor_id": 2, "traceback": b"\xff"}, {"actor_id": "2", "traceback": "t"},
+                 {"actor_id": 2, "traceback": "t", "extra": 1}, {"actor_id": True, "traceback": "t"}):  # fmt: skip
+        with pytest.raises(MessageError):
+            decode_error(encode_body("error", body))
+    long = decode_error(encode_body("error", {"actor_id": 1, "traceback": "x" * 50_000}))
+    assert len(long["traceback"]) == 20_000
+
+
+def _field(message: dict, key: str, **changes) -> bytes:
+    return msgpack.packb({**message, key: {**message[key], **changes}})
+
+
+@functools.cache
+def fixed_mutations() -> dict[str, tuple[bytes, str]]:
+    """Invalid messages, each with the words its rejection must name."""
+    message = _valid_message()
+    n = len(msgpack.unpackb(encode_rollout(_rollout(steps=6)[0]))["reward"]["data"]) // 4
+    states = message["states"]
+    return {
+        "empty": (b"", "not msgpack"),
+        "zeros": (b"\x00" * 10, "not msgpack"),
+        "truncated": (encode_rollout(_rollout(steps=6)[0])[:200], "not msgpack"),
+        "another schema": (msgpack.packb({**message, "schema": 99}), "schema 99"),
+        "schema true": (msgpack.packb({**message, "schema": True}), "schema True"),
+        "another kind": (msgpack.packb({**message, "kind": "weights"}), "expected a rollout"),
+        "a list": (msgpack.packb([1, 2, 3]), "expected a map"),
+        "actor id as text": (msgpack.packb({**message, "actor_id": "x"}), "actor_id"),
+        "actor id true": (msgpack.packb({**message, "actor_id": True}), "actor_id"),
+        "negative episode": (msgpack.packb({**message, "episode": -1}), "episode"),
+        "demo as a number": (msgpack.packb({**message, "demo": 1}), "demo must be true or false"),
+        "action as text": (msgpack.packb({**message, "action": "x"}), "action: not a packed array"),
+        "action as float32": (_field(message, "action", dtype="float32", data=b"\x00" * 4 * n), "action is float32"),
+        "action as float64": (_field(message, "action", dtype="float64"), "dtype 'float64' not allowed"),
+        "a masked action": (_field(message, "action", data=np.full(n, 31, np.int64).tobytes()), "masked viewpoint"),
+        "an action outside the space": (_field(message, "action", data=np.full(n, 40, np.int64).tobytes()), "outside the action space"),
+        "reward as int64": (_field(message, "reward", dtype="int64", data=b"\x00" * 8 * n), "reward is int64"),
+        "done of 0.5": (_field(message, "done", data=np.full(n, 0.5, np.float32).tobytes()), "done must be 0 or 1"),
+        "an index past the states": (_field(message, "next_index", data=np.full(n, 10**6, np.int64).tobytes()), "outside the"),
+        "states missing a key": (msgpack.packb({**message, "states": {k: v for k, v in states.items() if k != "robot"}}), "states must hold"),
+        "robot as int8": (msgpack.packb({**message, "states": {**states, "robot": {**states["robot"], "dtype": "int8"}}}), "bytes for shape [7, 8] of int8"),
+        "a mask of 2": (msgpack.packb({**message, "states": {**states, "action_mask": {**states["action_mask"], "data": b"\x02" * len(states["action_mask"]["data"])}}}), "action_mask must be 0 or 1"),
+        "a bomb": (_field(message, "reward", z=True, data=zlib.compress(b"\x00" * (1 << 24))), "inflates beyond"),
+        "z as text": (_field(message, "reward", z="yes"), "z must be true or false"),
+        "too many dimensions": (_field(message, "reward", shape=[1, 1, 1, 1, n]), "bad shape"),
+        "more episodes than steps": (msgpack.packb({**message, "finished": [EPISODE] * 7}), "at most 6"),
+        "a negative area": (msgpack.packb({**message, "finished": [{**EPISODE, "explored_m2": -1.0}]}), "explored_m2"),
+        "a boolean count": (msgpack.packb({**message, "finished": [{**EPISODE, "steps": True}]}), "steps"),
+        "a long home name": (msgpack.packb({**message, "finished": [{**EPISODE, "home": "h" * 300}]}), "home"),
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(fixed_mutations()))
+def test_each_fixed_mutation_is_rejected_with_its_reason(name):
+    payload, reason = fixed_mutations()[name]
+    with pytest.raises(MessageError, match=re.escape(reason)):
+        decode_rollout(payload, 32, 32)
+
+
+def test_a_rollout_longer_than_the_runs_actors_send_is_rejected():
+    payload = encode_rollout(_rollout(steps=12)[0])
+    assert len(decode_rollout(payload, 32, 32, max_steps=12)) == 12
+    with pytest.raises(MessageError, match="12 transitions, expected 1 to 8"):
+        decode_rollout(payload, 32, 32, max_steps=8)
+
+
+def test_random_byte_flips_are_rejected_or_decode_to_a_valid_rollout():
+    """A flipped byte inside float data can still make a valid message; nothing else may come
+    out of the decoder than MessageError or a rollout that meets the spec."""
+    payload = encode_rollout(_rollout(steps=10)[0])
+    rng = np.random.default_rng(0)
+    accepted = 0
+    for _ in range(500):
+        data = bytearray(payload)
+        for _ in range(rng.integers(1, 20)):
+            data[rng.integers(len(data))] = rng.integers(256)
+        try:
+            rollout = decode_rollout(bytes(data[: rng.integers(1, len(data) + 1)]), 32, 32)
+        except MessageError:
+            continue
+        accepted += 1
+        ObservationSpec(32, 32, path_in_image=True).check(
+            rollout.states, len(rollout.states["image"])
+        )
+        assert rollout.states["action_mask"][rollout.obs_index, rollout.action].all()
+    assert accepted < 50
+
+
+# a msgpack value of any shape: what a hostile peer can send
+VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers(-(2**63), 2**64 - 1) | st.floats() | st.text(max_size=20)
+    | st.binary(max_size=64),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=12), inner, max_size=5),
+    max_leaves=30,
+)  # fmt: skip
+KEYS = ["schema", "kind", "actor_id", "episode", "policy_version", "demo", "finished", "states",
+        "obs_index", "next_index", "action", "reward", "done", "version", "state", "body"]  # fmt: skip
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(key=st.sampled_from(KEYS), value=VALUES)
+def test_any_field_set_to_anything_is_rejected_or_valid(key, value):
+    message = {**_MESSAGE, key: value}
+    payload = msgpack.packb(message, use_bin_type=True)
+    for decode in (
+        lambda p: decode_rollout(p, 32, 32),
+        decode_weights,
+        decode_announcement,
+        decode_error,
+        decode_credits,
+    ):
+        try:
+            decode(payload)
+        except MessageError:
+            pass
+
+
+@settings(max_examples=300, deadline=None)
+@given(value=VALUES)
+def test_any_message_at_all_is_rejected_or_valid(value):
+    payload = msgpack.packb(value, use_bin_type=True)
+    for decode in (lambda p: decode_rollout(p, 32, 32), decode_weights, decode_announcement,
+                   decode_error, decode_credits):  # fmt: skip
+        try:
+            decode(payload)
+        except MessageError:
+            pass
+
+
+_MESSAGE = msgpack.unpackb(
+    encode_rollout(
+        EnvRunner(replace(SimConfig(home="empty_home_1"), state=StateConfig(image_size_px=32)),
+                  ("empty_home_1",), seed=0).collect(4, ExpertActor().act)
+    )
+)  # fmt: skip

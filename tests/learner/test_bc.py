@@ -1,24 +1,87 @@
-"""Behaviour cloning: agreement with the expert on held-out demonstrations."""
+"""Behaviour cloning: agreement with an expert whose choice is not the nearest viewpoint, measured
+on held-out episodes that share no state with the training demonstrations."""
 
+import functools
 from dataclasses import replace
+
+import torch
 
 from l2e.actors.actor import ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.messages import rollout_to_batch
-from l2e.learner.bc import BCConfig
+from l2e.learner.bc import BCConfig, bc_loss
 from l2e.learner.learner import Learner, LearnerConfig
 from tests.conftest import SIM, TINY
 
 
-def test_bc_agrees_with_nf_on_held_out_demonstrations():
+def _state_keys(buffer) -> set[bytes]:
+    n = len(buffer)
+    return {
+        buffer.obs["image"][k].tobytes() + buffer.obs["viewpoints"][k].tobytes() for k in range(n)
+    }
+
+
+@functools.cache
+def _demonstrations(expert_name: str, episodes: int, holdout_from: int) -> tuple:
+    """Rollouts of the expert in 80 s episodes of furnished_home_2 (a held-out flag each)."""
+    sim = replace(SIM, home="furnished_home_2", time_budget_s=80.0)
+    runner = EnvRunner(sim, ("furnished_home_2",), seed=1)
+    expert, out = ExpertActor(expert_name), []
+    while runner.episode < episodes:
+        holdout = runner.episode >= holdout_from
+        out.append((rollout_to_batch(runner.collect(1, expert.act, demo=True)), holdout))
+    return tuple(out)
+
+
+def _cloned(expert_name: str, episodes: int = 5, holdout_from: int = 4):
     config = LearnerConfig(model=replace(TINY, hidden_dim=64), bc=BCConfig(batch_size=64, lr=3e-3),
-                           replay_capacity=2000, threads=1)  # fmt: skip
+                           replay_capacity=3000, threads=1, seed=0)  # fmt: skip
     learner = Learner(config, 32, SIM.viewpoints.max_viewpoints)
-    runner = EnvRunner(SIM, ("empty_home_1",), seed=1)
-    expert = ExpertActor()
-    while runner.episode < 4:
-        batch = rollout_to_batch(runner.collect(1, expert.act))
-        learner.add_demonstrations(batch, holdout=runner.episode >= 3)
-    for _ in range(300):
+    for batch, holdout in _demonstrations(expert_name, episodes, holdout_from):
+        learner.add_demonstrations(batch, holdout=holdout)
+    return learner
+
+
+def test_bc_learns_an_expert_that_does_not_pick_the_nearest_viewpoint():
+    learner = _cloned("nfig")
+    held_out = learner.holdout.action[: len(learner.holdout)]
+    assert len(held_out) > 50
+    assert (held_out != 0).mean() > 0.3  # NF+IG often prefers a farther, larger frontier
+    before_loss, before = _holdout_loss(learner), learner.holdout_agreement()
+    for _ in range(400):
         learner.bc_step()
-    assert learner.holdout_agreement() >= 0.9
+    after_loss, after = _holdout_loss(learner), learner.holdout_agreement()
+    nearest_always = (held_out == 0).mean()  # what copying NF would score
+    # the state features carry NF+IG's score, so even a random network often agrees with it;
+    # the cross-entropy on held-out states tells learning apart
+    assert after >= 0.9 and after >= before and after > nearest_always + 0.5
+    assert after_loss < 0.5 * before_loss
+
+
+def _holdout_loss(learner) -> float:
+    n = len(learner.holdout)
+    obs = {k: torch.from_numpy(v[:n]) for k, v in learner.holdout.obs.items()}
+    with torch.no_grad():
+        loss, _ = bc_loss(learner.model, obs, torch.from_numpy(learner.holdout.action[:n]))
+    return loss.item()
+
+
+def test_held_out_episodes_share_no_state_with_the_training_demonstrations():
+    learner = _cloned("nfig")
+    train, held = _state_keys(learner.demos), _state_keys(learner.holdout)
+    assert train and held and not train & held
+    assert len(learner.replay) == len(learner.demos) + len(learner.holdout)  # both kept for SAC
+
+
+def test_the_bc_loss_is_the_cross_entropy_of_the_experts_choice():
+    learner = _cloned("nf", episodes=1, holdout_from=1)
+    n = min(len(learner.demos), 16)
+    obs = {k: torch.from_numpy(v[:n]) for k, v in learner.demos.obs.items()}
+    action = torch.from_numpy(learner.demos.action[:n])
+    loss, agreement = bc_loss(learner.model, obs, action)
+    with torch.no_grad():
+        logits = learner.model.policy_logits(learner.model.world(obs), obs)
+        expected = -torch.log_softmax(logits, dim=1)[torch.arange(n), action].mean()
+        argmax_agrees = (logits.argmax(dim=1) == action).float().mean()
+    assert abs(loss.item() - expected.item()) < 1e-5
+    assert float(agreement) == float(argmax_agrees)

@@ -1,20 +1,11 @@
 """Actors and the learner they meet: late actors, a learner started afresh."""
 
-import json
-import socket
-import threading
-import time
-import msgpack
-import numpy as np
-import zenoh
-from l2e.common.config import apply_overrides
 from l2e.common.mcaplog import read_messages
-from l2e.common.messages import decode_body, decode_weights
+from l2e.common.messages import decode_weights
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
-from l2e.runs.run_config import RunConfig
-from tests.conftest import SIM, TINY, Running, _obs, free_port, tiny_config, wait_for
+from tests.conftest import Running, free_port, tiny_config, wait_for
 
 
 def test_late_actor_gets_current_weights_at_once(tmp_path):
@@ -34,15 +25,18 @@ def test_late_actor_gets_current_weights_at_once(tmp_path):
                 else 0
             )
 
-        wait_for(lambda: current_version() >= 3, 120, "weights version 3")
+        wait_for(lambda: current_version() >= 3, 90, "weights version 3")
         late = Running(run_actor, config, 1, tmp_path / "late")
-        time.sleep(4.0)
+        log = tmp_path / "late" / "actor-1.mcap"
+
+        def steps():
+            if not log.is_file():
+                return []
+            return [r for t, _, r in read_messages(log).messages if t == "/actor/step"]
+
+        wait_for(lambda: steps(), 60, "the late actor's first logged steps")
         late.join(20)
-        steps = [
-            r
-            for t, _, r in read_messages(tmp_path / "late" / "actor-1.mcap").messages
-            if t == "/actor/step"
-        ]
+        steps = steps()
         assert (
             steps and steps[0]["policy_version"] >= 3
         )  # acted with learned weights from its first step

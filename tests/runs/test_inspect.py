@@ -1,20 +1,10 @@
 """`l2e inspect` on a real run's logs."""
 
 import json
-import socket
-import threading
-import time
-import msgpack
-import numpy as np
-import zenoh
-from l2e.common.config import apply_overrides
-from l2e.common.mcaplog import read_messages
-from l2e.common.messages import decode_body, decode_weights
-from l2e.common.transport import Keys, TransportConfig, open_session
+
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
-from l2e.runs.run_config import RunConfig
-from tests.conftest import SIM, TINY, Running, _obs, free_port, tiny_config, wait_for
+from tests.conftest import Running, free_port, tiny_config, wait_for
 
 
 def test_inspect_summarizes_a_run(tmp_path, capsys):
@@ -23,7 +13,7 @@ def test_inspect_summarizes_a_run(tmp_path, capsys):
     config = tiny_config("inspect", free_port(), sac_env_steps=40)
     learner = Running(run_learner, config, tmp_path, False)
     actor = Running(run_actor, config, 0, tmp_path)
-    wait_for(lambda: not learner.thread.is_alive(), 180, "the run to finish")
+    wait_for(lambda: not learner.thread.is_alive(), 90, "the run to finish")
     actor.join(20)
     learner.join(5)
     assert (

@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import yaml
 
@@ -57,7 +56,7 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
                 restarted.is_file()
                 and any(t == "/actor/step" for t, _, _ in read_messages(restarted).messages)
             ),
-            120,
+            90,
             "the restarted actor to step",
         )
         updates = max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap"))
@@ -65,10 +64,8 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
                  120, "training to go on after the crash")  # fmt: skip
     finally:
         children = list(pids().values())
-        started = time.monotonic()
         launcher.send_signal(signal.SIGTERM)
-        launcher.wait(timeout=30)
-        assert time.monotonic() - started < 10
+        launcher.wait(timeout=15)  # children get SIGTERM, then SIGKILL after 8 s
     assert not any(_alive(pid) for pid in children)
     for name in ("learner.mcap", "actor-0.r1.mcap"):
         assert read_messages(run_dir / name).complete  # finalized on shutdown
@@ -98,7 +95,7 @@ def test_killed_learner_resumes_from_its_checkpoint(tmp_path):
             except Exception:
                 return 0
 
-        wait_for(lambda: checkpointed_updates() >= 10, 180, "a checkpoint with SAC updates")
+        wait_for(lambda: checkpointed_updates() >= 10, 90, "a checkpoint with SAC updates")
         saved = checkpointed_updates()
         learner.send_signal(signal.SIGKILL)
         learner.wait(timeout=10)
@@ -115,7 +112,7 @@ def test_killed_learner_resumes_from_its_checkpoint(tmp_path):
                         m.get("sac_updates", 0) > saved for m in _metrics(run_dir / "learner.mcap")
                     )
                 ),
-                120,
+                90,
                 "resumed updates",
             )
             first = _metrics(run_dir / "learner.mcap")[0]

@@ -1,32 +1,26 @@
 """The real learner and actor loops over zenoh on loopback; every wait is bounded."""
 
-import json
-import socket
-import threading
-import time
 import msgpack
 import numpy as np
 import zenoh
-from l2e.common.config import apply_overrides
+
 from l2e.common.mcaplog import read_messages
-from l2e.common.messages import decode_body, decode_weights
+from l2e.common.messages import decode_body, encode_body
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
-from l2e.runs.run_config import RunConfig
-from tests.conftest import SIM, TINY, Running, _obs, free_port, tiny_config, wait_for
+from tests.common.test_messages import crash_messages
+from tests.conftest import Running, free_port, tiny_config, wait_for
 
 
 def test_learner_and_two_actors(tmp_path):
     config = tiny_config("two", free_port(), epoch_env_steps=80)
     learner = Running(run_learner, config, tmp_path, False)
     actors = [Running(run_actor, config, k, tmp_path) for k in (0, 1)]
-    wait_for(lambda: not learner.thread.is_alive(), 240, "the learner to finish its schedule")
-    started = time.monotonic()
+    wait_for(lambda: not learner.thread.is_alive(), 90, "the learner to finish its schedule")
     for actor in actors:
-        actor.join(20)
+        actor.join(10)  # a clean shutdown, within the deadline
     counters = learner.join(5)
-    assert time.monotonic() - started < 10  # clean shutdown
     learner_log = read_messages(tmp_path / "learner.mcap")
     versions_seen = {}
     for k in (0, 1):
@@ -68,7 +62,7 @@ def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
         keys.status, lambda s: statuses.append(decode_body(s.payload.to_bytes(), "status"))
     )
     try:
-        wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 120, "SAC updates")
+        wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 90, "SAC updates")
         publisher = session.declare_publisher(
             keys.transitions(99), congestion_control=zenoh.CongestionControl.BLOCK
         )
@@ -84,14 +78,18 @@ def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
             else:
                 payload = msgpack.packb({"schema": 0, "kind": "rollout"})
             publisher.put(payload)
+        # the single messages that each ended an earlier learner, and an error body of bytes
+        for payload in crash_messages().values():
+            publisher.put(payload)
+        session.put(keys.errors(99), encode_body("error", {"actor_id": 99, "traceback": b"\xff"}))
         updates_before = statuses[-1]["sac_updates"]
-        wait_for(lambda: statuses[-1]["rejected"] >= 1000, 60, "1000 rejections")
+        wait_for(lambda: statuses[-1]["rejected"] >= 1006, 60, "1006 rejections")
         wait_for(
             lambda: statuses[-1]["sac_updates"] > updates_before,
             60,
             "more updates after the garbage",
         )
-        assert statuses[-1]["rejected"] == 1000
+        assert statuses[-1]["rejected"] == 1006 and learner.thread.is_alive()
     finally:
         status_sub.undeclare()
         session.close()

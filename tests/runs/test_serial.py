@@ -1,25 +1,13 @@
 """`l2e train --serial`: demonstrations, BC and SAC in one process, and its resume."""
 
 import json
-from dataclasses import replace
-import numpy as np
-import pytest
+
 import torch
-from l2e.actors.actor import ExpertActor
-from l2e.actors.rollout import EnvRunner
+
 from l2e.common.config import apply_overrides
-from l2e.common.messages import rollout_to_batch
-from l2e.common.model import obs_to_torch
-from l2e.common.spec import Batch
-from l2e.explore.state import VIEWPOINT_FEATURES, StateConfig
-from l2e.learner.bc import BCConfig
-from l2e.learner.learner import Learner, LearnerConfig, to_tensors
-from l2e.learner.sac import SACConfig
 from l2e.runs.run_config import RunConfig
 from l2e.runs.serial import run_serial
-from l2e.sim.env import SimConfig
-from tests.conftest import TINY
-from tests.conftest import SIM, TINY, Running, _obs, free_port, tiny_config, wait_for
+from tests.conftest import SIM
 
 
 def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
