@@ -142,6 +142,14 @@ class Running:
         return self.result
 
 
+def stop_all(loops: list[Running], timeout: float = 20.0) -> None:
+    """Stop every loop and wait for its thread (their zenoh sessions close), errors or not."""
+    for loop in loops:
+        loop.stop.set()
+    for loop in loops:
+        loop.thread.join(timeout)
+
+
 def wait_for(predicate, timeout: float, what: str):
     """Poll `predicate` until it holds; the deadline stays inside pytest's 120 s per test."""
     assert timeout <= 100, f"a {timeout} s wait outlives pytest's 120 s timeout"

@@ -5,7 +5,7 @@ from l2e.common.messages import decode_weights
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
-from tests.conftest import Running, free_port, tiny_config, wait_for
+from tests.conftest import Running, free_port, stop_all, tiny_config, wait_for
 
 
 def test_late_actor_gets_current_weights_at_once(tmp_path):
@@ -58,16 +58,19 @@ def test_a_fresh_learner_gets_demonstrations_from_an_actor_that_kept_running(tmp
     config = tiny_config("fresh", port, sac_env_steps=100_000)
     first = Running(run_learner, config, tmp_path / "first", False)
     actor = Running(run_actor, config, 0, tmp_path / "actor")
+    loops = [actor, first]
     try:
         wait_for(lambda: (tmp_path / "first" / "learner.mcap").is_file() and len(_served(tmp_path / "first")) >= 3,
-                 120, "the first learner's weights")  # fmt: skip
+                 90, "the first learner's weights")  # fmt: skip
         first.join(20)
         second = Running(run_learner, config, tmp_path / "second", False)  # fresh: BC again
+        loops.append(second)
         wait_for(lambda: (tmp_path / "second" / "learner.mcap").is_file() and len(_served(tmp_path / "second")) >= 2,
-                 120, "the second learner to clone and train")  # fmt: skip
+                 90, "the second learner to clone and train")  # fmt: skip
         second.join(20)
-    finally:
         actor.join(20)
+    finally:
+        stop_all(loops)  # whatever failed, no loop outlives the test
     held = [r for t, _, r in read_messages(tmp_path / "actor" / "actor-0.mcap").messages
             if t == "/actor/weights"]  # fmt: skip
     first_digests, second_digests = _served(tmp_path / "first"), _served(tmp_path / "second")

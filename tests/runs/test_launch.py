@@ -44,7 +44,7 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
                 (run_dir / "learner.mcap").is_file()
                 and any(m.get("sac_updates", 0) > 0 for m in _metrics(run_dir / "learner.mcap"))
             ),
-            180,
+            90,
             "SAC updates",
         )
         first = pids()["actor-0"]
@@ -61,7 +61,7 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
         )
         updates = max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap"))
         wait_for(lambda: max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap")) > updates + 5,
-                 120, "training to go on after the crash")  # fmt: skip
+                 90, "training to go on after the crash")  # fmt: skip
     finally:
         children = list(pids().values())
         launcher.send_signal(signal.SIGTERM)
