@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import threading
 from pathlib import Path
 
@@ -61,6 +62,12 @@ def cmd_launch(args) -> int:
                      progress=not args.quiet, max_seconds=args.max_seconds, sets=tuple(args.sets))  # fmt: skip
     print(json.dumps({k: summary[k] for k in ("run_dir", "restarts")}))
     print(f"inspect the logs: l2e inspect {summary['run_dir']}")
+    if "failed" in summary:
+        print(
+            f"l2e launch: error: {summary['failed']} (logs in {summary['run_dir']})",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

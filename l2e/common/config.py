@@ -43,7 +43,23 @@ def apply_overrides(config: T, overrides: dict[str, Any] | None, where: str = ""
             changes[key] = apply_overrides(current, value, path)
         else:
             changes[key] = _coerce(value, hints[key], path)
-    return dataclasses.replace(config, **changes)
+    try:
+        return dataclasses.replace(config, **changes)
+    except ValueError as error:  # a constructor's range check: say where it was set
+        raise ConfigError(f"{where}: {error}" if where else str(error)) from None
+
+
+def check_ranges(config: Any, section: str, **ranges: tuple[float, float]) -> None:
+    """Raise ValueError naming the first field of `config` outside its [low, high] range (and
+    nan, which is outside every range): `check_ranges(self, "actors", window=(1, 64))`."""
+    for name, (low, high) in ranges.items():
+        value = getattr(config, name)
+        if not low <= value <= high:  # False for nan
+            bound = f">= {low:g}" if high == float("inf") else f"in [{low:g}, {high:g}]"
+            raise ValueError(f"{section}.{name} must be {bound}, got {value!r}")
+
+
+INF = float("inf")
 
 
 def _coerce(value: Any, hint: Any, path: str) -> Any:

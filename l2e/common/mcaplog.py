@@ -10,6 +10,7 @@ recovers every complete chunk of a truncated file.
 from __future__ import annotations
 
 import base64
+import io
 import json
 import math
 import time
@@ -23,6 +24,16 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 OPEN_SCHEMA = {"type": "object"}
+
+
+def next_log_path(folder: Path, stem: str) -> Path:
+    """`stem.mcap`, or `stem.r<n>.mcap` when a process of that name logged here before (a crash
+    or a resume): no start overwrites an earlier one's log."""
+    path, restart = folder / f"{stem}.mcap", 0
+    while path.exists():
+        restart += 1
+        path = folder / f"{stem}.r{restart}.mcap"
+    return path
 
 
 class McapLog:
@@ -118,32 +129,62 @@ class ReadResult:
     """False when the file was truncated (a killed process): `messages` is what was recovered"""
     recovered_bytes: int
     total_bytes: int
+    damaged_chunks: int = 0
+    """chunks (or record headers) that could not be read and were skipped"""
 
 
 def read_messages(path: str | Path, topics: set[str] | None = None) -> ReadResult:
-    """Every message of every complete chunk, in file order; tolerant of a truncated file."""
-    path = Path(path)
-    data = path.read_bytes()
+    """Every message of every readable chunk, in file order. A truncated tail ends the read
+    (`complete` False); a damaged chunk is skipped and counted (`damaged_chunks`), and reading
+    goes on from the next record that parses."""
+    data = Path(path).read_bytes()
     channels: dict[int, str] = {}
     messages: list[tuple[str, int, dict]] = []
-    complete, position = False, 0
-    import io
+    damaged, position, start = 0, 0, 0
+    while True:
+        stream = io.BytesIO(data)
+        stream.seek(start)
+        try:
+            for record in StreamReader(stream, skip_magic=start > 0).records:
+                try:
+                    found = [_decoded(inner, channels, topics) for inner in _expand(record)]
+                except Exception:  # a chunk whose bytes were damaged: skip it, read on
+                    damaged += 1
+                    found = []
+                messages += [m for m in found if m is not None]
+                position = stream.tell()
+            return ReadResult(messages, True, len(data), len(data), damaged)
+        except Exception:  # a damaged record header, or a truncated tail
+            start = _next_chunk(data, max(position, start) + 1)
+            if start is None:
+                return ReadResult(messages, False, position, len(data), damaged)
+            damaged += 1
 
-    stream = io.BytesIO(data)
-    try:
-        for record in StreamReader(stream, skip_magic=False).records:
-            for inner in _expand(record):
-                if isinstance(inner, Channel):
-                    channels[inner.id] = inner.topic
-                elif isinstance(inner, Message):
-                    topic = channels.get(inner.channel_id, "?")
-                    if topics is None or topic in topics:
-                        messages.append((topic, inner.log_time, json.loads(inner.data)))
-            position = stream.tell()
-        complete = True
-    except Exception:  # a truncated tail fails in several ways (McapError, EOFError, struct errors)
-        complete = False
-    return ReadResult(messages, complete, position if not complete else len(data), len(data))
+
+def _decoded(inner, channels: dict[int, str], topics: set[str] | None):
+    if isinstance(inner, Channel):
+        channels[inner.id] = inner.topic
+    elif isinstance(inner, Message):
+        topic = channels.get(inner.channel_id, "?")
+        if topics is None or topic in topics:
+            return topic, inner.log_time, json.loads(inner.data)
+    return None
+
+
+CHUNK_OPCODE = 0x06
+
+
+def _next_chunk(data: bytes, after: int) -> int | None:
+    """The offset of the next chunk record after `after` whose header is plausible (its length
+    fits in the file), or None: where reading resumes past damage."""
+    position = after
+    while (position := data.find(bytes([CHUNK_OPCODE]), position)) != -1:
+        if position + 9 <= len(data):
+            length = int.from_bytes(data[position + 1 : position + 9], "little")
+            if 0 < length <= len(data) - position - 9:
+                return position
+        position += 1
+    return None
 
 
 def _expand(record) -> Iterator:

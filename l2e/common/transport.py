@@ -44,6 +44,8 @@ class TransportConfig:
     def __post_init__(self) -> None:
         if self.mode not in ("peer", "client", "router"):
             raise ValueError(f"transport mode must be peer, client or router, got '{self.mode}'")
+        if not 100 <= self.lease_ms <= 3_600_000:
+            raise ValueError(f"transport.lease_ms must be in [100, 3600000], got {self.lease_ms}")
         if (self.user is None) != (self.password is None):
             raise ValueError("transport user and password must be given together")
 

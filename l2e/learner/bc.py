@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import torch
 from torch.nn import functional as F
 
+from l2e.common.config import check_ranges
 from l2e.common.model import L2EModel
 from l2e.explore.planners import BASELINES
 
@@ -34,6 +35,8 @@ class BCConfig:
     """share of demonstration episodes kept out to measure agreement with the expert"""
 
     def __post_init__(self) -> None:
+        check_ranges(self, "bc", demo_episodes=(1, 1 << 20), updates=(0, 1 << 30), batch_size=(1, 1 << 16),
+                     lr=(1e-9, 1.0), holdout_fraction=(0, 0.9))  # fmt: skip
         if self.expert not in EXPERTS:
             raise ValueError(
                 f"learner.bc.expert must be one of {', '.join(EXPERTS)}, got '{self.expert}'"

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from l2e.common.config import check_ranges
 from l2e.common.messages import Weights, policy_state
 from l2e.common.model import L2EModel, ModelConfig
 from l2e.common.policy import TEMPERATURE_KEY
@@ -44,6 +45,11 @@ class LearnerConfig:
     """False skips behaviour cloning (Table II's `no pretraining`: a random encoder)"""
     seed: int = 0
     threads: int = 2
+
+    def __post_init__(self) -> None:
+        check_ranges(
+            self, "learner", replay_capacity=(1, 1 << 26), threads=(1, 1024), seed=(0, 2**32 - 1)
+        )
 
 
 def to_tensors(batch: Batch) -> dict:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import torch
 from torch.nn import functional as F
 
+from l2e.common.config import check_ranges
 from l2e.common.model import L2EModel, masked_policy
 
 
@@ -44,6 +45,9 @@ class SACConfig:
     steps follow a Q that means something instead of a random one"""
 
     def __post_init__(self) -> None:
+        check_ranges(self, "sac", batch_size=(1, 1 << 16), reward_scale=(0, 1e6), tau=(1e-6, 1.0),
+                     critic_lr=(1e-9, 1.0), actor_lr=(1e-9, 1.0), alpha_lr=(1e-9, 1.0), initial_alpha=(1e-9, 1e3),
+                     target_entropy_scale=(0, 1), n_step=(1, 1000))  # fmt: skip
         if not 0 < self.gamma <= 1:
             raise ValueError(f"sac.gamma must be in (0, 1], got {self.gamma}")
         if self.n_step < 1:

@@ -19,7 +19,7 @@ import zenoh
 
 from l2e.actors.actor import Actor, ExpertActor
 from l2e.actors.rollout import EnvRunner
-from l2e.common.mcaplog import McapLog, grid_msg, pose_msg, stamp, viewpoints_msg
+from l2e.common.mcaplog import McapLog, grid_msg, next_log_path, pose_msg, stamp, viewpoints_msg
 from l2e.common.messages import (
     MessageError,
     decode_announcement,
@@ -64,12 +64,7 @@ def step_logger(log: McapLog, runner: EnvRunner, every: int, version_of):
 
 def log_path(run_dir: Path, actor_id: int) -> Path:
     """actor-<id>.mcap, or actor-<id>.r<n>.mcap for a restarted actor: a crash's log is kept."""
-    path = run_dir / f"actor-{actor_id}.mcap"
-    restart = 0
-    while path.exists():
-        restart += 1
-        path = run_dir / f"actor-{actor_id}.r{restart}.mcap"
-    return path
+    return next_log_path(run_dir, f"actor-{actor_id}")
 
 
 class ActorProcess:

@@ -80,21 +80,34 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
     )
     actors = [Child(f"actor-{k}", [*base, "actor", str(resolved), "--id", str(k), "--run-dir", str(run_dir)])
               for k in range(config.actors.count)]  # fmt: skip
-    learner.start(run_dir)
-    for actor in actors:
-        actor.start(run_dir)
     status: dict = {}
     session, subscriber = _status_listener(config, status)
     started = time.monotonic()
     summary = {"run_dir": str(run_dir), "restarts": {}}
-    try:
+    max_restarts = config.actors.max_restarts
+    try:  # from the first child on: whatever fails, none is left behind
+        learner.start(run_dir)
+        for actor in actors:
+            actor.start(run_dir)
         with _progress(progress) as show:
             while not stop.is_set():
-                if learner.process.poll() is not None:
-                    summary["learner_exit"] = learner.process.returncode
+                code = learner.process.poll() if learner.process else None
+                if code == 0:  # the schedule is done
+                    summary["learner_exit"] = 0
+                    break
+                if code is not None and "--resume" not in learner.command:
+                    learner.command.append("--resume")  # a crashed learner continues its checkpoint
+                _supervise(learner, max_restarts, run_dir)
+                if learner.next_start == float("inf"):
+                    summary["failed"] = (
+                        f"the learner exited with {learner.exits} and used its {max_restarts} restarts"
+                    )
                     break
                 for actor in actors:
-                    _supervise(actor, config.actors.max_restarts, run_dir)
+                    _supervise(actor, max_restarts, run_dir)
+                if actors and all(a.next_start == float("inf") for a in actors):
+                    summary["failed"] = f"every actor used its {max_restarts} restarts"
+                    break
                 show(status, actors, time.monotonic() - started)
                 if max_seconds is not None and time.monotonic() - started > max_seconds:
                     break
@@ -103,14 +116,15 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
         _stop_all([learner, *actors])
         subscriber.undeclare()
         session.close()
-    summary["restarts"] = {a.role: a.restarts for a in actors}
+    summary["restarts"] = {c.role: c.restarts for c in (learner, *actors)}
     summary["status"] = status
     (run_dir / "launch_summary.json").write_text(json.dumps(summary, indent=2))
     return summary
 
 
 def _supervise(actor: Child, max_restarts: int, run_dir: Path) -> None:
-    """Restart a crashed actor with a doubling back-off, up to `max_restarts` times."""
+    """Restart a crashed child with a doubling back-off, up to `max_restarts` times (then its
+    next start is never: `next_start` is inf)."""
     code = actor.process.poll() if actor.process else None
     if actor.process is not None and code is not None:
         actor.exits.append(code)

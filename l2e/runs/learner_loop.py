@@ -16,7 +16,7 @@ from pathlib import Path
 import zenoh
 
 from l2e.common.config import to_dict
-from l2e.common.mcaplog import McapLog
+from l2e.common.mcaplog import McapLog, next_log_path
 from l2e.common.messages import (
     MessageError,
     Weights,
@@ -278,7 +278,7 @@ def run_learner(
     run_dir.mkdir(parents=True, exist_ok=True)
     process = LearnerProcess(config, run_dir, resume)
     session = open_session(config.transport)
-    log = McapLog(run_dir / "learner.mcap")
+    log = McapLog(next_log_path(run_dir, "learner"))  # a resume appends learner.r1.mcap
     loop = config.learner_loop
     try:
         process.open(session, log)

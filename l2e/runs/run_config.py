@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import re
 import socket
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
-from l2e.common.config import load_config
+from l2e.common.config import INF, check_ranges, load_config
 from l2e.common.transport import TransportConfig
 from l2e.explore.state import StateConfig
 from l2e.learner.learner import LearnerConfig
@@ -35,6 +36,12 @@ class ScheduleConfig:
     eval_seeds: tuple[int, ...] = (1000, 1001)
     """start-pose seeds of the greedy evaluation episodes, kept apart from training seeds"""
 
+    def __post_init__(self) -> None:
+        check_ranges(self, "schedule", sac_env_steps=(1, INF), epoch_env_steps=(1, INF),
+                     updates_per_step=(1e-3, 1e3), min_replay=(1, INF), weights_every_updates=(1, INF))  # fmt: skip
+        if not self.train_homes:
+            raise ValueError("schedule.train_homes must name at least one home")
+
 
 @dataclass(frozen=True)
 class ActorsConfig:
@@ -60,8 +67,8 @@ class ActorsConfig:
             raise ValueError(
                 f"actors.on_learner_lost must be continue or wait, got '{self.on_learner_lost}'"
             )
-        if self.count < 0:
-            raise ValueError(f"actors.count must be >= 0, got {self.count}")
+        check_ranges(self, "actors", count=(0, MAX_ACTORS), steps_per_rollout=(1, 4096), window=(1, 1024),
+                     max_unsent_rollouts=(1, 1 << 20), log_maps_every=(1, INF), max_restarts=(0, 1000))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -75,6 +82,15 @@ class LearnerLoopConfig:
     status_period_s: float = 1.0
     max_updates_per_poll: int = 4
     """updates between two looks at the queue, so the loop stays responsive"""
+
+    def __post_init__(self) -> None:
+        check_ranges(self, "learner_loop", queue_capacity=(1, 1 << 16), checkpoint_period_s=(0.1, INF),
+                     status_period_s=(0.01, 3600), max_updates_per_poll=(1, 1 << 16))  # fmt: skip
+
+
+MAX_ACTORS = 4096
+RUN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
+"""a run's name is a folder under runs/ and a zenoh key segment: no slashes, wildcards or dots first"""
 
 
 def _training_sim() -> SimConfig:
@@ -98,12 +114,30 @@ class RunConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        check_run_name(self.run_name)
+        in_flight = self.actors.count * self.actors.window
+        if in_flight > self.learner_loop.queue_capacity:
+            raise ValueError(
+                f"actors.count x actors.window = {in_flight} rollouts may be in flight, more than "
+                f"learner_loop.queue_capacity ({self.learner_loop.queue_capacity}): a full queue "
+                "stalls zenoh and closes the actors' links; raise the capacity or lower the window"
+            )
         drawn, read = self.sim.state.path_in_image, self.learner.model.path_channel
         if drawn != read:
             raise ValueError(
                 f"sim.state.path_in_image is {drawn} but learner.model.path_channel is {read}: "
                 "set both, or neither"
             )
+
+
+def check_run_name(name: str) -> str:
+    """A run name (or --run-id): letters, digits, `_`, `-`, `.`, not first; at most 100."""
+    if not isinstance(name, str) or not RUN_NAME.fullmatch(name):
+        raise ValueError(
+            f"run name {name!r} must be 1-100 letters, digits, '_', '-' or '.' (not first): "
+            "it names a folder under runs/ and the run's zenoh keys"
+        )
+    return name
 
 
 def default_config_path() -> Path:

@@ -57,3 +57,22 @@ def test_kill_9_leaves_every_flushed_message_readable(tmp_path):
     assert not result.complete
     ticks = [record["i"] for _, _, record in result.messages]
     assert len(ticks) >= 150 and ticks == list(range(len(ticks)))  # an intact prefix, in order
+
+
+def test_a_damaged_chunk_is_skipped_and_reading_goes_on(tmp_path):
+    path = tmp_path / "a.mcap"
+    log = McapLog(path, flush_period_s=1e9)
+    for i in range(3000):
+        log.write("/a", {"i": i, "pad": "x" * 40})
+        if i % 300 == 299:
+            log.flush()  # one chunk per 300 messages
+    log.close()
+    data = bytearray(path.read_bytes())
+    at = int(len(data) * 0.3)
+    data[at : at + 64] = bytes(64)  # 64 zeroed bytes inside the file
+    (tmp_path / "damaged.mcap").write_bytes(bytes(data))
+    result = read_messages(tmp_path / "damaged.mcap")
+    values = [r["i"] for _, _, r in result.messages]
+    assert result.damaged_chunks >= 1
+    assert 2400 <= len(values) < 3000 and values[-1] == 2999  # only the damaged part is lost
+    assert values == sorted(values)

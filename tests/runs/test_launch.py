@@ -8,7 +8,7 @@ import sys
 
 import yaml
 
-from l2e.common.config import to_dict
+from l2e.common.config import apply_overrides, to_dict
 from l2e.common.mcaplog import read_messages
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner  # noqa: F401  (imported to fail early if broken)
@@ -101,22 +101,22 @@ def test_killed_learner_resumes_from_its_checkpoint(tmp_path):
         learner.wait(timeout=10)
         killed = read_messages(run_dir / "learner.mcap")
         assert not killed.complete and killed.messages  # readable after kill -9
-        (run_dir / "learner.mcap").rename(run_dir / "learner-killed.mcap")
         resumed = subprocess.Popen([sys.executable, "-m", "l2e.cli", "learner", str(config_path), "--run-dir",
                                     str(run_dir), "--resume"])  # fmt: skip
         try:
+            new_log = run_dir / "learner.r1.mcap"  # the resumed learner appends a log of its own
             wait_for(
                 lambda: (
-                    (run_dir / "learner.mcap").is_file()
-                    and any(
-                        m.get("sac_updates", 0) > saved for m in _metrics(run_dir / "learner.mcap")
-                    )
+                    new_log.is_file()
+                    and any(m.get("sac_updates", 0) > saved for m in _metrics(new_log))
                 ),
                 90,
                 "resumed updates",
             )
-            first = _metrics(run_dir / "learner.mcap")[0]
+            first = _metrics(new_log)[0]
             assert first["sac_updates"] >= saved and first["phase"] == "sac"  # no BC again
+            # the crashed learner's log is kept as it was
+            assert len(read_messages(run_dir / "learner.mcap").messages) == len(killed.messages)
         finally:
             resumed.send_signal(signal.SIGTERM)
             resumed.wait(timeout=20)
@@ -124,3 +124,38 @@ def test_killed_learner_resumes_from_its_checkpoint(tmp_path):
         if learner.poll() is None:
             learner.kill()
         actor.join(30)
+
+
+def test_launch_exits_non_zero_when_the_learner_fails_for_good(tmp_path, capsys):
+    from l2e.cli import main
+
+    config = apply_overrides(tiny_config("doomed", None), {"actors": {"max_restarts": 1}})
+    config_path = tmp_path / "config.yaml"
+    config_path.write_text(yaml.safe_dump(to_dict(config)))
+    run_dir = tmp_path / "runs" / "r"
+    run_dir.mkdir(parents=True)
+    (run_dir / "checkpoint.pt").write_bytes(b"not a checkpoint")  # every --resume fails on it
+    code = main(["launch", str(config_path), "--runs", str(tmp_path / "runs"), "--run-id", "r",
+                 "--resume", "--quiet", "--max-seconds", "80"])  # fmt: skip
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "the learner exited with" in err and "used its 1 restarts" in err
+    summary = json.loads((run_dir / "launch_summary.json").read_text())
+    assert summary["restarts"]["learner"] == 1
+    assert not any(
+        _alive(pid) for pid in json.loads((run_dir / "processes.json").read_text()).values()
+    )
+
+
+def test_launch_refuses_a_bad_run_id_or_config_before_starting_anything(tmp_path, capsys):
+    from l2e.cli import main
+
+    for run_id in ("../../x", "/abs", "bad*id", ".hidden"):
+        assert main(["launch", "--run-id", run_id, "--runs", str(tmp_path)]) == 2
+    assert main(["launch", "--set", "actors.window=0", "--runs", str(tmp_path)]) == 2
+    assert main(["launch", "--set", "schedule.epoch_env_steps=0", "--runs", str(tmp_path)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert (
+        len(lines) == 6 and "run name '../../x'" in lines[0] and "actors.window must be" in lines[4]
+    )
+    assert list(tmp_path.iterdir()) == []  # no run folder, no process

@@ -1,8 +1,9 @@
+import re
 from pathlib import Path
 
 import pytest
 
-from l2e.common.config import apply_overrides
+from l2e.common.config import ConfigError, apply_overrides
 from l2e.runs.run_config import (
     RunConfig,
     default_config_path,
@@ -55,3 +56,37 @@ def test_drawing_the_path_and_reading_it_go_together():
         {"sim": {"state": {"path_in_image": True}}, "learner": {"model": {"path_channel": True}}},
     )
     assert both.sim.state.path_in_image and both.learner.model.path_channel
+
+
+@pytest.mark.parametrize(
+    "flag, message",
+    [
+        ("schedule.weights_every_updates=0", "schedule.weights_every_updates must be >= 1, got 0"),
+        ("schedule.epoch_env_steps=0", "schedule.epoch_env_steps must be >= 1"),
+        ("schedule.sac_env_steps=-5", "schedule.sac_env_steps must be >= 1, got -5"),
+        ("schedule.train_homes=[]", "schedule.train_homes must name at least one home"),
+        ("actors.steps_per_rollout=0", "actors.steps_per_rollout must be in [1, 4096]"),
+        ("actors.window=0", "actors.window must be in [1, 1024]"),
+        ("actors.count=100000", "actors.count must be in [0, 4096]"),
+        ("actors.count=true", "expected int, got True"),
+        ("learner.replay_capacity=-1", "learner.replay_capacity must be in"),
+        ("learner.sac.tau=.nan", "sac.tau must be in"),
+        ("learner.bc.lr=0", "bc.lr must be in"),
+        ("transport.lease_ms=-1", "transport.lease_ms must be in [100, 3600000]"),
+        ("learner_loop.queue_capacity=0", "learner_loop.queue_capacity must be in"),
+        ("actors.window=100", "actors.count x actors.window = 100 rollouts may be in flight"),
+        ("run_name=a/b", "run name 'a/b' must be"),
+    ],
+)
+def test_every_bad_value_is_refused_naming_the_field(flag, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_run_config(None, [flag])
+
+
+def test_a_bad_value_in_a_file_names_the_file_and_the_field(tmp_path):
+    path = tmp_path / "run.yaml"
+    path.write_text("actors:\n  window: 0\n")
+    with pytest.raises(
+        ConfigError, match=r"run.yaml: actors: actors.window must be in \[1, 1024\], got 0"
+    ):
+        load_run_config(path)
