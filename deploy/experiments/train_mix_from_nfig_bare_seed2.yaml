@@ -5,5 +5,4 @@
 # `l2e launch deploy/experiments/train_mix_from_nfig_bare_seed2.yaml --run-id train_mix_from_nfig_bare_seed2`
 base: train_mix_from_nfig_bare.yaml
 run_name: train_mix_from_nfig_bare_seed2
-learner: {seed: 2}
 seed: 2

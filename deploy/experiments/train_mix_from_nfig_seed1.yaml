@@ -5,5 +5,4 @@
 # `l2e launch deploy/experiments/train_mix_from_nfig_seed1.yaml --run-id train_mix_from_nfig_seed1`
 base: train_mix_from_nfig.yaml
 run_name: train_mix_from_nfig_seed1
-learner: {seed: 1}
 seed: 1

@@ -7,5 +7,4 @@
 # `l2e launch deploy/experiments/train_mix_plans_local_seed3.yaml --run-id train_mix_plans_local_seed3`
 base: train_mix_plans_local.yaml
 run_name: train_mix_plans_local_seed3
-learner: {seed: 3}
 seed: 3

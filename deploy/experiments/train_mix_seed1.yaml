@@ -5,6 +5,5 @@
 # `l2e launch deploy/experiments/train_mix_seed1.yaml --run-id train_mix_seed1`
 base: train_mix.yaml
 run_name: train_mix_seed1
-learner: {seed: 1}
 seed: 1
 sim: {switch_penalty_m2: 0.5}

@@ -5,6 +5,5 @@
 # `l2e launch deploy/experiments/train_mix_seed2.yaml --run-id train_mix_seed2`
 base: train_mix.yaml
 run_name: train_mix_seed2
-learner: {seed: 2}
 seed: 2
 sim: {switch_penalty_m2: 0.5}

@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 
+from l2e.actors.seeds import episode_seed
 from l2e.common.messages import Rollout, rollout_from_rows
 from l2e.sim.env import ExplorationEnv, SimConfig
 from l2e.sim.home_source import check_home_spec
@@ -51,8 +52,7 @@ class EnvRunner:
 
     def _reset(self) -> None:
         home = self.homes[self.episode % len(self.homes)]
-        # distinct start poses per actor and episode
-        seed = self.seed * 100_003 + self.actor_id * 10_007 + self.episode
+        seed = episode_seed(self.seed, self.actor_id, self.episode)
         self.observation, _ = self.env.reset(seed=seed, options={"home": home})
         self.episode_steps = 0
 

@@ -25,7 +25,6 @@ def resolve_run_config(args: argparse.Namespace):
         overrides.setdefault("learner", {}).setdefault("sac", {})["entropy"] = False
     if args.seed is not None:
         overrides["seed"] = args.seed
-        overrides.setdefault("learner", {})["seed"] = args.seed
     if args.name:
         overrides["run_name"] = args.name
     return run_config(args, overrides)

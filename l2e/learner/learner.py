@@ -69,9 +69,10 @@ def to_tensors(batch: Batch) -> dict:
 class Learner:
     def __init__(self, config: LearnerConfig, image_size_px: int, max_viewpoints: int) -> None:
         self.config = config
-        torch.manual_seed(config.seed)
+        seed = 0 if config.seed is None else config.seed  # RunConfig fills in the run's seed
+        torch.manual_seed(seed)
         torch.set_num_threads(config.threads)
-        self.rng = np.random.default_rng(config.seed)
+        self.rng = np.random.default_rng(seed)
         self.model = L2EModel(config.model)
         self.replay = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.demos = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)

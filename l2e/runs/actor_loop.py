@@ -19,6 +19,7 @@ import zenoh
 
 from l2e.actors.actor import Actor, ExpertActor
 from l2e.actors.rollout import EnvRunner
+from l2e.actors.seeds import actor_seed
 from l2e.common.mcaplog import McapLog, grid_msg, next_log_path, pose_msg, stamp, viewpoints_msg
 from l2e.common.messages import (
     MessageError,
@@ -86,7 +87,7 @@ class ActorProcess:
         )
         self.flow = {"epoch": None, "sent": 0, "acked": 0}
         """credits: rollouts sent and taken by the learner of `epoch`"""
-        self.actor = Actor(config.learner.model, seed=config.seed * 7919 + actor_id)
+        self.actor = Actor(config.learner.model, seed=actor_seed(config.seed, actor_id))
         self.expert = ExpertActor(config.learner.bc.expert)
         self.runner = EnvRunner(config.sim, config.schedule.train_homes, config.seed, actor_id)
         self.runner.on_step = step_logger(

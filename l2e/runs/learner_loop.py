@@ -32,7 +32,7 @@ from l2e.common.messages import (
 from l2e.common.transport import Keys, close_session, open_session
 from l2e.learner.learner import Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
-from l2e.runs.run_config import RunConfig
+from l2e.runs.run_config import RunConfig, seeded_learner
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -93,7 +93,7 @@ class LearnerProcess:
         self.keys = Keys(config.run_name)
         self.updates = UpdateSchedule(config.schedule.updates_per_step, config.schedule.min_replay)
         self.learner = Learner(
-            config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints
+            seeded_learner(config), sim.state.image_size_px, sim.viewpoints.max_viewpoints
         )
         self.counters = {"sac_env_steps": 0, "epoch": 0, "demo_episodes": 0, "episodes": 0,
                          "received": 0, "rejected": 0}  # fmt: skip

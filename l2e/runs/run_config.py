@@ -115,6 +115,9 @@ class RunConfig:
 
     def __post_init__(self) -> None:
         check_run_name(self.run_name)
+        if not 0 <= self.seed < 2**32:
+            raise ValueError(f"seed must be in [0, 2**32), got {self.seed}")
+
         in_flight = self.actors.count * self.actors.window
         if in_flight > self.learner_loop.queue_capacity:
             raise ValueError(
@@ -128,6 +131,13 @@ class RunConfig:
                 f"sim.state.path_in_image is {drawn} but learner.model.path_channel is {read}: "
                 "set both, or neither"
             )
+
+
+def seeded_learner(config: RunConfig) -> LearnerConfig:
+    """The learner's section with its seed: its own if set, else the run's (one field sets both)."""
+    if config.learner.seed is not None:
+        return config.learner
+    return replace(config.learner, seed=config.seed)
 
 
 def check_run_name(name: str) -> str:

@@ -15,6 +15,7 @@ import numpy as np
 
 from l2e.actors.actor import Actor, ExpertActor
 from l2e.actors.rollout import EnvRunner
+from l2e.actors.seeds import actor_seed
 from l2e.common.config import to_dict
 from l2e.common.messages import Rollout, decode_rollout, encode_rollout, rollout_to_batch
 from l2e.common.spec import Batch
@@ -22,7 +23,7 @@ from l2e.evaluation.episode import run_episode
 from l2e.evaluation.policy_planner import PolicyPlanner
 from l2e.learner.learner import Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
-from l2e.runs.run_config import RunConfig
+from l2e.runs.run_config import RunConfig, seeded_learner
 from l2e.sim.env import ExplorationEnv
 
 CHECKPOINT = "checkpoint.pt"
@@ -72,7 +73,7 @@ class SerialRun:
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "config.json").write_text(json.dumps(to_dict(config), indent=2))
         self.learner = Learner(
-            config.learner, sim.state.image_size_px, sim.viewpoints.max_viewpoints
+            seeded_learner(config), sim.state.image_size_px, sim.viewpoints.max_viewpoints
         )
         megabytes = self.learner.replay.nbytes / 1e6
         print(f"replay: {config.learner.replay_capacity} transitions, {megabytes:.0f} MB")
@@ -84,7 +85,7 @@ class SerialRun:
             print(f"resumed {run_dir / CHECKPOINT}: {self.counters}, phase {self.learner.phase}")
         self.log = MetricsLog(run_dir / "metrics.jsonl")
         self.runner = EnvRunner(sim, config.schedule.train_homes, config.seed)
-        self.actor = Actor(config.learner.model, config.seed)
+        self.actor = Actor(config.learner.model, actor_seed(config.seed, 0))
         self.updates = UpdateSchedule(config.schedule.updates_per_step, config.schedule.min_replay)
         self.summary: dict = {}
 

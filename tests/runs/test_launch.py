@@ -63,9 +63,16 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
         wait_for(lambda: max(m.get("sac_updates", 0) for m in _metrics(run_dir / "learner.mcap")) > updates + 5,
                  90, "training to go on after the crash")  # fmt: skip
     finally:
-        children = list(pids().values())
+        children = list(pids().values()) if (run_dir / "processes.json").is_file() else []
         launcher.send_signal(signal.SIGTERM)
-        launcher.wait(timeout=15)  # children get SIGTERM, then SIGKILL after 8 s
+        try:
+            launcher.wait(timeout=15)  # children get SIGTERM, then SIGKILL after 8 s
+        finally:
+            if launcher.poll() is None:  # never leave a launcher (and its children) running
+                launcher.kill()
+                for pid in children:
+                    if _alive(pid):
+                        os.kill(pid, signal.SIGKILL)
     assert not any(_alive(pid) for pid in children)
     for name in ("learner.mcap", "actor-0.r1.mcap"):
         assert read_messages(run_dir / name).complete  # finalized on shutdown

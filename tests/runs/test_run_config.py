@@ -9,6 +9,7 @@ from l2e.runs.run_config import (
     default_config_path,
     load_run_config,
     pins_no_port,
+    seeded_learner,
     with_free_port,
 )
 
@@ -90,3 +91,10 @@ def test_a_bad_value_in_a_file_names_the_file_and_the_field(tmp_path):
         ConfigError, match=r"run.yaml: actors: actors.window must be in \[1, 1024\], got 0"
     ):
         load_run_config(path)
+
+
+def test_one_seed_sets_the_run_and_its_learner_unless_the_learner_names_its_own():
+    config = load_run_config(None, ["seed=7"])
+    assert config.learner.seed is None and seeded_learner(config).seed == 7
+    own = load_run_config(None, ["seed=7", "learner.seed=3"])
+    assert seeded_learner(own).seed == 3
