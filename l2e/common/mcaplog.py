@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
@@ -133,56 +134,74 @@ class ReadResult:
     """chunks (or record headers) that could not be read and were skipped"""
 
 
+MAGIC = b"\x89MCAP0\r\n"
+FOOTER_OPCODE, CHUNK_OPCODE, LAST_OPCODE = 0x02, 0x06, 0x0F
+RECORD_HEADER_BYTES = 9
+"""an MCAP record: opcode (1 byte), content length (8 bytes, little-endian), content"""
+
+
 def read_messages(path: str | Path, topics: set[str] | None = None) -> ReadResult:
-    """Every message of every readable chunk, in file order. A truncated tail ends the read
-    (`complete` False); a damaged chunk is skipped and counted (`damaged_chunks`), and reading
-    goes on from the next record that parses."""
+    """Every message of every readable chunk, in file order. The records are walked one by one: a
+    chunk that does not decompress or fails its CRC is skipped and counted (`damaged_chunks`); a
+    damaged record header is skipped to the next chunk that checks out; a truncated tail ends the
+    read with `complete` False."""
     data = Path(path).read_bytes()
     channels: dict[int, str] = {}
     messages: list[tuple[str, int, dict]] = []
-    damaged, position, start = 0, 0, 0
-    while True:
-        stream = io.BytesIO(data)
-        stream.seek(start)
-        try:
-            for record in StreamReader(stream, skip_magic=start > 0).records:
-                try:
-                    found = [_decoded(inner, channels, topics) for inner in _expand(record)]
-                except Exception:  # a chunk whose bytes were damaged: skip it, read on
-                    damaged += 1
-                    found = []
-                messages += [m for m in found if m is not None]
-                position = stream.tell()
+    damaged, position = 0, len(MAGIC) if data.startswith(MAGIC) else 0
+    recovered = position
+    while position + RECORD_HEADER_BYTES <= len(data):
+        opcode = data[position]
+        length = int.from_bytes(data[position + 1 : position + RECORD_HEADER_BYTES], "little")
+        end = position + RECORD_HEADER_BYTES + length
+        if not 1 <= opcode <= LAST_OPCODE or end > len(data):
+            resume = _next_chunk(data, position + 1, channels, topics)
+            if resume is None:
+                break  # a truncated tail (or damage up to the end)
+            damaged, position = damaged + 1, resume
+            continue
+        if opcode == FOOTER_OPCODE:
             return ReadResult(messages, True, len(data), len(data), damaged)
-        except Exception:  # a damaged record header, or a truncated tail
-            start = _next_chunk(data, max(position, start) + 1)
-            if start is None:
-                return ReadResult(messages, False, position, len(data), damaged)
+        try:
+            messages += _record_messages(data[position:end], channels, topics)
+        except Exception:  # a chunk whose bytes were damaged: skip it, read on
             damaged += 1
+        position = recovered = end
+    return ReadResult(messages, False, recovered, len(data), damaged)
 
 
-def _decoded(inner, channels: dict[int, str], topics: set[str] | None):
-    if isinstance(inner, Channel):
-        channels[inner.id] = inner.topic
-    elif isinstance(inner, Message):
-        topic = channels.get(inner.channel_id, "?")
-        if topics is None or topic in topics:
-            return topic, inner.log_time, json.loads(inner.data)
-    return None
+def _record_messages(record_bytes: bytes, channels: dict[int, str], topics) -> list:
+    """The messages of one record (a chunk holds many), registering the channels it defines."""
+    found, records = [], []
+    try:
+        for record in StreamReader(io.BytesIO(record_bytes), skip_magic=True).records:
+            records.append(record)
+    except EndOfFile:  # the reader expects a whole file; one record ends where its bytes do
+        pass
+    for record in records:
+        for inner in _expand(record):
+            if isinstance(inner, Channel):
+                channels[inner.id] = inner.topic
+            elif isinstance(inner, Message):
+                topic = channels.get(inner.channel_id, "?")
+                if topics is None or topic in topics:
+                    found.append((topic, inner.log_time, json.loads(inner.data)))
+    return found
 
 
-CHUNK_OPCODE = 0x06
-
-
-def _next_chunk(data: bytes, after: int) -> int | None:
-    """The offset of the next chunk record after `after` whose header is plausible (its length
-    fits in the file), or None: where reading resumes past damage."""
+def _next_chunk(data: bytes, after: int, channels: dict[int, str], topics) -> int | None:
+    """The offset of the next chunk after `after` that parses and passes its CRC: where reading
+    resumes past damage (a stray 0x06 byte inside other data does not pass)."""
     position = after
     while (position := data.find(bytes([CHUNK_OPCODE]), position)) != -1:
-        if position + 9 <= len(data):
-            length = int.from_bytes(data[position + 1 : position + 9], "little")
-            if 0 < length <= len(data) - position - 9:
+        header_end = position + RECORD_HEADER_BYTES
+        length = int.from_bytes(data[position + 1 : header_end], "little")
+        if header_end <= len(data) and 0 < length <= len(data) - header_end:
+            try:
+                _record_messages(data[position : header_end + length], dict(channels), topics)
                 return position
+            except Exception:
+                pass
         position += 1
     return None
 
@@ -191,6 +210,6 @@ def _expand(record) -> Iterator:
     if isinstance(record, Chunk):
         from mcap.reader import breakup_chunk
 
-        yield from breakup_chunk(record, validate_crc=False)
+        yield from breakup_chunk(record, validate_crc=True)
     elif isinstance(record, (Schema, Channel, Message)):
         yield record

@@ -43,13 +43,15 @@ class LearnerConfig:
     """transitions kept; the bytes this takes are printed at start"""
     pretrain: bool = True
     """False skips behaviour cloning (Table II's `no pretraining`: a random encoder)"""
-    seed: int = 0
+    seed: int | None = None
+    """None: the run's seed (RunConfig.seed, through runs.run_config.seeded_learner; 0 for a
+    Learner on its own)"""
     threads: int = 2
 
     def __post_init__(self) -> None:
-        check_ranges(
-            self, "learner", replay_capacity=(1, 1 << 26), threads=(1, 1024), seed=(0, 2**32 - 1)
-        )
+        check_ranges(self, "learner", replay_capacity=(1, 1 << 26), threads=(1, 1024))
+        if self.seed is not None and not 0 <= self.seed < 2**32:
+            raise ValueError(f"learner.seed must be in [0, 2**32), got {self.seed}")
 
 
 def to_tensors(batch: Batch) -> dict:

@@ -68,11 +68,23 @@ def test_a_damaged_chunk_is_skipped_and_reading_goes_on(tmp_path):
             log.flush()  # one chunk per 300 messages
     log.close()
     data = bytearray(path.read_bytes())
-    at = int(len(data) * 0.3)
-    data[at : at + 64] = bytes(64)  # 64 zeroed bytes inside the file
+    chunks, position = [], 8  # after the magic: walk the records (opcode, 8-byte length, content)
+    while position + 9 <= len(data):
+        length = int.from_bytes(data[position + 1 : position + 9], "little")
+        if data[position] == 0x06:
+            chunks.append((position, length))
+        position += 9 + length
+    assert len(chunks) == 10
+    start, length = chunks[3]
+    at = start + 9 + length // 2
+    data[at : at + 64] = bytes(64)  # 64 zeroed bytes inside the fourth chunk
     (tmp_path / "damaged.mcap").write_bytes(bytes(data))
     result = read_messages(tmp_path / "damaged.mcap")
     values = [r["i"] for _, _, r in result.messages]
-    assert result.damaged_chunks >= 1
-    assert 2400 <= len(values) < 3000 and values[-1] == 2999  # only the damaged part is lost
-    assert values == sorted(values)
+    assert result.damaged_chunks == 1 and result.complete
+    assert values == [i for i in range(3000) if not 900 <= i < 1200]  # that chunk alone is lost
+    header = bytearray(path.read_bytes())
+    header[chunks[3][0] : chunks[3][0] + 9] = bytes(9)  # a zeroed record header: resynchronized
+    (tmp_path / "header.mcap").write_bytes(bytes(header))
+    resynced = [r["i"] for _, _, r in read_messages(tmp_path / "header.mcap").messages]
+    assert resynced == [i for i in range(3000) if not 900 <= i < 1200]
