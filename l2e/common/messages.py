@@ -190,6 +190,11 @@ class Rollout:
 ROLLOUT_DTYPES = {
     key: np.dtype(dtype).name for key, (_, dtype) in ObservationSpec(1, 1).shapes.items()
 }
+STEP_DTYPES = {
+    "obs_index": "int64", "next_index": "int64", "action": "int64", "reward": "float32",
+    "done": "float32",
+}  # fmt: skip
+"""a rollout's per-step arrays"""
 MAX_ROLLOUT_STEPS = 4096
 
 
@@ -208,8 +213,8 @@ def rollout_from_rows(obs_rows: list[dict], next_rows: list[dict], **fields) -> 
     obs_index = np.array([slot(o) for o in obs_rows], dtype=np.int64)
     next_index = np.array([slot(o) for o in next_rows], dtype=np.int64)
     stacked = {k: np.stack([s[k] for s in states]).astype(d) for k, d in ROLLOUT_DTYPES.items()}
-    for key, dtype in (("action", np.int64), ("reward", np.float32), ("done", np.float32)):
-        fields[key] = np.asarray(fields[key], dtype=dtype)
+    for key in ("action", "reward", "done"):
+        fields[key] = np.asarray(fields[key], dtype=STEP_DTYPES[key])
     return Rollout(states=stacked, obs_index=obs_index, next_index=next_index, **fields)
 
 
@@ -249,13 +254,26 @@ def decode_rollout(
             raise MessageError(
                 f"rollout: {key} must be a non-negative integer, got {m.get(key)!r:.40}"
             )
-    states_in = m.get("states")
+    states = _decode_states(m.get("states"), ObservationSpec(image_size_px, max_viewpoints))
+    steps = _decode_steps(m, states["action_mask"], min(max_steps, MAX_ROLLOUT_STEPS))
+    finished = check_finished(m.get("finished", []), len(steps["action"]))
+    demo = m.get("demo", False)
+    if not isinstance(demo, bool):
+        raise MessageError(f"rollout: demo must be true or false, got {demo!r:.40}")
+    return Rollout(
+        actor_id=m["actor_id"], episode=m["episode"], policy_version=m["policy_version"],
+        states=states, demo=demo, finished=finished, **steps,
+    )  # fmt: skip
+
+
+def _decode_states(states_in, spec: ObservationSpec) -> dict[str, np.ndarray]:
+    """A rollout's states: the spec's shapes and dtypes, palette images, finite features, 0/1 masks."""
     if not isinstance(states_in, dict) or set(states_in) != set(ROLLOUT_DTYPES):
         raise MessageError("rollout: states must hold image, robot, viewpoints, action_mask")
     states = {k: unpack_array(states_in[k], k) for k in ROLLOUT_DTYPES}
     count = states["image"].shape[0] if states["image"].ndim == 3 else -1
     try:
-        ObservationSpec(image_size_px, max_viewpoints).check(states, leading=count)
+        spec.check(states, leading=count)
     except ValueError as error:
         raise MessageError(f"rollout: {error}") from None
     # a palette index, plus the path bit where the image shows the robot's path
@@ -265,50 +283,37 @@ def decode_rollout(
         raise MessageError("rollout: non-finite features")
     if not np.isin(states["action_mask"], (0, 1)).all():
         raise MessageError("rollout: action_mask must be 0 or 1")
-    arrays = {
-        k: unpack_array(m.get(k), k)
-        for k in ("obs_index", "next_index", "action", "reward", "done")
-    }
-    n = arrays["action"].shape[0] if arrays["action"].ndim == 1 else -1
-    if not 1 <= n <= min(max_steps, MAX_ROLLOUT_STEPS):
-        raise MessageError(
-            f"rollout: {n} transitions, expected 1 to {min(max_steps, MAX_ROLLOUT_STEPS)}"
-        )
-    wanted = {
-        "obs_index": "int64",
-        "next_index": "int64",
-        "action": "int64",
-        "reward": "float32",
-        "done": "float32",
-    }
-    for key, dtype in wanted.items():
-        if arrays[key].dtype.name != dtype or arrays[key].shape != (n,):
+    return states
+
+
+def _decode_steps(m: dict, action_mask: np.ndarray, max_steps: int) -> dict[str, np.ndarray]:
+    """A rollout's steps (STEP_DTYPES): indices into its states, actions valid in the state they
+    were taken in, bounded finite rewards, 0/1 ends."""
+    steps = {k: unpack_array(m.get(k), k) for k in STEP_DTYPES}
+    n = steps["action"].shape[0] if steps["action"].ndim == 1 else -1
+    if not 1 <= n <= max_steps:
+        raise MessageError(f"rollout: {n} transitions, expected 1 to {max_steps}")
+    for key, dtype in STEP_DTYPES.items():
+        if steps[key].dtype.name != dtype or steps[key].shape != (n,):
             raise MessageError(
-                f"rollout: {key} is {arrays[key].dtype}{arrays[key].shape}, expected {dtype}({n},)"
+                f"rollout: {key} is {steps[key].dtype}{steps[key].shape}, expected {dtype}({n},)"
             )
+    count, max_viewpoints = action_mask.shape
     for key in ("obs_index", "next_index"):
-        if arrays[key].min() < 0 or arrays[key].max() >= count:
+        if steps[key].min() < 0 or steps[key].max() >= count:
             raise MessageError(f"rollout: {key} outside the {count} states")
-    action = arrays["action"]
+    action = steps["action"]
     if action.min() < 0 or action.max() >= max_viewpoints:
         raise MessageError("rollout: action outside the action space")
-    if not states["action_mask"][arrays["obs_index"], action].all():
+    if not action_mask[steps["obs_index"], action].all():
         raise MessageError("rollout: an action picks a masked viewpoint")
-    reward = arrays["reward"]
+    reward = steps["reward"]
     # explored m2 less any goal-switch penalty (SimConfig.switch_penalty_m2)
     if not np.isfinite(reward).all() or np.abs(reward).max() > MAX_ABS_REWARD:
         raise MessageError(f"rollout: reward outside [-{MAX_ABS_REWARD:g}, {MAX_ABS_REWARD:g}]")
-    if not np.isin(arrays["done"], (0.0, 1.0)).all():
+    if not np.isin(steps["done"], (0.0, 1.0)).all():
         raise MessageError("rollout: done must be 0 or 1")
-    finished = check_finished(m.get("finished", []), n)
-    demo = m.get("demo", False)
-    if not isinstance(demo, bool):
-        raise MessageError(f"rollout: demo must be true or false, got {demo!r:.40}")
-    return Rollout(
-        actor_id=m["actor_id"], episode=m["episode"], policy_version=m["policy_version"], states=states,
-        obs_index=arrays["obs_index"], next_index=arrays["next_index"], action=action, reward=reward,
-        done=arrays["done"], demo=demo, finished=finished,
-    )  # fmt: skip
+    return steps
 
 
 EPISODE_FIELDS = {

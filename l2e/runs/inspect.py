@@ -68,10 +68,38 @@ def inspect_path(
     baselines: str | None = None,
 ) -> int:
     from rich.console import Console
-    from rich.table import Table
 
     console = Console()
     results = load_run(path)
+    console.print(_files_table(path, results))
+    episodes = episodes_of(results)
+    if episode is not None:
+        _print_episode(console, episodes, episode)
+    else:
+        console.print(_episodes_table(episodes))
+    metrics = [r for res in results.values() for t, _, r in res.messages if t == "/learner/metrics"]
+    if metrics:
+        last = metrics[-1]
+        keys = [k for k in last if k.startswith("losses/") or k in ("phase", "sac_updates", "updates_per_s", "replay",
+                "weights_version", "rejected", "received")]  # fmt: skip
+        console.print("training metrics (last): " + ", ".join(f"{k}={_fmt(last[k])}" for k in keys))
+    if export == "csv":
+        for name, rows in (("steps", [r for res in results.values() for t, _, r in res.messages if t == "/actor/step"]),
+                           ("metrics", metrics)):  # fmt: skip
+            out = _out_dir(path) / f"{name}.csv"
+            _write_csv(out, rows)
+            console.print(f"wrote {out}")
+    if plot:
+        console.print(
+            f"wrote {plot_run(episodes, metrics, plot, _baseline_lines(baselines, episodes))}"
+        )
+    return 0
+
+
+def _files_table(path: str, results: dict):
+    """One row per channel of each file: messages, time span, and whether the file is whole."""
+    from rich.table import Table
+
     table = Table(title=f"l2e inspect {path}")
     for column in ("file", "channel", "messages", "time span s", "state"):
         table.add_column(column)
@@ -91,54 +119,42 @@ def inspect_path(
                           state if k == 0 else "")  # fmt: skip
         if not counts:
             table.add_row(file.name, "-", "0", "0", state)
-    console.print(table)
+    return table
 
-    episodes = episodes_of(results)
-    if episode is not None:
-        chosen = [e for e in episodes if e["index"] == episode]
-        if not chosen:
-            raise ValueError(f"--episode {episode}: the run has episodes 0..{len(episodes) - 1}")
-        e = chosen[0]
-        console.print(f"episode {episode}: actor {e['actor_id']} episode {e['episode']} in {e['home']}, "
-                      f"policy versions {e['policy_versions']}, {e['steps']} steps, {e['collisions']} collisions")  # fmt: skip
-        for t, area in e["curve"][:: max(1, len(e["curve"]) // 20)]:
-            console.print(f"  t = {t:6.1f} s  explored {area:7.2f} m2")
-    else:
-        ep_table = Table(title="episodes")
-        for column in (
-            "#",
-            "actor",
-            "episode",
-            "home",
-            "policy versions",
-            "steps",
-            "explored m2",
-            "collisions",
-        ):
-            ep_table.add_column(column)
-        for e in episodes:
-            versions = e["policy_versions"]
-            ep_table.add_row(str(e["index"]), str(e["actor_id"]), str(e["episode"]), e["home"],
-                             f"{versions[0]}..{versions[-1]}", str(e["steps"]), f"{e['explored_m2']:.1f}",
-                             str(e["collisions"]))  # fmt: skip
-        console.print(ep_table)
-    metrics = [r for res in results.values() for t, _, r in res.messages if t == "/learner/metrics"]
-    if metrics:
-        last = metrics[-1]
-        keys = [k for k in last if k.startswith("losses/") or k in ("phase", "sac_updates", "updates_per_s", "replay",
-                "weights_version", "rejected", "received")]  # fmt: skip
-        console.print("training metrics (last): " + ", ".join(f"{k}={_fmt(last[k])}" for k in keys))
-    if export == "csv":
-        for name, rows in (("steps", [r for res in results.values() for t, _, r in res.messages if t == "/actor/step"]),
-                           ("metrics", metrics)):  # fmt: skip
-            out = _out_dir(path) / f"{name}.csv"
-            _write_csv(out, rows)
-            console.print(f"wrote {out}")
-    if plot:
-        console.print(
-            f"wrote {plot_run(episodes, metrics, plot, _baseline_lines(baselines, episodes))}"
-        )
-    return 0
+
+def _print_episode(console, episodes: list[dict], episode: int) -> None:
+    """One episode's explored area over time (about 20 lines)."""
+    chosen = [e for e in episodes if e["index"] == episode]
+    if not chosen:
+        raise ValueError(f"--episode {episode}: the run has episodes 0..{len(episodes) - 1}")
+    e = chosen[0]
+    console.print(f"episode {episode}: actor {e['actor_id']} episode {e['episode']} in {e['home']}, "
+                  f"policy versions {e['policy_versions']}, {e['steps']} steps, {e['collisions']} collisions")  # fmt: skip
+    for t, area in e["curve"][:: max(1, len(e["curve"]) // 20)]:
+        console.print(f"  t = {t:6.1f} s  explored {area:7.2f} m2")
+
+
+def _episodes_table(episodes: list[dict]):
+    from rich.table import Table
+
+    table = Table(title="episodes")
+    for column in (
+        "#",
+        "actor",
+        "episode",
+        "home",
+        "policy versions",
+        "steps",
+        "explored m2",
+        "collisions",
+    ):
+        table.add_column(column)
+    for e in episodes:
+        versions = e["policy_versions"]
+        table.add_row(str(e["index"]), str(e["actor_id"]), str(e["episode"]), e["home"],
+                      f"{versions[0]}..{versions[-1]}", str(e["steps"]), f"{e['explored_m2']:.1f}",
+                      str(e["collisions"]))  # fmt: skip
+    return table
 
 
 def _fmt(value) -> str:

@@ -67,46 +67,23 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
         signal.signal(signal.SIGTERM, lambda *_: stop.set())
         signal.signal(signal.SIGINT, lambda *_: stop.set())
     base = [sys.executable, "-m", "l2e.cli"]
-    learner = Child(
-        "learner",
-        [
-            *base,
-            "learner",
-            str(resolved),
-            "--run-dir",
-            str(run_dir),
-            *(["--resume"] if resume else []),
-        ],
-    )
-    actors = [Child(f"actor-{k}", [*base, "actor", str(resolved), "--id", str(k), "--run-dir", str(run_dir)])
+    common = [str(resolved), "--run-dir", str(run_dir)]
+    learner = Child("learner", [*base, "learner", *common, *(["--resume"] if resume else [])])
+    actors = [Child(f"actor-{k}", [*base, "actor", *common, "--id", str(k)])
               for k in range(config.actors.count)]  # fmt: skip
     status: dict = {}
     session, subscriber = _status_listener(config, status)
     started = time.monotonic()
     summary = {"run_dir": str(run_dir), "restarts": {}}
-    max_restarts = config.actors.max_restarts
     try:  # from the first child on: whatever fails, none is left behind
         learner.start(run_dir)
         for actor in actors:
             actor.start(run_dir)
         with _progress(progress) as show:
             while not stop.is_set():
-                code = learner.process.poll() if learner.process else None
-                if code == 0:  # the schedule is done
-                    summary["learner_exit"] = 0
-                    break
-                if code is not None and "--resume" not in learner.command:
-                    learner.command.append("--resume")  # a crashed learner continues its checkpoint
-                _supervise(learner, max_restarts, run_dir)
-                if learner.next_start == float("inf"):
-                    summary["failed"] = (
-                        f"the learner exited with {learner.exits} and used its {max_restarts} restarts"
-                    )
-                    break
-                for actor in actors:
-                    _supervise(actor, max_restarts, run_dir)
-                if actors and all(a.next_start == float("inf") for a in actors):
-                    summary["failed"] = f"every actor used its {max_restarts} restarts"
+                outcome = _supervise_all(learner, actors, config.actors.max_restarts, run_dir)
+                if outcome:
+                    summary |= outcome
                     break
                 show(status, actors, time.monotonic() - started)
                 if max_seconds is not None and time.monotonic() - started > max_seconds:
@@ -120,6 +97,26 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
     summary["status"] = status
     (run_dir / "launch_summary.json").write_text(json.dumps(summary, indent=2))
     return summary
+
+
+def _supervise_all(learner: Child, actors: list[Child], max_restarts: int, run_dir: Path) -> dict:
+    """One look at every child: {} while the run goes on, {"learner_exit": 0} when the learner
+    finished its schedule, {"failed": why} when the learner or every actor failed for good."""
+    code = learner.process.poll() if learner.process else None
+    if code == 0:  # the schedule is done
+        return {"learner_exit": 0}
+    if code is not None and "--resume" not in learner.command:
+        learner.command.append("--resume")  # a crashed learner continues its checkpoint
+    _supervise(learner, max_restarts, run_dir)
+    if learner.next_start == float("inf"):
+        return {
+            "failed": f"the learner exited with {learner.exits} and used its {max_restarts} restarts"
+        }
+    for actor in actors:
+        _supervise(actor, max_restarts, run_dir)
+    if actors and all(a.next_start == float("inf") for a in actors):
+        return {"failed": f"every actor used its {max_restarts} restarts"}
+    return {}
 
 
 def _supervise(actor: Child, max_restarts: int, run_dir: Path) -> None:

@@ -102,6 +102,7 @@ def test_path_marks_pass_and_values_outside_the_palette_do_not():
 
 
 # --- hostile input, one message at a time -----------------------------------------------------
+@functools.cache
 def _valid_message(steps: int = 6) -> dict:
     rollout, _ = _rollout(steps=steps)
     return msgpack.unpackb(encode_rollout(rollout))
@@ -158,12 +159,12 @@ def _field(message: dict, key: str, **changes) -> bytes:
 def fixed_mutations() -> dict[str, tuple[bytes, str]]:
     """Invalid messages, each with the words its rejection must name."""
     message = _valid_message()
-    n = len(msgpack.unpackb(encode_rollout(_rollout(steps=6)[0]))["reward"]["data"]) // 4
+    n = len(message["reward"]["data"]) // 4
     states = message["states"]
     return {
         "empty": (b"", "not msgpack"),
         "zeros": (b"\x00" * 10, "not msgpack"),
-        "truncated": (encode_rollout(_rollout(steps=6)[0])[:200], "not msgpack"),
+        "truncated": (msgpack.packb(message)[:200], "not msgpack"),
         "another schema": (msgpack.packb({**message, "schema": 99}), "schema 99"),
         "schema true": (msgpack.packb({**message, "schema": True}), "schema True"),
         "another kind": (msgpack.packb({**message, "kind": "weights"}), "expected a rollout"),
@@ -243,7 +244,7 @@ KEYS = ["schema", "kind", "actor_id", "episode", "policy_version", "demo", "fini
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(key=st.sampled_from(KEYS), value=VALUES)
 def test_any_field_set_to_anything_is_rejected_or_valid(key, value):
-    message = {**_MESSAGE, key: value}
+    message = {**_valid_message(4), key: value}
     payload = msgpack.packb(message, use_bin_type=True)
     for decode in (
         lambda p: decode_rollout(p, 32, 32),
@@ -268,11 +269,3 @@ def test_any_message_at_all_is_rejected_or_valid(value):
             decode(payload)
         except MessageError:
             pass
-
-
-_MESSAGE = msgpack.unpackb(
-    encode_rollout(
-        EnvRunner(replace(SimConfig(home="empty_home_1"), state=StateConfig(image_size_px=32)),
-                  ("empty_home_1",), seed=0).collect(4, ExpertActor().act)
-    )
-)  # fmt: skip
