@@ -5,13 +5,19 @@ BIN := $(VENV)/bin
 
 .PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
-$(BIN)/l2e: pyproject.toml
+$(BIN)/l2e: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[dev]'
 	touch $(BIN)/l2e
 
-setup: $(BIN)/l2e
+# Foxglove's and Lichtblick's decoding libraries, for the test that reads the logs as a viewer does
+VIEWER_MODULES := tests/viewer/node_modules/.package-lock.json
+$(VIEWER_MODULES): tests/viewer/package-lock.json
+	@if command -v npm >/dev/null; then npm ci --prefix tests/viewer --no-audit --no-fund --silent; \
+	else echo "npm not found: the viewer decoding test will skip"; fi
+
+setup: $(BIN)/l2e $(VIEWER_MODULES)
 
 run: setup
 	$(BIN)/l2e launch

@@ -7,6 +7,7 @@ import socket
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +176,26 @@ def _bandit_batch(n, k, rng):
     return Batch(
         obs, action, (action == best).astype(np.float32), obs, np.ones(n, np.float32)
     ), best
+
+
+VIEWER = Path(__file__).parent / "viewer"
+
+
+def viewer_decode(path) -> dict:
+    """What Foxglove's and Lichtblick's own libraries make of an MCAP file (tests/viewer/
+    decode_mcap.mjs under node): channels, the decoded Grid's size, frames and every problem.
+    `make setup` installs the node packages (npm ci in tests/viewer); without node the test skips."""
+    import json
+    import shutil
+    import subprocess
+
+    if shutil.which("node") is None:
+        pytest.skip("node is not installed: the viewer decoding check needs it")
+    if not (VIEWER / "node_modules").is_dir():
+        raise AssertionError(
+            "tests/viewer has no node_modules: run `make setup` (npm ci --prefix tests/viewer)"
+        )
+    out = subprocess.run(["node", str(VIEWER / "decode_mcap.mjs"), str(path)], capture_output=True, text=True,
+                         timeout=60, cwd=VIEWER)  # fmt: skip
+    assert out.stdout, out.stderr
+    return json.loads(out.stdout)

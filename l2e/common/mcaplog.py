@@ -1,18 +1,21 @@
-"""MCAP logs: JSON messages with JSON schemas (Foxglove displays them), flushed every second.
+"""MCAP logs: Foxglove's protobuf types for what a viewer draws, JSON for l2e's own records.
 
-Foxglove recognizes the schema names `foxglove.Grid`, `foxglove.PoseInFrame` and
-`foxglove.SceneUpdate` with JSON encoding, so the occupancy map, the robot pose and the viewpoints
-show in its 3D panel; the step and metric channels plot in its Plot panel.
+The map, the robot and the viewpoints are written as `foxglove.*` protobuf messages
+(l2e/common/scene_msgs.py): Foxglove and Lichtblick draw them in the 3D panel. l2e's own records
+(steps, episodes, metrics) are JSON with a JSON schema whose properties list every field, so the
+Plot panel offers them; a key "losses/qf_loss" is written nested ({"losses": {"qf_loss": ...}})
+so that `/learner/metrics.losses.qf_loss` is a valid message path, and `read_messages` gives it
+back flat. Log time, publish time and every header stamp come from one monotone clock per file.
+
 A kill -9 loses at most the last flush period: each flush closes a chunk, and `read_messages`
 recovers every complete chunk of a truncated file.
 """
 
 from __future__ import annotations
 
-import base64
 import io
 import json
-import math
+import mmap
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -23,8 +26,11 @@ from mcap.exceptions import EndOfFile
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
+from mcap_protobuf.decoder import DecoderFactory
+from mcap_protobuf.schema import register_schema
 
-OPEN_SCHEMA = {"type": "object"}
+NEST = "/"
+"""a record key "a/b" is logged as {"a": {"b": ...}}: a message path cannot hold a "/" in a field"""
 
 
 def next_log_path(folder: Path, stem: str) -> Path:
@@ -42,6 +48,7 @@ class McapLog:
 
     log = McapLog(run_dir / "actor-0.mcap")
     log.write("/actor/step", {"step": 3, ...}, schema_name="l2e.Step")
+    log.write_proto("/map", scene_msgs.grid_msg(..., log.now_ns()))
     log.close()   # finalizes the summary; without it the file still reads up to the last flush
     """
 
@@ -54,22 +61,49 @@ class McapLog:
         self._channels: dict[str, int] = {}
         self._flush_period_s = flush_period_s
         self._last_flush = time.monotonic()
+        # wall-clock start, monotone afterwards: a clock step (NTP) cannot send a stamp back
+        self._start_wall_ns, self._start_mono_ns = time.time_ns(), time.monotonic_ns()
+        self._last_ns = 0
         self.count = 0
         self.closed = False
 
-    def _channel(self, topic: str, schema_name: str, schema: dict) -> int:
-        if topic not in self._channels:
-            schema_id = self._writer.register_schema(
-                schema_name, "jsonschema", json.dumps(schema).encode()
-            )
-            self._channels[topic] = self._writer.register_channel(topic, "json", schema_id)
-        return self._channels[topic]
+    def now_ns(self) -> int:
+        """This file's clock: Unix time at the start plus monotone time since, strictly increasing."""
+        now = self._start_wall_ns + time.monotonic_ns() - self._start_mono_ns
+        self._last_ns = max(now, self._last_ns + 1)
+        return self._last_ns
 
-    def write(self, topic: str, record: dict, schema_name: str = "l2e.Record", schema: dict | None = None,
-              time_ns: int | None = None) -> None:  # fmt: skip
-        channel = self._channel(topic, schema_name, schema or OPEN_SCHEMA)
-        now = time_ns if time_ns is not None else time.time_ns()
-        self._writer.add_message(channel, now, json.dumps(record, default=_plain).encode(), now)
+    def write(
+        self,
+        topic: str,
+        record: dict,
+        schema_name: str = "l2e.Record",
+        schema_template: dict | None = None,
+    ) -> None:
+        """A JSON record. The channel's schema lists the fields of `schema_template` (a record with
+        every field a channel's records can have), or of the first record without one."""
+        nested = nest(record)
+        if topic not in self._channels:
+            schema = json.dumps(
+                json_schema_of(nest(schema_template or record), schema_name)
+            ).encode()
+            schema_id = self._writer.register_schema(schema_name, "jsonschema", schema)
+            self._channels[topic] = self._writer.register_channel(topic, "json", schema_id)
+        self._add(
+            self._channels[topic], json.dumps(nested, default=_plain, allow_nan=False).encode()
+        )
+
+    def write_proto(self, topic: str, message, time_ns: int | None = None) -> None:
+        """A protobuf message (a foxglove_schemas_protobuf type) on its own typed channel, logged at
+        `time_ns` (the stamp it carries, from `now_ns`) or now."""
+        if topic not in self._channels:
+            schema_id = register_schema(self._writer, type(message))
+            self._channels[topic] = self._writer.register_channel(topic, "protobuf", schema_id)
+        self._add(self._channels[topic], message.SerializeToString(), time_ns)
+
+    def _add(self, channel: int, data: bytes, time_ns: int | None = None) -> None:
+        now = self.now_ns() if time_ns is None else time_ns
+        self._writer.add_message(channel, now, data, now)
         self.count += 1
         if time.monotonic() - self._last_flush >= self._flush_period_s:
             self.flush()
@@ -93,39 +127,76 @@ def _plain(value):
     raise TypeError(f"cannot log {type(value).__name__}")
 
 
-def stamp(time_s: float) -> dict:
-    return {"sec": int(time_s), "nsec": int((time_s % 1) * 1e9)}
+def nest(record: dict) -> dict:
+    """{"losses/qf_loss": 1.0} -> {"losses": {"qf_loss": 1.0}}; other keys as they are."""
+    out: dict = {}
+    for key, value in record.items():
+        *parents, leaf = key.split(NEST) if isinstance(key, str) else [key]
+        node = out
+        for parent in parents:
+            node = node.setdefault(parent, {})
+        node[leaf] = _finite(value)
+    return out
 
 
-def pose_msg(x: float, y: float, heading: float) -> dict:
-    return {"position": {"x": x, "y": y, "z": 0.0},
-            "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(heading / 2), "w": math.cos(heading / 2)}}  # fmt: skip
+def _finite(value):
+    """NaN and infinities as null: JSON has no literal for them, and a viewer's JSON.parse would
+    reject the whole message."""
+    if isinstance(value, float | np.floating) and not np.isfinite(value):
+        return None
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    return value
 
 
-def grid_msg(data: np.ndarray, origin_xy_m, cell_size_m: float, time_s: float) -> dict:
-    """foxglove.Grid of an occupancy grid (int8 -1/0/100 as uint8 255/0/100)."""
-    rows, cols = data.shape
-    return {
-        "timestamp": stamp(time_s), "frame_id": "map", "pose": pose_msg(origin_xy_m[0], origin_xy_m[1], 0.0),
-        "column_count": cols, "cell_size": {"x": cell_size_m, "y": cell_size_m},
-        "row_stride": cols, "cell_stride": 1, "fields": [{"name": "occupancy", "offset": 0, "type": 1}],
-        "data": base64.b64encode(np.ascontiguousarray(data).view(np.uint8).tobytes()).decode(),
-    }  # fmt: skip
+def flatten(record: dict, prefix: str = "") -> dict:
+    """The inverse of `nest` for the records l2e writes: nested objects back to "a/b" keys."""
+    out: dict = {}
+    for key, value in record.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict) and value and not prefix and _was_nested(value):
+            out.update(flatten(value, f"{name}{NEST}"))
+        else:
+            out[name] = value
+    return out
 
 
-def viewpoints_msg(viewpoints, time_s: float) -> dict:
-    """foxglove.SceneUpdate: one blue sphere per candidate viewpoint."""
-    spheres = [{"pose": pose_msg(v.xy_m[0], v.xy_m[1], 0.0), "size": {"x": 0.2, "y": 0.2, "z": 0.2},
-                "color": {"r": 0.0, "g": 0.0, "b": 1.0, "a": 1.0}} for v in viewpoints]  # fmt: skip
-    entity = {"timestamp": stamp(time_s), "frame_id": "map", "id": "viewpoints", "lifetime": stamp(0),
-              "frame_locked": False, "spheres": spheres}  # fmt: skip
-    return {"deletions": [], "entities": [entity]}
+def _was_nested(value: dict) -> bool:
+    # a nested group holds named fields; a mapping keyed by numbers (actor id -> version) is a value
+    return not all(str(k).isdigit() for k in value)
+
+
+JSON_TYPES = ((bool, "boolean"), (int, "integer"), (float, "number"), (str, "string"),
+              (list, "array"), (tuple, "array"))  # fmt: skip
+
+
+def json_schema_of(record: dict, title: str) -> dict:
+    """A JSON schema whose properties are the record's fields and their types (a viewer's message
+    path completion reads them; a decoder that needs `properties` finds them)."""
+
+    def of(value) -> dict:
+        if isinstance(value, dict):
+            return {"type": "object", "properties": {str(k): of(v) for k, v in value.items()}}
+        if isinstance(value, np.generic):
+            value = value.item()
+        for kind, name in JSON_TYPES:
+            if isinstance(value, kind):
+                return (
+                    {"type": ["number", "null"]}
+                    if name in ("integer", "number")
+                    else {"type": name}
+                )
+        return {}
+
+    return {"title": title, **of(record)}
 
 
 @dataclass
 class ReadResult:
-    messages: list[tuple[str, int, dict]]
-    """(topic, log_time_ns, record)"""
+    messages: list[tuple[str, int, object]]
+    """(topic, log_time_ns, record): a dict for a JSON channel, a protobuf message otherwise"""
     complete: bool
     """False when the file was truncated (a killed process): `messages` is what was recovered"""
     recovered_bytes: int
@@ -141,21 +212,69 @@ RECORD_HEADER_BYTES = 9
 
 
 def read_messages(path: str | Path, topics: set[str] | None = None) -> ReadResult:
-    """Every message of every readable chunk, in file order. The records are walked one by one: a
-    chunk that does not decompress or fails its CRC is skipped and counted (`damaged_chunks`); a
-    damaged record header is skipped to the next chunk that checks out; a truncated tail ends the
-    read with `complete` False."""
-    data = Path(path).read_bytes()
-    channels: dict[int, str] = {}
-    messages: list[tuple[str, int, dict]] = []
-    damaged, position = 0, len(MAGIC) if data.startswith(MAGIC) else 0
+    """Every message of every readable chunk, in file order: JSON records as dicts (flat keys),
+    protobuf messages as protobuf objects. Only the messages of `topics` (all when None) are
+    decoded and kept, and the file is mapped, not read: memory stays bounded by what is kept.
+
+    The records are walked one by one: a chunk that does not decompress or fails its CRC is
+    skipped and counted (`damaged_chunks`); a damaged record header is skipped to the next chunk
+    that checks out; a truncated tail ends the read with `complete` False."""
+    with Path(path).open("rb") as handle:
+        if handle.seek(0, io.SEEK_END) == 0:
+            return ReadResult([], False, 0, 0)
+        with mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ) as data:
+            return _walk(data, _Decoders(topics))
+
+
+class _Decoders:
+    """The schemas and channels seen so far, and a decoder per channel of a wanted topic."""
+
+    def __init__(self, topics: set[str] | None) -> None:
+        self.topics = topics
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self._decoders: dict[int, object] = {}
+        self._protobuf = DecoderFactory()
+
+    def copy(self) -> _Decoders:
+        other = _Decoders(self.topics)
+        other.schemas, other.channels = dict(self.schemas), dict(self.channels)
+        return other
+
+    def wanted(self, channel_id: int) -> bool:
+        channel = self.channels.get(channel_id)
+        return channel is not None and (self.topics is None or channel.topic in self.topics)
+
+    def decode(self, message: Message):
+        decoder = self._decoders.get(message.channel_id)
+        if decoder is None:
+            channel = self.channels[message.channel_id]
+            if channel.message_encoding == "json":
+                decoder = _decode_json
+            else:
+                decoder = self._protobuf.decoder_for(
+                    channel.message_encoding, self.schemas.get(channel.schema_id)
+                )
+                if decoder is None:
+                    raise ValueError(f"{channel.topic}: cannot decode {channel.message_encoding}")
+            self._decoders[message.channel_id] = decoder
+        return decoder(message.data)
+
+
+def _decode_json(data: bytes) -> dict:
+    return flatten(json.loads(data))
+
+
+def _walk(data, decoders: _Decoders) -> ReadResult:
+    messages: list[tuple[str, int, object]] = []
+    damaged, position = 0, len(MAGIC) if data[: len(MAGIC)] == MAGIC else 0
     recovered = position
     while position + RECORD_HEADER_BYTES <= len(data):
         opcode = data[position]
         length = int.from_bytes(data[position + 1 : position + RECORD_HEADER_BYTES], "little")
         end = position + RECORD_HEADER_BYTES + length
         if not 1 <= opcode <= LAST_OPCODE or end > len(data):
-            resume = _next_chunk(data, position + 1, channels, topics)
+            resume = _next_chunk(data, position + 1, decoders)
             if resume is None:
                 break  # a truncated tail (or damage up to the end)
             damaged, position = damaged + 1, resume
@@ -163,15 +282,16 @@ def read_messages(path: str | Path, topics: set[str] | None = None) -> ReadResul
         if opcode == FOOTER_OPCODE:
             return ReadResult(messages, True, len(data), len(data), damaged)
         try:
-            messages += _record_messages(data[position:end], channels, topics)
+            messages += _record_messages(data[position:end], decoders)
         except Exception:  # a chunk whose bytes were damaged: skip it, read on
             damaged += 1
         position = recovered = end
     return ReadResult(messages, False, recovered, len(data), damaged)
 
 
-def _record_messages(record_bytes: bytes, channels: dict[int, str], topics) -> list:
-    """The messages of one record (a chunk holds many), registering the channels it defines."""
+def _record_messages(record_bytes: bytes, decoders: _Decoders) -> list:
+    """The messages of one record (a chunk holds many), registering the schemas and channels it
+    defines."""
     found, records = [], []
     try:
         for record in StreamReader(io.BytesIO(record_bytes), skip_magic=True).records:
@@ -180,16 +300,17 @@ def _record_messages(record_bytes: bytes, channels: dict[int, str], topics) -> l
         pass
     for record in records:
         for inner in _expand(record):
-            if isinstance(inner, Channel):
-                channels[inner.id] = inner.topic
-            elif isinstance(inner, Message):
-                topic = channels.get(inner.channel_id, "?")
-                if topics is None or topic in topics:
-                    found.append((topic, inner.log_time, json.loads(inner.data)))
+            if isinstance(inner, Schema):
+                decoders.schemas[inner.id] = inner
+            elif isinstance(inner, Channel):
+                decoders.channels[inner.id] = inner
+            elif isinstance(inner, Message) and decoders.wanted(inner.channel_id):
+                topic = decoders.channels[inner.channel_id].topic
+                found.append((topic, inner.log_time, decoders.decode(inner)))
     return found
 
 
-def _next_chunk(data: bytes, after: int, channels: dict[int, str], topics) -> int | None:
+def _next_chunk(data, after: int, decoders: _Decoders) -> int | None:
     """The offset of the next chunk after `after` that parses and passes its CRC: where reading
     resumes past damage (a stray 0x06 byte inside other data does not pass)."""
     position = after
@@ -198,7 +319,7 @@ def _next_chunk(data: bytes, after: int, channels: dict[int, str], topics) -> in
         length = int.from_bytes(data[position + 1 : header_end], "little")
         if header_end <= len(data) and 0 < length <= len(data) - header_end:
             try:
-                _record_messages(data[position : header_end + length], dict(channels), topics)
+                _record_messages(data[position : header_end + length], decoders.copy())
                 return position
             except Exception:
                 pass

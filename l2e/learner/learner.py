@@ -29,7 +29,10 @@ from l2e.common.spec import Batch
 from l2e.learner.bc import BCConfig, bc_agreement, bc_loss
 from l2e.learner.nstep import NStepWindow
 from l2e.learner.replay import ReplayBuffer
-from l2e.learner.sac import SACConfig, polyak_update, sac_losses
+from l2e.learner.sac import SAC_METRICS, SACConfig, polyak_update, sac_losses
+
+SAC_STEP_METRICS = (*SAC_METRICS, "losses/critic_warmup")
+"""the names `Learner.sac_step` reports"""
 
 
 @dataclass(frozen=True)

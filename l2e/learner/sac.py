@@ -110,6 +110,11 @@ def sac_losses(
     return qf_loss, actor_loss, alpha_loss, metrics
 
 
+SAC_METRICS = ("losses/qf_loss", "losses/actor_loss", "losses/alpha", "losses/entropy",
+               "losses/target_entropy", "losses/qf1_values")  # fmt: skip
+"""the names `sac_losses` reports, in its order (a log's schema lists them before the first update)"""
+
+
 @torch.no_grad()
 def polyak_update(model: L2EModel, target: L2EModel, tau: float) -> None:
     for param, target_param in zip(model.parameters(), target.parameters(), strict=True):

@@ -20,7 +20,8 @@ import zenoh
 from l2e.actors.actor import Actor, ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.actors.seeds import actor_seed
-from l2e.common.mcaplog import McapLog, grid_msg, next_log_path, pose_msg, stamp, viewpoints_msg
+from l2e.common import scene_msgs
+from l2e.common.mcaplog import McapLog, next_log_path
 from l2e.common.messages import (
     MessageError,
     decode_announcement,
@@ -33,34 +34,45 @@ from l2e.common.messages import (
 )
 from l2e.common.transport import Keys, close_session, open_session
 from l2e.runs.run_config import RunConfig
+from l2e.sim.env import PATH_SAMPLE_S
 
 
 def step_logger(log: McapLog, runner: EnvRunner, every: int, version_of):
-    """on_step callback: every decision to /actor/step, maps for Foxglove every `every` steps."""
+    """on_step callback: every decision to /actor/step; every `every` decisions, what a viewer
+    draws: /map, /tf (map -> base_link), /robot/pose and /scene (viewpoints, goal, path)."""
     count = {"steps": 0}
 
     def on_step(env, action, reward, info) -> None:
         count["steps"] += 1
         x, y, heading = env.world.robot.pose
-        t = info["sim_time_s"]
         log.write("/actor/step", {
-            "actor_id": runner.actor_id, "episode": runner.episode, "step": count["steps"], "sim_time_s": t,
-            "x_m": x, "y_m": y, "heading_rad": heading, "action": int(action), "reward": float(reward),
-            "explored_m2": info["explored_m2"], "num_viewpoints": info["num_viewpoints"],
+            "actor_id": runner.actor_id, "episode": runner.episode, "step": count["steps"],
+            "sim_time_s": info["sim_time_s"], "x_m": x, "y_m": y, "heading_rad": heading, "action": int(action),
+            "reward": float(reward), "explored_m2": info["explored_m2"], "num_viewpoints": info["num_viewpoints"],
             "collisions": info["collisions"], "home": info["home"], "policy_version": version_of(),
         }, schema_name="l2e.Step")  # fmt: skip
         if count["steps"] % every == 0:
-            log.write("/map", grid_msg(env.grid.data, env.grid.origin_xy_m, env.grid.cell_size_m, t),
-                      schema_name="foxglove.Grid")  # fmt: skip
-            log.write("/robot/pose", {"timestamp": stamp(t), "frame_id": "map", "pose": pose_msg(x, y, heading)},
-                      schema_name="foxglove.PoseInFrame")  # fmt: skip
-            log.write(
-                "/viewpoints",
-                viewpoints_msg(env.decision.viewpoints, t),
-                schema_name="foxglove.SceneUpdate",
-            )
+            log_scene(log, env)
 
     return on_step
+
+
+def log_scene(log: McapLog, env) -> None:
+    """The env's state as Foxglove messages, stamped on the log's clock."""
+    now = log.now_ns()
+    x, y, heading = env.world.robot.pose
+    grid = env.grid
+    log.write_proto(
+        "/map", scene_msgs.grid_msg(grid.data, grid.origin_xy_m, grid.cell_size_m, now), now
+    )
+    log.write_proto("/tf", scene_msgs.robot_transform_msg(x, y, heading, now), now)
+    log.write_proto("/robot/pose", scene_msgs.robot_pose_msg(x, y, heading, now), now)
+    path = env.trajectory[:: max(1, round(PATH_SAMPLE_S / env.config.control_period_s))] + [
+        env.world.robot.pose
+    ]
+    viewpoints = [v.xy_m for v in env.decision.viewpoints]
+    scene = scene_msgs.scene_msg(viewpoints, env.explorer.goal_xy_m, [p[:2] for p in path], now)
+    log.write_proto("/scene", scene, now)
 
 
 def log_path(run_dir: Path, actor_id: int) -> Path:

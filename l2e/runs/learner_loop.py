@@ -30,9 +30,13 @@ from l2e.common.messages import (
     weights_digest,
 )
 from l2e.common.transport import Keys, close_session, open_session
-from l2e.learner.learner import Learner, epoch_snapshot
+from l2e.learner.learner import SAC_STEP_METRICS, Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
 from l2e.runs.run_config import RunConfig, seeded_learner
+
+BC_METRICS_TEMPLATE = {"phase": "bc", "update": 0, "bc/loss": 0.0, "bc/train_agreement": 0.0,
+                       "bc/holdout_agreement": 0.0}  # fmt: skip
+"""every field a /learner/bc record can have (the channel's schema)"""
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -212,11 +216,13 @@ class LearnerProcess:
             while (sample := self.queue.try_recv()) is not None:
                 self.ingest(sample)
             if update % 50 == 0:
-                self.log.write("/learner/metrics", {"phase": "bc", "update": update, **metrics})
+                self.log.write("/learner/bc", {"phase": "bc", "update": update, **metrics},
+                               "l2e.BCMetrics", BC_METRICS_TEMPLATE)  # fmt: skip
             if stop.is_set():
                 break
         agreement = learner.holdout_agreement()
-        self.log.write("/learner/metrics", {"phase": "bc_done", "bc/holdout_agreement": agreement})
+        self.log.write("/learner/bc", {"phase": "bc_done", "bc/holdout_agreement": agreement},
+                       "l2e.BCMetrics", BC_METRICS_TEMPLATE)  # fmt: skip
         learner.finish_bc()
         self.publish_weights()
         self.save()
@@ -261,8 +267,9 @@ class LearnerProcess:
         }  # fmt: skip
         self.status_pub.put(encode_body("status", status))
         self.send_credits()
+        template = {**status, **dict.fromkeys(SAC_STEP_METRICS, 0.0)}
         self.log.write(
-            "/learner/metrics", {**status, **self.metrics}, schema_name="l2e.LearnerMetrics"
+            "/learner/metrics", {**status, **self.metrics}, "l2e.LearnerMetrics", template
         )
         return status["done"]
 

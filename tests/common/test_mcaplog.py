@@ -1,10 +1,14 @@
+import json
 import os
 import signal
 import subprocess
 import sys
 import textwrap
 
+from mcap.reader import make_reader
+
 from l2e.common.mcaplog import McapLog, read_messages
+from l2e.common.scene_msgs import robot_pose_msg
 from tests.conftest import wait_for
 
 
@@ -88,3 +92,54 @@ def test_a_damaged_chunk_is_skipped_and_reading_goes_on(tmp_path):
     (tmp_path / "header.mcap").write_bytes(bytes(header))
     resynced = [r["i"] for _, _, r in read_messages(tmp_path / "header.mcap").messages]
     assert resynced == [i for i in range(3000) if not 900 <= i < 1200]
+
+
+def test_metric_names_are_written_nested_and_read_back_flat(tmp_path):
+    log = McapLog(tmp_path / "m.mcap")
+    log.write(
+        "/m",
+        {"phase": "sac", "losses/qf_loss": 0.5, "actor_versions": {"0": 3}, "gap": float("nan")},
+    )
+    log.close()
+    reader = make_reader((tmp_path / "m.mcap").open("rb"))
+    ((schema, channel, message),) = reader.iter_messages()
+    on_disk = json.loads(message.data)
+    assert (
+        on_disk["losses"] == {"qf_loss": 0.5} and on_disk["gap"] is None
+    )  # "/" is not a message path
+    properties = json.loads(schema.data)["properties"]
+    assert set(properties) == {"phase", "losses", "actor_versions", "gap"}
+    assert properties["losses"]["properties"]["qf_loss"]["type"] == ["number", "null"]
+    ((_, _, record),) = read_messages(tmp_path / "m.mcap").messages
+    assert record == {
+        "phase": "sac",
+        "losses/qf_loss": 0.5,
+        "actor_versions": {"0": 3},
+        "gap": None,
+    }
+
+
+def test_schema_template_lists_fields_the_first_record_lacks(tmp_path):
+    log = McapLog(tmp_path / "t.mcap")
+    log.write("/m", {"phase": "bc"}, schema_template={"phase": "bc", "losses/qf_loss": 0.0})
+    log.close()
+    ((schema, _, _),) = make_reader((tmp_path / "t.mcap").open("rb")).iter_messages()
+    assert "qf_loss" in json.loads(schema.data)["properties"]["losses"]["properties"]
+
+
+def test_protobuf_messages_and_one_monotone_clock(tmp_path):
+    log = McapLog(tmp_path / "p.mcap")
+    stamps = [log.now_ns() for _ in range(1000)]
+    assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
+    pose = robot_pose_msg(1.0, 2.0, 0.5, log.now_ns())
+    log.write_proto("/robot/pose", pose)
+    log.write("/a", {"i": 1})
+    log.close()
+    result = read_messages(tmp_path / "p.mcap")
+    (topic, log_time, decoded), record = result.messages[0], result.messages[1][2]
+    assert topic == "/robot/pose" and decoded.pose.position.y == 2.0 and record == {"i": 1}
+    assert (
+        log_time > decoded.timestamp.ToNanoseconds() > stamps[-1]
+    )  # the stamp and log time share the clock
+    only = read_messages(tmp_path / "p.mcap", topics={"/a"}).messages
+    assert [t for t, _, _ in only] == ["/a"]

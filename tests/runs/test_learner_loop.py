@@ -10,7 +10,31 @@ from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
 from tests.common.test_messages import crash_messages
-from tests.conftest import Running, free_port, tiny_config, wait_for
+from tests.conftest import Running, free_port, tiny_config, viewer_decode, wait_for
+
+
+def _assert_a_viewer_draws(path, result):
+    """Decoded as Foxglove decodes it: every foxglove.* message valid against the official schema,
+    the map a grid of the env's rows x columns, the robot's frame, viewpoints, goal and path."""
+    report = viewer_decode(path)
+    assert report["errors"] == [] and report["complete"]
+    schemas = {topic: c["schema"] for topic, c in report["channels"].items()}
+    assert schemas["/map"] == "foxglove.Grid" and schemas["/tf"] == "foxglove.FrameTransform"
+    assert (
+        schemas["/robot/pose"] == "foxglove.PoseInFrame"
+        and schemas["/scene"] == "foxglove.SceneUpdate"
+    )
+    grid = [m for t, _, m in result.messages if t == "/map"][-1]
+    rows = len(grid.data) // grid.column_count
+    assert (
+        report["grid"]["rows"] == rows > 0 and report["grid"]["cells"] == rows * grid.column_count
+    )
+    assert report["frames"] == ["map->base_link"]
+    assert [e.split(":")[0] for e in report["channels"]["/scene"]["entities"]] == [
+        "viewpoints",
+        "goal",
+        "path",
+    ]
 
 
 def test_learner_and_two_actors(tmp_path):
@@ -31,12 +55,14 @@ def test_learner_and_two_actors(tmp_path):
         assert len(steps) == shutdown["steps"]  # every step the actor took is in its log
         versions_seen[k] = max(s["policy_version"] for s in steps)
         assert any(t == "/map" for t, _, _ in result.messages)
+        _assert_a_viewer_draws(tmp_path / f"actor-{k}.mcap", result)
     assert min(versions_seen.values()) >= 2
     # the weights were really applied: what each actor's model held after every load is what the
     # learner served under that version
     served = {
         r["version"]: r["digest"] for t, _, r in learner_log.messages if t == "/learner/weights"
     }
+    assert viewer_decode(tmp_path / "learner.mcap")["errors"] == []  # its JSON channels too
     for k in (0, 1):
         held = [r for t, _, r in read_messages(tmp_path / f"actor-{k}.mcap").messages
                 if t == "/actor/weights"]  # fmt: skip
