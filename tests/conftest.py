@@ -82,7 +82,7 @@ def _obs(batch, k, valid, size=32, seed=0):
     for b, n in enumerate(valid):
         mask[b, :n] = 1
     return {
-        "image": torch.randint(0, 6, (batch, size, size), generator=g, dtype=torch.uint8),
+        "image": torch.randint(0, 6, (batch, 1, size, size), generator=g, dtype=torch.uint8),
         "robot": torch.randn(batch, ROBOT_FEATURES, generator=g),
         "viewpoints": torch.randn(batch, k, VIEWPOINT_FEATURES, generator=g) * mask.unsqueeze(2),
         "action_mask": mask,
@@ -168,7 +168,7 @@ def _bandit_batch(n, k, rng):
     action = rng.integers(0, k, size=n)
     best = viewpoints[:, :, 4].argmax(axis=1)
     obs = {
-        "image": np.zeros((n, 32, 32), np.uint8),
+        "image": np.zeros((n, 1, 32, 32), np.uint8),
         "robot": np.zeros((n, 8), np.float32),
         "viewpoints": viewpoints,
         "action_mask": np.ones((n, k), np.int8),

@@ -11,10 +11,49 @@ import sys
 from l2e.common.config import ConfigError
 
 
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps descriptions as written and adds "(default: X)" to every option whose help does not
+    name its default already (flags off by default and options without one say nothing)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "default" in text
+            or default is None
+            or default is False
+            or default is argparse.SUPPRESS
+            or default in ([], ())
+            or action.option_strings == []
+            or isinstance(action, argparse._HelpAction | argparse._VersionAction)
+        ):
+            return text
+        shown = ",".join(map(str, default)) if isinstance(default, list | tuple) else default
+        return f"{text} (default: {shown})"
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with HelpFormatter for the command and every subcommand."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("l2e")
+    except PackageNotFoundError:  # run from a source tree that was not installed
+        return "unknown (not installed)"
+
+
 def _cmd_homes(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
+    from l2e.common.terminal import console
     from l2e.sim.home_source import resolve_home
     from l2e.sim.homes import BUILTIN_HOMES
     from l2e.sim.raster import rasterize
@@ -42,16 +81,19 @@ def _cmd_homes(args: argparse.Namespace) -> int:
             str(len(plan.rooms)),
             str(len(plan.furniture)),
         )
-    Console().print(table)
+    console().print(table)
     return 0
 
 
 def make_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="l2e",
         description="Learning to Explore: viewpoint-based home exploration, baselines and training.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser.add_argument("--version", action="version", version=f"l2e {version()}")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=ArgumentParser
+    )
 
     homes = sub.add_parser("homes", help="list the built-in homes, or draw one")
     homes.add_argument(
@@ -77,9 +119,28 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+SIMULATING = {"explore", "bench", "train", "launch", "actor", "pick-epoch"}
+
+
+def announce_compile(command: str) -> None:
+    """The first run compiles the grid kernels (numba, about 10 s): say so rather than stall."""
+    if command not in SIMULATING:
+        return
+    from pathlib import Path
+
+    kernels = Path(__file__).parents[1] / "explore"
+    if not any(kernels.glob("__pycache__/*.nbi")):
+        print(
+            "l2e: compiling the map kernels with numba (first run only, about 10 s)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = make_parser()
     args = parser.parse_args(argv)
+    announce_compile(args.command)
     try:
         return int(args.func(args) or 0)
     except (ValueError, ConfigError, FileNotFoundError) as error:

@@ -31,6 +31,7 @@ def resolve_run_config(args: argparse.Namespace):
 
 
 def cmd_train(args: argparse.Namespace) -> int:
+    from l2e.common.terminal import human
     from l2e.runs.serial import run_serial
 
     config = resolve_run_config(args)
@@ -40,8 +41,13 @@ def cmd_train(args: argparse.Namespace) -> int:
         )
     run_dir = Path(args.runs) / config.run_name
     summary = run_serial(config, run_dir, resume=args.resume, progress=not args.quiet)
-    print(json.dumps(summary))
-    print(f"checkpoint: {run_dir / 'checkpoint.pt'}")
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    counters = summary["counters"]
+    print(f"done: {counters['sac_env_steps']} SAC env steps, {summary['sac_updates']} updates, "
+          f"{counters['episodes']} episodes; last evaluation {human(summary.get('epochs', [None])[-1])} m2")  # fmt: skip
+    print(
+        f"checkpoint: {run_dir / 'checkpoint.pt'}; summary: {run_dir / 'summary.json'}; logs: l2e inspect {run_dir}"
+    )
     return 0
 
 

@@ -18,7 +18,7 @@ import json
 import mmap
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -203,6 +203,10 @@ class ReadResult:
     total_bytes: int
     damaged_chunks: int = 0
     """chunks (or record headers) that could not be read and were skipped"""
+    counts: dict[str, int] = field(default_factory=dict)
+    """messages per topic, of every topic (those not decoded included)"""
+    time_span_ns: tuple[int, int] | None = None
+    """the first and last log time of any message"""
 
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -233,6 +237,9 @@ class _Decoders:
         self.topics = topics
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
+        self.counts: dict[str, int] = {}
+        self.first_ns: int | None = None
+        self.last_ns: int | None = None
         self._decoders: dict[int, object] = {}
         self._protobuf = DecoderFactory()
 
@@ -240,6 +247,23 @@ class _Decoders:
         other = _Decoders(self.topics)
         other.schemas, other.channels = dict(self.schemas), dict(self.channels)
         return other
+
+    def seen(self, message: Message) -> None:
+        channel = self.channels.get(message.channel_id)
+        topic = channel.topic if channel is not None else "?"
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+        self.first_ns = (
+            message.log_time if self.first_ns is None else min(self.first_ns, message.log_time)
+        )
+        self.last_ns = (
+            message.log_time if self.last_ns is None else max(self.last_ns, message.log_time)
+        )
+
+    def result(
+        self, messages, complete: bool, recovered: int, total: int, damaged: int
+    ) -> ReadResult:
+        span = None if self.first_ns is None else (self.first_ns, self.last_ns)
+        return ReadResult(messages, complete, recovered, total, damaged, self.counts, span)
 
     def wanted(self, channel_id: int) -> bool:
         channel = self.channels.get(channel_id)
@@ -280,13 +304,13 @@ def _walk(data, decoders: _Decoders) -> ReadResult:
             damaged, position = damaged + 1, resume
             continue
         if opcode == FOOTER_OPCODE:
-            return ReadResult(messages, True, len(data), len(data), damaged)
+            return decoders.result(messages, True, len(data), len(data), damaged)
         try:
             messages += _record_messages(data[position:end], decoders)
         except Exception:  # a chunk whose bytes were damaged: skip it, read on
             damaged += 1
         position = recovered = end
-    return ReadResult(messages, False, recovered, len(data), damaged)
+    return decoders.result(messages, False, recovered, len(data), damaged)
 
 
 def _record_messages(record_bytes: bytes, decoders: _Decoders) -> list:
@@ -304,9 +328,11 @@ def _record_messages(record_bytes: bytes, decoders: _Decoders) -> list:
                 decoders.schemas[inner.id] = inner
             elif isinstance(inner, Channel):
                 decoders.channels[inner.id] = inner
-            elif isinstance(inner, Message) and decoders.wanted(inner.channel_id):
-                topic = decoders.channels[inner.channel_id].topic
-                found.append((topic, inner.log_time, decoders.decode(inner)))
+            elif isinstance(inner, Message):
+                decoders.seen(inner)
+                if decoders.wanted(inner.channel_id):
+                    topic = decoders.channels[inner.channel_id].topic
+                    found.append((topic, inner.log_time, decoders.decode(inner)))
     return found
 
 

@@ -271,7 +271,7 @@ def _decode_states(states_in, spec: ObservationSpec) -> dict[str, np.ndarray]:
     if not isinstance(states_in, dict) or set(states_in) != set(ROLLOUT_DTYPES):
         raise MessageError("rollout: states must hold image, robot, viewpoints, action_mask")
     states = {k: unpack_array(states_in[k], k) for k in ROLLOUT_DTYPES}
-    count = states["image"].shape[0] if states["image"].ndim == 3 else -1
+    count = states["image"].shape[0] if states["image"].ndim == 4 else -1
     try:
         spec.check(states, leading=count)
     except ValueError as error:

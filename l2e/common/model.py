@@ -150,8 +150,8 @@ class WorldEncoder(nn.Module):
         self.path_channel = config.path_channel
         self.out_dim = config.image_feature_dim + config.robot_feature_dim
 
-    def forward(self, image_BHW, robot_BF, positions_BK2=None) -> WorldFeatures:
-        pixels = image_BHW.long()
+    def forward(self, image_B1HW, robot_BF, positions_BK2=None) -> WorldFeatures:
+        pixels = image_B1HW.long().squeeze(1)
         rgb = self.palette[pixels & PALETTE_MASK].permute(0, 3, 1, 2)  # palette indices to RGB
         if self.path_channel:
             rgb = torch.cat([rgb, (pixels & PATH_BIT).unsqueeze(1).float() / PATH_BIT], dim=1)
@@ -244,7 +244,7 @@ def obs_to_torch(obs: dict, device: str | torch.device = "cpu") -> dict[str, tor
     out = {}
     for key, value in obs.items():
         tensor = torch.as_tensor(value, device=device)
-        if tensor.dim() == {"image": 2, "robot": 1, "viewpoints": 2, "action_mask": 1}[key]:
+        if tensor.dim() == {"image": 3, "robot": 1, "viewpoints": 2, "action_mask": 1}[key]:
             tensor = tensor.unsqueeze(0)
         out[key] = tensor.float() if key in ("robot", "viewpoints") else tensor
     return out

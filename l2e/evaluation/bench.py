@@ -140,11 +140,21 @@ def write_outputs(results: list[EpisodeResult], out_dir: Path) -> dict[str, Path
 
 
 def area_stats(results: list[EpisodeResult]) -> dict[tuple[str, str], tuple[float, float, int]]:
-    """(home, planner) -> (mean, std, n) of explored m2."""
+    """(home, planner) -> (mean, sample std (ddof 1; 0 for one episode), n) of explored m2."""
     groups: dict[tuple[str, str], list[float]] = defaultdict(list)
     for r in results:
         groups[(r.home, r.planner)].append(r.explored_m2)
-    return {k: (float(np.mean(v)), float(np.std(v)), len(v)) for k, v in groups.items()}
+    return {k: (float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else 0.0, len(v))
+            for k, v in groups.items()}  # fmt: skip
+
+
+def t_half_width(std: float, n: int, confidence: float = 0.95) -> float:
+    """Half-width of the Student-t confidence interval of a mean of n samples with sample std
+    `std`: t(1 - (1 - confidence) / 2, n - 1) std / sqrt(n). NaN below two samples (no interval).
+    With 10 seeds t is 2.26, not 1.96; with 2 seeds 12.7."""
+    if n < 2:
+        return float("nan")
+    return float(scipy.stats.t.ppf(1 - (1 - confidence) / 2, n - 1) * std / np.sqrt(n))
 
 
 def markdown_table(results: list[EpisodeResult]) -> str:
@@ -162,7 +172,7 @@ def markdown_table(results: list[EpisodeResult]) -> str:
         cells = [home]
         for p in planners:
             mean, std, n = stats.get((home, p), (float("nan"), float("nan"), 0))
-            cells.append(f"{mean:.1f} ± {1.96 * std / max(n, 1) ** 0.5:.1f}")
+            cells.append(f"{mean:.1f} ± {t_half_width(std, n):.1f}" if n > 1 else f"{mean:.1f}")
         if learned and baselines:
             ours = stats[(home, learned[0])][0]
             improvements = [margin_pct(ours, stats[(home, b)][0]) for b in baselines]
@@ -171,7 +181,8 @@ def markdown_table(results: list[EpisodeResult]) -> str:
     seeds = sorted({r.seed for r in results})
     collisions = sum(r.collisions for r in results)
     lines.append("")
-    lines.append("Areas are the mean ± the 95 % confidence half-width (1.96 std / sqrt(seeds)).")
+    lines.append("Areas are the mean ± the half-width of its 95 % Student-t interval over the seeds "
+                 "(t(0.975, seeds - 1) sample std / sqrt(seeds)).")  # fmt: skip
     if learned and baselines:
         lines += ["", *against_best_baseline(stats, homes, learned, baselines)]
     lines.append(f"{len(seeds)} seeds per home and planner (same start poses for every planner); "

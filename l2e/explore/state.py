@@ -80,7 +80,10 @@ class ObservationSpec:
     def shapes(self) -> dict[str, tuple[tuple[int, ...], type]]:
         s, k = self.image_size_px, self.max_viewpoints
         return {
-            "image": ((s, s), np.uint8),
+            "image": (
+                (1, s, s),
+                np.uint8,
+            ),  # one channel, first: the image convention of torch and SB3
             "robot": ((ROBOT_FEATURES,), np.float32),
             "viewpoints": ((k, VIEWPOINT_FEATURES), np.float32),
             "action_mask": ((k,), np.int8),

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import csv
-from collections import Counter, defaultdict
+from collections import defaultdict
 from pathlib import Path
 
+from l2e.common import terminal
 from l2e.common.mcaplog import ReadResult, read_messages
 from l2e.evaluation.planners import LEARNED
 
@@ -21,23 +22,38 @@ def _files(path: Path) -> list[Path]:
     raise ValueError(f"{path}: no such file or folder")
 
 
+INSPECTED_TOPICS = {
+    "/actor/step",
+    "/actor/episode",
+    "/learner/metrics",
+    "/learner/bc",
+    "/learner/eval",
+}
+"""what inspect decodes; the maps and scenes (most of a log's bytes) are only counted"""
+
+
 def load_run(path: str | Path) -> dict[Path, ReadResult]:
-    return {f: read_messages(f) for f in _files(Path(path))}
+    return {f: read_messages(f, topics=INSPECTED_TOPICS) for f in _files(Path(path))}
 
 
 def episodes_of(results: dict[Path, ReadResult]) -> list[dict]:
-    """One entry per (actor, episode): home, versions, steps, explored m2 over sim time."""
+    """One entry per (actor, episode): home, versions, steps, explored m2 over sim time, and
+    whether it finished (its actor logged the episode's end; the last one of a stopped run did not)."""
     groups: dict[tuple[int, int], list[dict]] = defaultdict(list)
+    finished: set[tuple[int, int]] = set()
     for result in results.values():
         for topic, _, record in result.messages:
             if topic == "/actor/step":
                 groups[(record["actor_id"], record["episode"])].append(record)
+            elif topic == "/actor/episode":
+                finished.add((record["actor_id"], record["episode"]))
     episodes = []
     for (actor_id, episode), steps in sorted(groups.items()):
         episodes.append({
             "index": len(episodes), "actor_id": actor_id, "episode": episode, "home": steps[-1]["home"],
             "policy_versions": sorted({s["policy_version"] for s in steps}), "steps": len(steps),
             "explored_m2": steps[-1]["explored_m2"], "collisions": steps[-1]["collisions"],
+            "finished": (actor_id, episode) in finished,
             "curve": [(s["sim_time_s"], s["explored_m2"]) for s in steps],
         })  # fmt: skip
     return episodes
@@ -67,9 +83,7 @@ def inspect_path(
     plot: str | None = None,
     baselines: str | None = None,
 ) -> int:
-    from rich.console import Console
-
-    console = Console()
+    console = terminal.console()
     results = load_run(path)
     console.print(_files_table(path, results))
     episodes = episodes_of(results)
@@ -77,15 +91,16 @@ def inspect_path(
         _print_episode(console, episodes, episode)
     else:
         console.print(_episodes_table(episodes))
-    metrics = [r for res in results.values() for t, _, r in res.messages if t == "/learner/metrics"]
+    metrics = _timed(results, "/learner/metrics")
     if metrics:
         last = metrics[-1]
         keys = [k for k in last if k.startswith("losses/") or k in ("phase", "sac_updates", "updates_per_s", "replay",
                 "weights_version", "rejected", "received")]  # fmt: skip
-        console.print("training metrics (last): " + ", ".join(f"{k}={_fmt(last[k])}" for k in keys))
+        console.print(
+            "training metrics (last): " + ", ".join(f"{k}={terminal.human(last[k])}" for k in keys)
+        )
     if export == "csv":
-        for name, rows in (("steps", [r for res in results.values() for t, _, r in res.messages if t == "/actor/step"]),
-                           ("metrics", metrics)):  # fmt: skip
+        for name, rows in (("steps", _timed(results, "/actor/step")), ("metrics", metrics)):
             out = _out_dir(path) / f"{name}.csv"
             _write_csv(out, rows)
             console.print(f"wrote {out}")
@@ -96,6 +111,17 @@ def inspect_path(
     return 0
 
 
+def _timed(results: dict[Path, ReadResult], topic: str) -> list[dict]:
+    """The topic's records in log-time order, each with `time_s`: seconds since the run's first
+    logged message (every file of a run shares the wall clock it started on)."""
+    spans = [r.time_span_ns[0] for r in results.values() if r.time_span_ns]
+    start = min(spans) if spans else 0
+    timed = sorted(
+        (t, r) for res in results.values() for name, t, r in res.messages if name == topic
+    )
+    return [{"time_s": round((t - start) / 1e9, 3), **r} for t, r in timed]
+
+
 def _files_table(path: str, results: dict):
     """One row per channel of each file: messages, time span, and whether the file is whole."""
     from rich.table import Table
@@ -104,14 +130,14 @@ def _files_table(path: str, results: dict):
     for column in ("file", "channel", "messages", "time span s", "state"):
         table.add_column(column)
     for file, result in results.items():
-        counts = Counter(topic for topic, _, _ in result.messages)
-        times = [t for _, t, _ in result.messages]
-        span = (max(times) - min(times)) / 1e9 if times else 0.0
+        counts = result.counts
+        first, last = result.time_span_ns or (0, 0)
+        span = (last - first) / 1e9
         state = (
             "complete"
             if result.complete
             else (
-                f"truncated: recovered {result.recovered_bytes}/{result.total_bytes} bytes, {len(result.messages)} messages"
+                f"truncated: recovered {result.recovered_bytes}/{result.total_bytes} bytes, {sum(counts.values())} messages"
             )
         )
         for k, (topic, count) in enumerate(sorted(counts.items())):
@@ -128,8 +154,9 @@ def _print_episode(console, episodes: list[dict], episode: int) -> None:
     if not chosen:
         raise ValueError(f"--episode {episode}: the run has episodes 0..{len(episodes) - 1}")
     e = chosen[0]
+    state = "" if e["finished"] else " (unfinished: the run stopped during it)"
     console.print(f"episode {episode}: actor {e['actor_id']} episode {e['episode']} in {e['home']}, "
-                  f"policy versions {e['policy_versions']}, {e['steps']} steps, {e['collisions']} collisions")  # fmt: skip
+                  f"policy versions {e['policy_versions']}, {e['steps']} steps, {e['collisions']} collisions{state}")  # fmt: skip
     for t, area in e["curve"][:: max(1, len(e["curve"]) // 20)]:
         console.print(f"  t = {t:6.1f} s  explored {area:7.2f} m2")
 
@@ -147,18 +174,15 @@ def _episodes_table(episodes: list[dict]):
         "steps",
         "explored m2",
         "collisions",
+        "state",
     ):
         table.add_column(column)
     for e in episodes:
         versions = e["policy_versions"]
         table.add_row(str(e["index"]), str(e["actor_id"]), str(e["episode"]), e["home"],
                       f"{versions[0]}..{versions[-1]}", str(e["steps"]), f"{e['explored_m2']:.1f}",
-                      str(e["collisions"]))  # fmt: skip
+                      str(e["collisions"]), "finished" if e["finished"] else "unfinished")  # fmt: skip
     return table
-
-
-def _fmt(value) -> str:
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 def _out_dir(path: str) -> Path:

@@ -18,6 +18,7 @@ from pathlib import Path
 import yaml
 
 from l2e.common.config import to_dict
+from l2e.common.terminal import human
 from l2e.runs.run_config import RunConfig, load_run_config, pins_no_port, with_free_port
 from l2e.sim.home_source import check_home_spec
 
@@ -79,7 +80,7 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
         learner.start(run_dir)
         for actor in actors:
             actor.start(run_dir)
-        with _progress(progress) as show:
+        with _progress(progress, RunProgress.of(config)) as show:
             while not stop.is_set():
                 outcome = _supervise_all(learner, actors, config.actors.max_restarts, run_dir)
                 if outcome:
@@ -165,11 +166,65 @@ def _status_listener(config: RunConfig, status: dict):
     return session, session.declare_subscriber(Keys(config.run_name).status, on_status)
 
 
+@dataclass
+class RunProgress:
+    """Where a run stands against its targets: the demonstration episodes, the BC updates, then
+    the SAC env steps; with the rate since the stage began, its percent and an ETA."""
+
+    demo_episodes: int
+    bc_updates: int
+    sac_env_steps: int
+    _stage: str = ""
+    _since: tuple[float, float] = (0.0, 0.0)
+    """(time, done) when the current stage was first seen: the ETA's rate is measured from there"""
+
+    @classmethod
+    def of(cls, config: RunConfig) -> RunProgress:
+        bc = config.learner.bc
+        pretrain = config.learner.pretrain
+        return cls(
+            bc.demo_episodes if pretrain else 0,
+            bc.updates if pretrain else 0,
+            config.schedule.sac_env_steps,
+        )
+
+    def stage(self, status: dict) -> tuple[str, int, int]:
+        """(what, done, target) of the stage the status is in."""
+        if status.get("phase") == "bc":
+            if status.get("demo_episodes", 0) < self.demo_episodes:
+                return "demonstration episodes", status.get("demo_episodes", 0), self.demo_episodes
+            return "BC updates", status.get("bc_updates", 0), self.bc_updates
+        return "SAC env steps", status.get("sac_env_steps", 0), self.sac_env_steps
+
+    def line(self, status: dict, now_s: float) -> str:
+        if not status:
+            return "waiting for the learner's first status"
+        what, done, target = self.stage(status)
+        if what != self._stage:
+            self._stage, self._since = what, (now_s, done)
+        percent = 100.0 * done / max(target, 1)
+        elapsed, progressed = now_s - self._since[0], done - self._since[1]
+        if done >= target:
+            eta = "done"
+        elif progressed > 0 and elapsed > 0:
+            eta = f"ETA {_duration((target - done) * elapsed / progressed)}"
+        else:
+            eta = "ETA -"
+        return f"{what} {done}/{target} ({percent:.0f} %), {eta}"
+
+
+def _duration(seconds: float) -> str:
+    seconds = int(round(seconds))
+    hours, rest = divmod(seconds, 3600)
+    return f"{hours} h {rest // 60:02d} min" if hours else f"{rest // 60} min {rest % 60:02d} s"
+
+
 class _progress:
     """A rich Live table of the learner's status and the actors' processes."""
 
-    def __init__(self, enabled: bool) -> None:
+    def __init__(self, enabled: bool, targets: RunProgress) -> None:
         self.enabled = enabled
+        self.targets = targets
         self.live = None
 
     def __enter__(self):
@@ -185,13 +240,14 @@ class _progress:
             return
         from rich.table import Table
 
-        table = Table(title=f"l2e launch — {elapsed_s:.0f} s")
+        table = Table(
+            title=f"l2e launch: {self.targets.line(status, elapsed_s)}, {_duration(elapsed_s)} in"
+        )
         table.add_column("figure")
         table.add_column("value")
         for key in ("phase", "transitions_per_s", "updates_per_s", "sac_env_steps", "sac_updates", "replay",
                     "weights_version", "alive_actors", "rejected", "recent_explored_m2"):  # fmt: skip
-            value = status.get(key, "-")
-            table.add_row(key, f"{value:.1f}" if isinstance(value, float) else str(value))
+            table.add_row(key, human(status.get(key), 3))
         for actor in actors:
             version = status.get("actor_versions", {}).get(actor.role.split("-")[1], "-")
             state = "running" if actor.process and actor.process.poll() is None else "restarting"

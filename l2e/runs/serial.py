@@ -17,12 +17,16 @@ from l2e.actors.actor import Actor, ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.actors.seeds import actor_seed
 from l2e.common.config import to_dict
+from l2e.common.mcaplog import McapLog, next_log_path
 from l2e.common.messages import Rollout, decode_rollout, encode_rollout, rollout_to_batch
 from l2e.common.spec import Batch
+from l2e.common.terminal import human
 from l2e.evaluation.episode import run_episode
 from l2e.evaluation.policy_planner import PolicyPlanner
-from l2e.learner.learner import Learner, epoch_snapshot
+from l2e.learner.learner import SAC_STEP_METRICS, Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
+from l2e.runs.actor_loop import step_logger
+from l2e.runs.learner_loop import BC_METRICS_TEMPLATE
 from l2e.runs.run_config import RunConfig, seeded_learner
 from l2e.sim.env import ExplorationEnv
 
@@ -49,20 +53,6 @@ def evaluate(actor: Actor, config: RunConfig) -> dict[str, float]:
     return out
 
 
-class MetricsLog:
-    """One JSON object per line in runs/<name>/metrics.jsonl (flushed: a crash loses nothing)."""
-
-    def __init__(self, path: Path) -> None:
-        self.handle = path.open("a")
-
-    def write(self, record: dict) -> None:
-        self.handle.write(json.dumps(record) + "\n")
-        self.handle.flush()
-
-    def close(self) -> None:
-        self.handle.close()
-
-
 class SerialRun:
     """The actor and learner objects of one process, their counters and the run's files.
     `run_serial` drives it: demonstrations and cloning (unless resumed past them), then SAC."""
@@ -83,11 +73,20 @@ class SerialRun:
                 raise ValueError(f"--resume: no checkpoint at {run_dir / CHECKPOINT}")
             self.counters = self.learner.load(run_dir / CHECKPOINT)["counters"]
             print(f"resumed {run_dir / CHECKPOINT}: {self.counters}, phase {self.learner.phase}")
-        self.log = MetricsLog(run_dir / "metrics.jsonl")
+        # the same logs as a distributed run, so `l2e inspect` and a viewer read both alike
+        self.log = McapLog(next_log_path(run_dir, "learner"))
+        self.actor_log = McapLog(next_log_path(run_dir, "actor-0"))
         self.runner = EnvRunner(sim, config.schedule.train_homes, config.seed)
         self.actor = Actor(config.learner.model, actor_seed(config.seed, 0))
+        self.runner.on_step = step_logger(
+            self.actor_log, self.runner, config.actors.log_maps_every, lambda: self.actor.version
+        )
         self.updates = UpdateSchedule(config.schedule.updates_per_step, config.schedule.min_replay)
         self.summary: dict = {}
+
+    def close(self) -> None:
+        self.log.close()
+        self.actor_log.close()
 
     def save(self) -> None:
         extra = {"counters": self.counters, "config": to_dict(self.config)}
@@ -109,9 +108,7 @@ class SerialRun:
             for episode in rollout.finished:
                 area = episode["explored_m2"]
                 bar.update(task, advance=1, status=f"episode {area:.1f} m2")
-                self.log.write(
-                    {"phase": "demo", "actor/explored_m2": area, "home": episode["home"]}
-                )
+                self.actor_log.write("/actor/episode", episode, "l2e.Episode")
 
     def clone(self, bar) -> None:
         """BC updates, the held-out agreement and an evaluation, then SAC starts."""
@@ -121,14 +118,21 @@ class SerialRun:
             metrics = learner.bc_step()
             if update % 50 == 0 or update == bc.updates - 1:
                 bar.update(task, completed=update + 1, status=f"loss {metrics['bc/loss']:.3f}")
-                self.log.write({"phase": "bc", "update": update, **metrics})
+                self.log.write("/learner/bc", {"phase": "bc", "update": update, **metrics},
+                               "l2e.BCMetrics", BC_METRICS_TEMPLATE)  # fmt: skip
         agreement = learner.holdout_agreement()
         self.actor.load(learner.weights())
         bc_eval = evaluate(self.actor, self.config)
         self.summary["bc"] = {"holdout_agreement": agreement, "eval_explored_m2": bc_eval}
-        self.log.write({"phase": "bc_done", "bc/holdout_agreement": agreement, "eval": bc_eval})
-        print(f"BC: agreement with {bc.expert.upper()} on held-out demonstrations {agreement}, "
-              f"explored {bc_eval}")  # fmt: skip
+        self.log.write("/learner/bc", {"phase": "bc_done", "bc/holdout_agreement": agreement},
+                       "l2e.BCMetrics", BC_METRICS_TEMPLATE)  # fmt: skip
+        self.log.write("/learner/eval", {"phase": "bc_done", "eval_m2": bc_eval}, "l2e.Evaluation")
+        held_out = (
+            "no held-out demonstrations"
+            if agreement is None
+            else f"{agreement:.1%} on held-out demonstrations"
+        )
+        print(f"BC: agreement with {bc.expert.upper()} {held_out}; explored {human(bc_eval)} m2")
         learner.finish_bc()
         self.runner.episode = 0
         self.runner.observation = None
@@ -159,15 +163,7 @@ class SerialRun:
             for episode in rollout.finished:
                 counters["episodes"] += 1
                 last_episode = episode["explored_m2"]
-                self.log.write(
-                    {
-                        "phase": "sac",
-                        "actor/explored_m2": last_episode,
-                        "home": episode["home"],
-                        "policy_version": episode["policy_version"],
-                        "env_steps": counters["sac_env_steps"],
-                    }
-                )
+                self.actor_log.write("/actor/episode", episode, "l2e.Episode")
             for _ in range(
                 self.updates.due(
                     counters["sac_env_steps"], learner.sac_updates, len(learner.replay)
@@ -183,9 +179,9 @@ class SerialRun:
                 task,
                 completed=counters["sac_env_steps"],
                 status=(
-                    f"episode {last_episode:.1f} m2 | qf {metrics.get('losses/qf_loss', float('nan')):.3f} "
-                    f"| alpha {metrics.get('losses/alpha', float('nan')):.3f} "
-                    f"| entropy {metrics.get('losses/entropy', float('nan')):.2f} | {rate:.1f} updates/s"
+                    f"last episode {human(last_episode, 3)} m2 | qf {human(metrics.get('losses/qf_loss'), 3)} "
+                    f"| alpha {human(metrics.get('losses/alpha'), 3)} "
+                    f"| entropy {human(metrics.get('losses/entropy'), 3)} | {rate:.1f} updates/s"
                 ),
             )
             done = counters["sac_env_steps"] >= schedule.sac_env_steps
@@ -199,10 +195,17 @@ class SerialRun:
         counters["epoch"] += 1
         self.actor.load(learner.weights())
         scores = evaluate(self.actor, self.config)
-        self.log.write({"phase": "epoch", "epoch": counters["epoch"], "env_steps": counters["sac_env_steps"],
-                        "sac_updates": learner.sac_updates, "eval": scores, "updates_per_s": rate, **metrics})  # fmt: skip
+        record = {"phase": "sac", "epoch": counters["epoch"], "sac_env_steps": counters["sac_env_steps"],
+                  "sac_updates": learner.sac_updates, "updates_per_s": rate, **metrics}  # fmt: skip
+        template = {**record, **dict.fromkeys(SAC_STEP_METRICS, 0.0)}
+        self.log.write("/learner/metrics", record, "l2e.LearnerMetrics", template)
+        self.log.write(
+            "/learner/eval",
+            {"phase": "sac", "epoch": counters["epoch"], "eval_m2": scores},
+            "l2e.Evaluation",
+        )
         bar.console.print(
-            f"epoch {counters['epoch']}: eval {scores}, {learner.sac_updates} updates"
+            f"epoch {counters['epoch']}: eval {human(scores)} m2, {learner.sac_updates} updates"
         )
         self.summary.setdefault("epochs", []).append(scores)
         self.save()
@@ -217,11 +220,13 @@ def run_serial(
 
     run = SerialRun(config, run_dir, resume)
     columns = [*Progress.get_default_columns(), TextColumn("{task.fields[status]}")]
-    with Progress(*columns, disable=not progress) as bar:
-        if run.learner.phase == "bc":
-            run.demonstrate(bar)
-            run.clone(bar)
-        run.train_sac(bar)
-    run.save()
-    run.log.close()
+    try:
+        with Progress(*columns, disable=not progress) as bar:
+            if run.learner.phase == "bc":
+                run.demonstrate(bar)
+                run.clone(bar)
+            run.train_sac(bar)
+        run.save()
+    finally:
+        run.close()  # the logs are finalized on a crash or Ctrl-C too
     return run.summary | {"counters": run.counters, "sac_updates": run.learner.sac_updates}

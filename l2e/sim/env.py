@@ -19,6 +19,7 @@ from l2e.explore.state import (
     current_goal_index,
     render_image,
     robot_features,
+    to_rgb,
     viewpoint_features,
 )
 from l2e.explore.viewpoints import ViewpointConfig
@@ -31,6 +32,8 @@ from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
 from l2e.sim.world import HomeWorld
 
+RENDER_MIN_PX = 256
+"""render() upscales the state image (by whole pixels) to at least this size"""
 PATH_SAMPLE_S = 0.5
 """the robot's past path reaches the viewpoint features (time spent near each) at this spacing"""
 
@@ -84,15 +87,22 @@ class ExplorationEnv(gym.Env):
     """Explore a home with a narrow-FoV robot by choosing among candidate viewpoints.
 
     ## Observation
-    A Dict: `image` (S, S) uint8 palette indices of the rasterized map (0 unknown, 1 free,
-    2 obstacle, 3 frontier, 4 robot, 5 viewpoint, plus 8 on the robot's past path with
-    `state.path_in_image`; `l2e.explore.state.to_rgb` expands it), `robot` (8,) float32 robot
-    features, `viewpoints` (K_max, 24) float32 viewpoint features
-    (zero rows for padding), `action_mask` (K_max,) int8, 1 for a valid viewpoint.
+    A Dict: `image` (1, S, S) uint8 palette indices of the rasterized map, channel first (0
+    unknown, 1 free, 2 obstacle, 3 frontier, 4 robot, 5 viewpoint, plus 8 on the robot's past
+    path with `state.path_in_image`; `l2e.explore.state.to_rgb` expands image[0]; its space is
+    Box(0, 255) as image spaces are, so SB3 treats it as an image), `robot` (8,) float32 robot
+    features, `viewpoints` (K_max, 24) float32 viewpoint features (zero rows for padding),
+    `action_mask` (K_max,) int8, 1 for a valid viewpoint (vector envs stack it with the rest).
 
     ## Action
-    Discrete(K_max): the index of the next goal viewpoint. A masked index raises ValueError.
-    Viewpoints are sorted by navigation distance, nearest first.
+    Discrete(K_max): the index of the next goal viewpoint. A masked index raises ValueError;
+    `action_masks()` (the sb3-contrib MaskablePPO convention) and `action_space.sample()` know
+    the valid ones; a vector env's MultiDiscrete samples valid actions with
+    `sample(mask=tuple(observations["action_mask"]))`. Viewpoints are sorted by navigation distance, nearest first.
+
+    ## Rendering
+    `render_mode="rgb_array"`: `render()` returns the state image in colour, (S, S, 3) uint8,
+    upscaled to at least 256 px; `"human"` shows it in a matplotlib window after every step.
 
     ## Reward
     The explored area (m2) gained between two decisions, less `switch_penalty_m2` (default 0)
@@ -107,15 +117,27 @@ class ExplorationEnv(gym.Env):
     `reset(options={"home": ..., "start_pose": (x, y, heading)})`.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
 
-    def __init__(self, config: SimConfig | None = None, **overrides) -> None:
+    def __init__(
+        self, config: SimConfig | None = None, render_mode: str | None = None, **overrides
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode {render_mode!r}: choose one of {self.metadata['render_modes']} or None"
+            )
+        self.render_mode = render_mode
+        self._figure = None
         self.config = with_fields(config or SimConfig(), overrides)
         k = self.config.viewpoints.max_viewpoints
         spec = ObservationSpec(self.config.state.image_size_px, k, self.config.state.path_in_image)
+        bounds = {
+            **spec.bounds,
+            "image": (0, 255),
+        }  # the palette is a subset; 0..255 marks an image space
         self.observation_space = gym.spaces.Dict(
             {
-                key: gym.spaces.Box(*spec.bounds[key], shape, dtype)
+                key: gym.spaces.Box(*bounds[key], shape, dtype)
                 for key, (shape, dtype) in spec.shapes.items()
             }
         )
@@ -151,7 +173,10 @@ class ExplorationEnv(gym.Env):
         simulated.sense()
         self.explorer.start()
         self.action_space.valid_count = len(self.decision.viewpoints)
-        return self._observation(), self._info()
+        self._last_observation = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return self._last_observation, self._info()
 
     def step(self, action):
         assert self.explorer is not None, "call reset() first"
@@ -173,7 +198,42 @@ class ExplorationEnv(gym.Env):
             self.goal_switches += 1
         terminated = len(self.decision.viewpoints) == 0
         truncated = self.world.time_s >= self.budget_s - 1e-9 and not terminated
-        return self._observation(), float(reward), terminated, truncated, self._info()
+        self._last_observation = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return self._last_observation, float(reward), terminated, truncated, self._info()
+
+    def action_masks(self) -> np.ndarray:
+        """True for each valid action (a candidate viewpoint) of the current state."""
+        mask = np.zeros(self.action_space.n, dtype=bool)
+        mask[: len(self.decision.viewpoints)] = True
+        return mask
+
+    def render(self):
+        """The state image in colour (see the class docstring); None without a render_mode."""
+        if self.render_mode is None or self.explorer is None:
+            return None
+        rgb = to_rgb(self._last_observation["image"][0])
+        scale = max(1, -(-RENDER_MIN_PX // rgb.shape[0]))
+        rgb = np.repeat(np.repeat(rgb, scale, axis=0), scale, axis=1)
+        if self.render_mode == "rgb_array":
+            return rgb
+        import matplotlib.pyplot as plt
+
+        if self._figure is None:
+            self._figure = plt.figure("l2e")
+            self._shown = plt.imshow(rgb)
+            plt.axis("off")
+        self._shown.set_data(rgb)
+        plt.pause(1 / self.metadata["render_fps"])
+        return None
+
+    def close(self) -> None:
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
 
     # --- what the explorer holds, for planners, loggers and renders -------------------------
     @property
@@ -225,7 +285,7 @@ class ExplorationEnv(gym.Env):
             "image": render_image(
                 self.grid, pose[:2], viewpoints, state.image_size_px, self.config.robot.radius_m,
                 path_xy_m if state.path_in_image else None,
-            ),
+            )[None],
             "robot": robot_features(
                 self.grid, pose, self.world.time_s, self.budget_s, len(viewpoints), k
             ),

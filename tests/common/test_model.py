@@ -82,7 +82,7 @@ def test_local_features_are_the_encoder_maps_at_each_viewpoint():
     obs["viewpoints"][..., POSITION_COLUMNS] = (cells.float() + 0.5) / 8
     world = model.world(obs)
     assert world.local.shape == (2, 4, config.local_dim)
-    rgb = model.encoder.palette[obs["image"].long()].permute(0, 3, 1, 2)
+    rgb = model.encoder.palette[obs["image"][:, 0].long()].permute(0, 3, 1, 2)
     stage0 = torch.relu(model.encoder.image.stages[0](rgb))
     for b, k in [(0, 0), (0, 1), (0, 3), (1, 1)]:
         r, c = cells[b, k]

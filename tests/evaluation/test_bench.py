@@ -92,3 +92,14 @@ def test_bench_refuses_a_bad_include_before_running(tmp_path, capsys):
     assert "is not the episodes.json of `l2e bench`" in capsys.readouterr().err
     assert main([*args, "--include", str(tmp_path / "missing.json")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_intervals_are_student_t_with_the_sample_std():
+    from l2e.evaluation.bench import t_half_width
+
+    assert t_half_width(1.0, 10) == pytest.approx(2.2622 / np.sqrt(10), rel=1e-4)  # not 1.96
+    assert t_half_width(1.0, 2) == pytest.approx(12.706 / np.sqrt(2), rel=1e-4)
+    assert np.isnan(t_half_width(1.0, 1))
+    areas = [10.0, 12.0, 14.0]  # sample std 2: half-width 4.303 * 2 / sqrt(3) = 4.97
+    table = markdown_table([_episode("h", "nf", s, a) for s, a in enumerate(areas)])
+    assert "12.0 ± 5.0" in table and "Student-t" in table

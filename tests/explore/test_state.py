@@ -38,7 +38,7 @@ ROOM = """
 def test_the_spec_gives_shapes_bounds_and_storage():
     spec = ObservationSpec(image_size_px=16, max_viewpoints=5)
     assert spec.shapes == {
-        "image": ((16, 16), np.uint8),
+        "image": ((1, 16, 16), np.uint8),
         "robot": ((ROBOT_FEATURES,), np.float32),
         "viewpoints": ((5, VIEWPOINT_FEATURES), np.float32),
         "action_mask": ((5,), np.int8),
@@ -58,7 +58,7 @@ def test_the_spec_gives_shapes_bounds_and_storage():
     "change, message",
     [
         (lambda s: s.pop("robot"), "observation keys"),
-        (lambda s: s.update(image=s["image"].astype(np.int16)), r"image is int16\(3, 16, 16\)"),
+        (lambda s: s.update(image=s["image"].astype(np.int16)), r"image is int16\(3, 1, 16, 16\)"),
         (lambda s: s.update(action_mask=s["action_mask"][:, :4]), "expected int8"),
         (lambda s: s.update(robot=s["robot"][:2]), r"expected float32\(3, 8\)"),
     ],

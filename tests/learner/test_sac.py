@@ -22,7 +22,7 @@ def _obs(valid: list[int], seed: int) -> dict[str, torch.Tensor]:
     for row, n in enumerate(valid):
         mask[row, :n] = 1
     return {
-        "image": torch.randint(0, 6, (b, 32, 32), generator=g, dtype=torch.uint8),
+        "image": torch.randint(0, 6, (b, 1, 32, 32), generator=g, dtype=torch.uint8),
         "robot": torch.randn(b, ROBOT_FEATURES, generator=g),
         "viewpoints": torch.randn(b, K, VIEWPOINT_FEATURES, generator=g) * mask.unsqueeze(2),
         "action_mask": mask,

@@ -25,6 +25,13 @@ def test_inspect_summarizes_a_run(tmp_path, capsys):
     assert (tmp_path / "steps.csv").read_text().count("\n") > 40 and (
         tmp_path / "curve.png"
     ).stat().st_size > 0
+    import csv
+
+    rows = list(csv.DictReader((tmp_path / "metrics.csv").open()))
+    times = [float(r["time_s"]) for r in rows]
+    assert len(rows) >= 2 and times == sorted(times) and times[-1] > times[0]
+    assert "losses/qf_loss" in rows[-1]
+    assert "finished" in out  # the episodes table says which ones ended
     assert main(["inspect", str(tmp_path), "--episode", "0"]) == 0
     assert "episode 0: actor 0" in capsys.readouterr().out
     assert main(["inspect", str(tmp_path / "missing")]) == 2
@@ -43,3 +50,22 @@ def test_fig4_baseline_lines_are_the_baselines_on_the_training_home(tmp_path):
     path.write_text(json.dumps(rows))
     lines = _baseline_lines(str(path), [{"home": "furnished_home_2"}])
     assert lines == {"nf": 85.0}  # other homes and learned planners are not baselines
+
+
+def test_an_episode_the_run_stopped_in_is_marked_unfinished(tmp_path):
+    from l2e.common.mcaplog import McapLog
+    from l2e.runs.inspect import episodes_of, load_run
+
+    log = McapLog(tmp_path / "actor-0.mcap")
+    for episode, steps in ((0, 3), (1, 2)):
+        for step in range(steps):
+            log.write("/actor/step", {"actor_id": 0, "episode": episode, "step": step, "sim_time_s": float(step),
+                                      "explored_m2": 1.0 + step, "collisions": 0, "home": "h", "policy_version": 0})  # fmt: skip
+    log.write("/actor/episode", {"actor_id": 0, "episode": 0, "home": "h", "explored_m2": 3.0, "collisions": 0,
+                                 "steps": 3, "policy_version": 0})  # fmt: skip
+    log.close()
+    episodes = episodes_of(load_run(tmp_path))
+    assert [(e["episode"], e["finished"], e["steps"]) for e in episodes] == [
+        (0, True, 3),
+        (1, False, 2),
+    ]

@@ -166,3 +166,31 @@ def test_launch_refuses_a_bad_run_id_or_config_before_starting_anything(tmp_path
         len(lines) == 6 and "run name '../../x'" in lines[0] and "actors.window must be" in lines[4]
     )
     assert list(tmp_path.iterdir()) == []  # no run folder, no process
+
+
+def test_progress_names_the_stage_its_target_percent_and_eta():
+    from l2e.runs.launch import RunProgress
+
+    progress = RunProgress(demo_episodes=4, bc_updates=100, sac_env_steps=1000)
+    assert progress.line({}, 0.0) == "waiting for the learner's first status"
+    assert (
+        progress.line({"phase": "bc", "demo_episodes": 1}, 0.0)
+        == "demonstration episodes 1/4 (25 %), ETA -"
+    )
+    assert (
+        progress.line({"phase": "bc", "demo_episodes": 2}, 60.0)
+        == "demonstration episodes 2/4 (50 %), ETA 2 min 00 s"
+    )
+    assert progress.line({"phase": "bc", "demo_episodes": 4, "bc_updates": 0}, 61.0).startswith(
+        "BC updates 0/100"
+    )
+    assert (
+        progress.line({"phase": "sac", "sac_env_steps": 100}, 100.0)
+        == "SAC env steps 100/1000 (10 %), ETA -"
+    )
+    # 200 steps in 40 s since the stage began: the 700 to go take 2 min 20 s
+    assert (
+        progress.line({"phase": "sac", "sac_env_steps": 300}, 140.0)
+        == "SAC env steps 300/1000 (30 %), ETA 2 min 20 s"
+    )
+    assert progress.line({"phase": "sac", "sac_env_steps": 1000}, 150.0).endswith("(100 %), done")

@@ -28,8 +28,18 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
         json.loads((tmp_path / "run" / "config.json").read_text())["schedule"]["sac_env_steps"]
         == 200
     )
-    # an acting copy per epoch, and pick-epoch keeps the best of them
+    # the same MCAP logs as a distributed run: inspect reads them
     from l2e.cli import main
+    from l2e.common.mcaplog import read_messages
+
+    metrics = [
+        r
+        for t, _, r in read_messages(tmp_path / "run" / "learner.mcap").messages
+        if t == "/learner/metrics"
+    ]
+    assert [m["epoch"] for m in metrics] == [1, 2] and "losses/qf_loss" in metrics[-1]
+    assert main(["inspect", str(tmp_path / "run")]) == 0
+    # an acting copy per epoch, and pick-epoch keeps the best of them
 
     epochs = sorted((tmp_path / "run" / "epochs").glob("epoch-*.pt"))
     assert [p.name for p in epochs] == ["epoch-001.pt", "epoch-002.pt"]

@@ -1,12 +1,14 @@
 import json
 import math
+import warnings
 
 import gymnasium
 import numpy as np
 import pytest
+import torch
 from gymnasium.utils.env_checker import check_env
 
-import l2e.sim  # noqa: F401  (registers l2e/Explore-v0)
+import l2e  # noqa: F401  (registers l2e/Explore-v0)
 from l2e.evaluation.episode import run_episode
 from l2e.explore.navigation import NavigationConfig, extract_path
 from l2e.explore.state import POSITION_COLUMNS, ROBOT_PX, VIEWPOINT_PX, StateConfig, to_rgb
@@ -34,8 +36,8 @@ def test_check_env_passes(config):
 def test_registered_and_observation_layout():
     env = gymnasium.make("l2e/Explore-v0", config=SimConfig(home="empty_home_1", state=SMALL))
     observation, info = env.reset(seed=1)
-    assert observation["image"].shape == (48, 48) and observation["image"].dtype == np.uint8
-    assert to_rgb(observation["image"]).shape == (48, 48, 3)
+    assert observation["image"].shape == (1, 48, 48) and observation["image"].dtype == np.uint8
+    assert to_rgb(observation["image"][0]).shape == (48, 48, 3)
     mask = observation["action_mask"]
     n = int(mask.sum())
     assert n == info["num_viewpoints"] > 0 and mask[:n].all() and not mask[n:].any()
@@ -216,9 +218,9 @@ def test_the_lookahead_features_match_the_viewpoints_and_the_path():
             seen_hover |= seconds > 2
             seen_crowd |= (others <= 3.0).sum() > 0
         # the position columns point at the viewpoint's disk in the image
-        size = observation["image"].shape[0]
+        size = observation["image"].shape[1]
         pixels = (features[:, POSITION_COLUMNS] * size).astype(int)
-        under = observation["image"][pixels[:, 0], pixels[:, 1]]
+        under = observation["image"][0, pixels[:, 0], pixels[:, 1]]
         assert np.isin(under, [VIEWPOINT_PX, ROBOT_PX]).all()  # the robot's disk is drawn last
         two_step = np.array([v.distance_m for v in viewpoints]) + features[:, isolation] * 5
         assert features[:, tour] * 5 == pytest.approx(two_step - two_step.min(), abs=1e-4)
@@ -238,8 +240,9 @@ def test_the_robots_path_is_marked_in_the_image_only_when_asked():
     (a, _), (b, _) = plain.reset(seed=5), marked.reset(seed=5)
     for _ in range(15):
         (a, *_), (b, *_) = plain.step(0), marked.step(0)
+    a, b = {"image": a["image"][0]}, {**b, "image": b["image"][0]}  # the one channel
     assert not (a["image"] & PATH_BIT).any()
-    assert marked.observation_space["image"].contains(b["image"])
+    assert marked.observation_space["image"].contains(b["image"][None])
     np.testing.assert_array_equal(b["image"] & PALETTE_MASK, a["image"])  # same map
     on_path = (b["image"] & PATH_BIT) > 0
     # every pixel the robot passed through is marked, and nothing far from its path
@@ -299,3 +302,87 @@ def test_a_recovery_or_traversed_margin_above_the_inflation_margin_is_refused():
         NavigationConfig(recovery_margin_m=0.1)
     with pytest.raises(ValueError, match="traversed_margin_m .* got 0.09"):
         NavigationConfig(traversed_margin_m=0.09)
+
+
+def test_import_l2e_registers_the_env_and_rgb_rendering_works():
+    import subprocess
+    import sys
+
+    script = ("import gymnasium as gym, l2e; env = gym.make('l2e/Explore-v0', home='empty_home_1', "
+              "render_mode='rgb_array'); env.reset(seed=0); print(*env.render().shape)")  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-3:] == [
+        "448",
+        "448",
+        "3",
+    ]  # the 224 px image doubled: at least 256 px
+
+
+def test_render_modes_and_action_masks():
+    with pytest.raises(ValueError, match="render_mode 'video'"):
+        ExplorationEnv(render_mode="video")
+    assert ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL)).render() is None
+    env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL), render_mode="rgb_array")
+    observation, info = env.reset(seed=2)
+    frame = env.render()
+    assert frame.shape == (288, 288, 3) and frame.dtype == np.uint8  # 48 px x 6
+    assert np.array_equal(frame[::6, ::6], to_rgb(observation["image"][0]))
+    masks = env.action_masks()
+    assert masks.dtype == bool and np.array_equal(masks, observation["action_mask"] == 1)
+    assert masks.sum() == info["num_viewpoints"]
+
+
+def test_vector_envs_keep_the_mask_and_sample_valid_actions():
+    from gymnasium.vector import SyncVectorEnv
+
+    envs = SyncVectorEnv(
+        [
+            lambda: gymnasium.make(
+                "l2e/Explore-v0", config=SimConfig(home="empty_home_1", state=SMALL)
+            )
+        ]
+        * 2
+    )
+    observations, infos = envs.reset(seed=[0, 1])
+    assert observations["image"].shape == (2, 1, 48, 48) and observations["action_mask"].shape == (
+        2,
+        32,
+    )
+    for _ in range(3):
+        # the batched space is a MultiDiscrete: each sub-env's mask goes with the sample
+        actions = envs.action_space.sample(mask=tuple(observations["action_mask"]))
+        assert all(observations["action_mask"][k, a] == 1 for k, a in enumerate(actions))
+        observations, *_ = envs.step(actions)
+    envs.close()
+
+
+def test_maskable_ppo_trains_on_the_registered_env():
+    """sb3-contrib's MaskablePPO through gym.make's standard wrappers and SB3's VecEnv: its
+    env checker passes, the image goes to its CNN, and a few updates run on masked actions."""
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+    from stable_baselines3.common.preprocessing import is_image_space
+
+    def make():
+        return gymnasium.make(
+            "l2e/Explore-v0", config=SimConfig(home="empty_home_1", state=SMALL, time_budget_s=20.0)
+        )
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sb3_check_env(make().unwrapped)
+    # the viewpoints are a set of feature rows (K, 24), kept 2-D on purpose (SB3 flattens them);
+    # nothing else may warn: no missing channel axis, no odd image bounds, no mask trouble
+    others = [str(w.message) for w in caught if "observation viewpoints" not in str(w.message)]
+    assert others == []
+    assert is_image_space(make().observation_space["image"])
+    torch.set_num_threads(1)
+    model = MaskablePPO(
+        "MultiInputPolicy", make(), n_steps=32, batch_size=16, n_epochs=1, seed=0, verbose=0
+    )
+    assert type(model.policy.features_extractor.extractors["image"]).__name__ == "NatureCNN"
+    model.learn(total_timesteps=64)
+    assert model.num_timesteps >= 64
