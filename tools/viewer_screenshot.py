@@ -42,6 +42,7 @@ LAYOUT = {
     },
     "globalVariables": {},
     "userNodes": {},
+    "playbackConfig": {"speed": 1.0},
     "layout": {"first": "3D!map", "second": "Plot!area", "direction": "row", "splitPercentage": 70},
 }
 
@@ -100,8 +101,12 @@ def main() -> int:
         shutil.copytree(args.web_dir, site)
         shutil.copy(args.log, site / "log.mcap")
         index = site / "index.html"
-        script = f"<script>globalThis.LICHTBLICK_SUITE_DEFAULT_LAYOUT = {json.dumps(LAYOUT)};</script>"
-        index.write_text(index.read_text().replace("<head>", "<head>" + script, 1))
+        # the placeholder Lichtblick's Docker image fills with a default layout
+        placeholder = "/*LICHTBLICK_SUITE_DEFAULT_LAYOUT_PLACEHOLDER*/"
+        html = index.read_text()
+        if placeholder not in html:
+            print("the web build has no default-layout placeholder: the layout is left as it is", file=sys.stderr)
+        index.write_text(html.replace(placeholder, json.dumps(LAYOUT), 1))
         handler = functools.partial(RangeHandler, directory=str(site))
         server = http.server.ThreadingHTTPServer(("127.0.0.1", args.port), handler)
         threading.Thread(target=server.serve_forever, daemon=True).start()

@@ -13,6 +13,7 @@ recovers every complete chunk of a truncated file.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import mmap
@@ -135,19 +136,19 @@ def nest(record: dict) -> dict:
         node = out
         for parent in parents:
             node = node.setdefault(parent, {})
-        node[leaf] = _finite(value)
-    return out
+        node[leaf] = value
+    return _finite(out)
 
 
 def _finite(value):
-    """NaN and infinities as null: JSON has no literal for them, and a viewer's JSON.parse would
-    reject the whole message."""
+    """NaN, infinities and None leave a record (a missing field is a gap in a plot): JSON has no
+    literal for the first two, and a field's schema type cannot be "null" for a viewer."""
     if isinstance(value, float | np.floating) and not np.isfinite(value):
         return None
     if isinstance(value, list | tuple):
         return [_finite(v) for v in value]
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: c for k, v in value.items() if (c := _finite(v)) is not None}
     return value
 
 
@@ -168,27 +169,26 @@ def _was_nested(value: dict) -> bool:
     return not all(str(k).isdigit() for k in value)
 
 
-JSON_TYPES = ((bool, "boolean"), (int, "integer"), (float, "number"), (str, "string"),
-              (list, "array"), (tuple, "array"))  # fmt: skip
-
-
 def json_schema_of(record: dict, title: str) -> dict:
-    """A JSON schema whose properties are the record's fields and their types (a viewer's message
-    path completion reads them; a decoder that needs `properties` finds them)."""
+    """A JSON schema whose properties are the record's fields and their types, each one of the
+    types a viewer's JSON schema parser supports (boolean, integer, number, string, object, and
+    arrays of one of them): message path completion reads them, and a parser that meets any
+    other type (a "null", a list of types) rejects the whole channel."""
 
     def of(value) -> dict:
-        if isinstance(value, dict):
-            return {"type": "object", "properties": {str(k): of(v) for k, v in value.items()}}
         if isinstance(value, np.generic):
             value = value.item()
-        for kind, name in JSON_TYPES:
-            if isinstance(value, kind):
-                return (
-                    {"type": ["number", "null"]}
-                    if name in ("integer", "number")
-                    else {"type": name}
-                )
-        return {}
+        if isinstance(value, dict):
+            return {"type": "object", "properties": {str(k): of(v) for k, v in value.items()}}
+        if isinstance(value, list | tuple):
+            first = next((v for v in value if v is not None), 0.0)
+            return {"type": "array", "items": of(first)}
+        if isinstance(value, bool):
+            return {"type": "boolean"}
+        if isinstance(value, str):
+            return {"type": "string"}
+        # integers too: a field that is 0 in the first record may be 0.5 in the next
+        return {"type": "number"}
 
     return {"title": title, **of(record)}
 
@@ -218,16 +218,42 @@ RECORD_HEADER_BYTES = 9
 def read_messages(path: str | Path, topics: set[str] | None = None) -> ReadResult:
     """Every message of every readable chunk, in file order: JSON records as dicts (flat keys),
     protobuf messages as protobuf objects. Only the messages of `topics` (all when None) are
-    decoded and kept, and the file is mapped, not read: memory stays bounded by what is kept.
+    decoded and kept. `LogReader` gives the same messages one at a time, keeping none.
 
     The records are walked one by one: a chunk that does not decompress or fails its CRC is
     skipped and counted (`damaged_chunks`); a damaged record header is skipped to the next chunk
     that checks out; a truncated tail ends the read with `complete` False."""
-    with Path(path).open("rb") as handle:
-        if handle.seek(0, io.SEEK_END) == 0:
-            return ReadResult([], False, 0, 0)
-        with mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ) as data:
-            return _walk(data, _Decoders(topics))
+    reader = LogReader(path, topics)
+    messages = list(reader)
+    return dataclasses.replace(reader.result, messages=messages)
+
+
+class LogReader:
+    """The messages of one log, decoded as they are read: memory stays bounded by what the caller
+    keeps. The file is mapped, and the pages read are handed back as the walk passes them.
+
+    reader = LogReader(path, topics={"/actor/step"})
+    for topic, log_time_ns, record in reader: ...
+    reader.result    # ReadResult of the walk (messages empty): complete, counts, damage, span
+    """
+
+    def __init__(self, path: str | Path, topics: set[str] | None = None) -> None:
+        self.path, self.topics = Path(path), topics
+        self.result = ReadResult([], False, 0, 0)
+
+    def __iter__(self) -> Iterator[tuple[str, int, object]]:
+        with self.path.open("rb") as handle:
+            if handle.seek(0, io.SEEK_END) == 0:
+                return
+            with mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ) as data:
+                decoders = _Decoders(self.topics)
+                for found in _walk(data, decoders):
+                    yield from found
+                self.result = decoders.final
+
+
+RELEASE_BYTES = 8 << 20
+"""pages of the mapped file behind the walk are released every this many bytes"""
 
 
 class _Decoders:
@@ -259,11 +285,9 @@ class _Decoders:
             message.log_time if self.last_ns is None else max(self.last_ns, message.log_time)
         )
 
-    def result(
-        self, messages, complete: bool, recovered: int, total: int, damaged: int
-    ) -> ReadResult:
+    def finish(self, complete: bool, recovered: int, total: int, damaged: int) -> None:
         span = None if self.first_ns is None else (self.first_ns, self.last_ns)
-        return ReadResult(messages, complete, recovered, total, damaged, self.counts, span)
+        self.final = ReadResult([], complete, recovered, total, damaged, self.counts, span)
 
     def wanted(self, channel_id: int) -> bool:
         channel = self.channels.get(channel_id)
@@ -289,10 +313,10 @@ def _decode_json(data: bytes) -> dict:
     return flatten(json.loads(data))
 
 
-def _walk(data, decoders: _Decoders) -> ReadResult:
-    messages: list[tuple[str, int, object]] = []
+def _walk(data, decoders: _Decoders) -> Iterator[list]:
+    """The messages of each record in turn; `decoders.finish` records how the walk ended."""
     damaged, position = 0, len(MAGIC) if data[: len(MAGIC)] == MAGIC else 0
-    recovered = position
+    recovered = released = position
     while position + RECORD_HEADER_BYTES <= len(data):
         opcode = data[position]
         length = int.from_bytes(data[position + 1 : position + RECORD_HEADER_BYTES], "little")
@@ -304,13 +328,25 @@ def _walk(data, decoders: _Decoders) -> ReadResult:
             damaged, position = damaged + 1, resume
             continue
         if opcode == FOOTER_OPCODE:
-            return decoders.result(messages, True, len(data), len(data), damaged)
+            decoders.finish(True, len(data), len(data), damaged)
+            return
         try:
-            messages += _record_messages(data[position:end], decoders)
+            found = _record_messages(data[position:end], decoders)
         except Exception:  # a chunk whose bytes were damaged: skip it, read on
-            damaged += 1
+            damaged, found = damaged + 1, []
+        yield found
         position = recovered = end
-    return decoders.result(messages, False, recovered, len(data), damaged)
+        if position - released >= RELEASE_BYTES:
+            released = _release(data, released, position)
+    decoders.finish(False, recovered, len(data), damaged)
+
+
+def _release(data, start: int, end: int) -> int:
+    """Hand the mapped pages in [start, end) back (they are read again from the file if needed)."""
+    first, last = start - start % mmap.PAGESIZE, end - end % mmap.PAGESIZE
+    if last > first and hasattr(data, "madvise"):
+        data.madvise(mmap.MADV_DONTNEED, first, last - first)
+    return last
 
 
 def _record_messages(record_bytes: bytes, decoders: _Decoders) -> list:

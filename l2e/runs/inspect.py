@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import csv
-from collections import defaultdict
+from collections.abc import Iterator
 from pathlib import Path
 
 from l2e.common import terminal
-from l2e.common.mcaplog import ReadResult, read_messages
-from l2e.evaluation.planners import LEARNED
+from l2e.common.mcaplog import LogReader, ReadResult, read_messages
 
 
 def _files(path: Path) -> list[Path]:
@@ -22,39 +21,43 @@ def _files(path: Path) -> list[Path]:
     raise ValueError(f"{path}: no such file or folder")
 
 
-INSPECTED_TOPICS = {
-    "/actor/step",
-    "/actor/episode",
-    "/learner/metrics",
-    "/learner/bc",
-    "/learner/eval",
-}
-"""what inspect decodes; the maps and scenes (most of a log's bytes) are only counted"""
+SUMMARY_TOPICS = {"/actor/episode", "/learner/metrics", "/learner/bc", "/learner/eval"}
+"""what inspect keeps in memory (a few records per episode or second); the steps are streamed
+(`steps_of`), and the maps and scenes, most of a log's bytes, only counted"""
+STEP_TOPIC = "/actor/step"
 
 
 def load_run(path: str | Path) -> dict[Path, ReadResult]:
-    return {f: read_messages(f, topics=INSPECTED_TOPICS) for f in _files(Path(path))}
+    return {f: read_messages(f, topics=SUMMARY_TOPICS) for f in _files(Path(path))}
+
+
+def steps_of(results: dict[Path, ReadResult]) -> Iterator[tuple[int, dict]]:
+    """(log time ns, record) of every step of the run's files, read one at a time."""
+    for file in results:
+        for _, log_time, record in LogReader(file, {STEP_TOPIC}):
+            yield log_time, record
 
 
 def episodes_of(results: dict[Path, ReadResult]) -> list[dict]:
     """One entry per (actor, episode): home, versions, steps, explored m2 over sim time, and
     whether it finished (its actor logged the episode's end; the last one of a stopped run did not)."""
-    groups: dict[tuple[int, int], list[dict]] = defaultdict(list)
-    finished: set[tuple[int, int]] = set()
-    for result in results.values():
-        for topic, _, record in result.messages:
-            if topic == "/actor/step":
-                groups[(record["actor_id"], record["episode"])].append(record)
-            elif topic == "/actor/episode":
-                finished.add((record["actor_id"], record["episode"]))
+    groups: dict[tuple[int, int], dict] = {}
+    for _, step in steps_of(results):
+        key = (step["actor_id"], step["episode"])
+        group = groups.setdefault(key, {"versions": set(), "curve": []})
+        group["versions"].add(step["policy_version"])
+        group["curve"].append((step["sim_time_s"], step["explored_m2"]))
+        group["last"] = step
+    finished = {(r["actor_id"], r["episode"]) for res in results.values()
+                for topic, _, r in res.messages if topic == "/actor/episode"}  # fmt: skip
     episodes = []
-    for (actor_id, episode), steps in sorted(groups.items()):
+    for (actor_id, episode), group in sorted(groups.items()):
+        last = group["last"]
         episodes.append({
-            "index": len(episodes), "actor_id": actor_id, "episode": episode, "home": steps[-1]["home"],
-            "policy_versions": sorted({s["policy_version"] for s in steps}), "steps": len(steps),
-            "explored_m2": steps[-1]["explored_m2"], "collisions": steps[-1]["collisions"],
-            "finished": (actor_id, episode) in finished,
-            "curve": [(s["sim_time_s"], s["explored_m2"]) for s in steps],
+            "index": len(episodes), "actor_id": actor_id, "episode": episode, "home": last["home"],
+            "policy_versions": sorted(group["versions"]), "steps": len(group["curve"]),
+            "explored_m2": last["explored_m2"], "collisions": last["collisions"],
+            "finished": (actor_id, episode) in finished, "curve": group["curve"],
         })  # fmt: skip
     return episodes
 
@@ -66,6 +69,8 @@ def _baseline_lines(path: str | None, episodes: list[dict]) -> dict[str, float]:
     import json
 
     import numpy as np
+
+    from l2e.evaluation.planners import LEARNED  # with the policy: torch, only when asked
 
     homes = {e["home"] for e in episodes}
     rows = [r for r in json.loads(Path(path).read_text())
@@ -100,7 +105,9 @@ def inspect_path(
             "training metrics (last): " + ", ".join(f"{k}={terminal.human(last[k])}" for k in keys)
         )
     if export == "csv":
-        for name, rows in (("steps", _timed(results, "/actor/step")), ("metrics", metrics)):
+        start = _start_ns(results)
+        steps = ({"time_s": round((t - start) / 1e9, 3), **r} for t, r in steps_of(results))
+        for name, rows in (("steps", steps), ("metrics", metrics)):
             out = _out_dir(path) / f"{name}.csv"
             _write_csv(out, rows)
             console.print(f"wrote {out}")
@@ -111,11 +118,15 @@ def inspect_path(
     return 0
 
 
+def _start_ns(results: dict[Path, ReadResult]) -> int:
+    spans = [r.time_span_ns[0] for r in results.values() if r.time_span_ns]
+    return min(spans) if spans else 0
+
+
 def _timed(results: dict[Path, ReadResult], topic: str) -> list[dict]:
     """The topic's records in log-time order, each with `time_s`: seconds since the run's first
     logged message (every file of a run shares the wall clock it started on)."""
-    spans = [r.time_span_ns[0] for r in results.values() if r.time_span_ns]
-    start = min(spans) if spans else 0
+    start = _start_ns(results)
     timed = sorted(
         (t, r) for res in results.values() for name, t, r in res.messages if name == topic
     )
@@ -190,13 +201,22 @@ def _out_dir(path: str) -> Path:
     return p if p.is_dir() else p.parent
 
 
-def _write_csv(path: Path, rows: list[dict]) -> None:
-    fields = list(
-        dict.fromkeys(k for r in rows for k, v in r.items() if not isinstance(v, dict | list))
-    )
+def _write_csv(path: Path, rows) -> None:
+    """Rows (a list, or an iterator written as it goes) with the columns of the first row and
+    of any row a list shows (nested values are left out)."""
+    rows = iter(rows) if not isinstance(rows, list) else rows
+    if isinstance(rows, list):
+        fields = list(
+            dict.fromkeys(k for r in rows for k, v in r.items() if not isinstance(v, dict | list))
+        )
+        first: list[dict] = []
+    else:
+        first = [row] if (row := next(rows, None)) is not None else []
+        fields = [k for r in first for k, v in r.items() if not isinstance(v, dict | list)]
     with path.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
+        writer.writerows(first)
         writer.writerows(rows)
 
 

@@ -104,19 +104,17 @@ def test_metric_names_are_written_nested_and_read_back_flat(tmp_path):
     reader = make_reader((tmp_path / "m.mcap").open("rb"))
     ((schema, channel, message),) = reader.iter_messages()
     on_disk = json.loads(message.data)
-    assert (
-        on_disk["losses"] == {"qf_loss": 0.5} and on_disk["gap"] is None
-    )  # "/" is not a message path
+    assert on_disk["losses"] == {"qf_loss": 0.5}  # "/" is not a message path
+    assert "gap" not in on_disk  # NaN: no value, a gap in a plot
     properties = json.loads(schema.data)["properties"]
-    assert set(properties) == {"phase", "losses", "actor_versions", "gap"}
-    assert properties["losses"]["properties"]["qf_loss"]["type"] == ["number", "null"]
-    ((_, _, record),) = read_messages(tmp_path / "m.mcap").messages
-    assert record == {
-        "phase": "sac",
-        "losses/qf_loss": 0.5,
-        "actor_versions": {"0": 3},
-        "gap": None,
+    assert set(properties) == {"phase", "losses", "actor_versions"}
+    assert properties["losses"]["properties"]["qf_loss"]["type"] == "number"
+    assert properties["actor_versions"] == {
+        "type": "object",
+        "properties": {"0": {"type": "number"}},
     }
+    ((_, _, record),) = read_messages(tmp_path / "m.mcap").messages
+    assert record == {"phase": "sac", "losses/qf_loss": 0.5, "actor_versions": {"0": 3}}
 
 
 def test_schema_template_lists_fields_the_first_record_lacks(tmp_path):

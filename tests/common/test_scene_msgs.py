@@ -54,15 +54,19 @@ def test_the_viewer_check_fails_where_a_viewer_would_show_nothing(tmp_path):
     bad = McapLog(tmp_path / "bad.mcap")
     bad.write_proto("/map", broken, now)
     bad.close()
-    with (tmp_path / "open.mcap").open("wb") as stream:  # the old logs' JSON channels
-        writer = Writer(stream)
-        writer.start()
-        channel = writer.register_channel(
-            "/actor/step",
-            "json",
-            writer.register_schema("l2e.Step", "jsonschema", b'{"type": "object"}'),
-        )
-        writer.add_message(channel, 1, b'{"step": 1}', 1)
-        writer.finish()
+    schemas = {  # the old logs' JSON channels, and a field type a viewer's parser rejects
+        "open": b'{"type": "object"}',
+        "nullable": b'{"type": "object", "properties": {"step": {"type": ["number", "null"]}}}',
+    }
+    for name, schema in schemas.items():
+        with (tmp_path / f"{name}.mcap").open("wb") as stream:
+            writer = Writer(stream)
+            writer.start()
+            channel = writer.register_channel(
+                "/actor/step", "json", writer.register_schema("l2e.Step", "jsonschema", schema)
+            )
+            writer.add_message(channel, 1, b'{"step": 1}', 1)
+            writer.finish()
     assert any("rows x row_stride" in e for e in viewer_decode(tmp_path / "bad.mcap")["errors"])
     assert any("properties" in e for e in viewer_decode(tmp_path / "open.mcap")["errors"])
+    assert any("unsupported type" in e for e in viewer_decode(tmp_path / "nullable.mcap")["errors"])

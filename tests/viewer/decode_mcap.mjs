@@ -41,11 +41,35 @@ function protobufDecoder(schema) {
   return (data) => type.toObject(type.decode(data), { defaults: true, longs: Number, enums: Number });
 }
 
+// The JSON schema types a viewer's parser turns into message definitions (Lichtblick's
+// parseJsonSchema): one type string per field, objects with properties, arrays with typed items.
+// Any other field type (a list of types, "null", none) makes it reject the whole channel.
+const FIELD_TYPES = new Set(["boolean", "string", "number", "integer", "object", "array"]);
+const ITEM_TYPES = new Set(["boolean", "string", "number", "integer", "object"]);
+
+function checkViewerSchema(schema, path) {
+  if (schema.type !== "object" || typeof schema.properties !== "object") {
+    throw new Error(`${path}: a JSON schema object needs "type": "object" and "properties"`);
+  }
+  for (const [name, field] of Object.entries(schema.properties)) {
+    const at = `${path}.${name}`;
+    if (!FIELD_TYPES.has(field.type)) throw new Error(`${at}: unsupported type ${JSON.stringify(field.type)}`);
+    if (field.type === "string" && field.contentEncoding !== undefined && field.contentEncoding !== "base64") {
+      throw new Error(`${at}: unsupported contentEncoding ${field.contentEncoding}`);
+    }
+    if (field.type === "object") checkViewerSchema(field, at);
+    if (field.type === "array") {
+      if (!field.items || !ITEM_TYPES.has(field.items.type)) {
+        throw new Error(`${at}: unsupported array item type ${JSON.stringify(field.items?.type)}`);
+      }
+      if (field.items.type === "object") checkViewerSchema(field.items, `${at}[]`);
+    }
+  }
+}
+
 function jsonDecoder(schema) {
   const parsed = JSON.parse(new TextDecoder().decode(schema.data));
-  if (parsed.type !== "object" || typeof parsed.properties !== "object") {
-    throw new Error(`schema ${schema.name}: a JSON schema needs "type": "object" and "properties"`);
-  }
+  checkViewerSchema(parsed, schema.name);
   const decoder = new TextDecoder();
   return { decode: (data) => JSON.parse(decoder.decode(data)), schema: parsed };
 }

@@ -12,7 +12,11 @@ try {
   const page = await browser.newPage();
   await page.setViewport({ width: 1600, height: 900 });
   page.on("pageerror", (e) => console.error(`page error: ${process.env.SHOT_DEBUG ? e.stack : e.message}`));
-  page.on("console", (m) => { if (process.env.SHOT_DEBUG) console.error(`console: ${m.text()}`); });
+  page.on("console", async (m) => {
+    if (!process.env.SHOT_DEBUG) return;
+    const args = await Promise.all(m.args().map((a) => a.jsonValue().catch(() => "?")));
+    console.error(`console: ${args.map((a) => (typeof a === "string" ? a : JSON.stringify(a))).join(" ")}`);
+  });
   page.on("requestfailed", (r) => console.error(`request failed: ${r.url()} ${r.failure()?.errorText}`));
   await page.goto(url, { waitUntil: "networkidle2", timeout: 120000 });
   await new Promise((resolve) => setTimeout(resolve, Number(waitS) * 1000));
