@@ -17,4 +17,11 @@ spec:
           env:
             - name: POD_NAME
               valueFrom: {fieldRef: {fieldPath: metadata.name}}
+            - name: L2E_RUN_SECRET
+              valueFrom: {secretKeyRef: {name: l2e-auth, key: run-secret}}
           resources: {requests: {cpu: "1", memory: 2Gi}}
+          volumeMounts: [{name: auth, mountPath: /etc/l2e, readOnly: true}]
+      volumes:
+        # kubectl -n l2e create secret generic l2e-auth --from-file=zenoh-users \
+        #   --from-file=zenoh-password --from-literal=run-secret=$(openssl rand -hex 32)
+        - {name: auth, secret: {secretName: l2e-auth, defaultMode: 0400}}

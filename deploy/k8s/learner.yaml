@@ -21,7 +21,13 @@ spec:
           image: l2e:latest
           args: ["learner", "/app/deploy/router.yaml", "--run-dir", "/runs/cluster", "--resume"]
           resources: {requests: {cpu: "4", memory: 8Gi}}
-          volumeMounts: [{name: runs, mountPath: /runs}]
+          env:
+            - name: L2E_RUN_SECRET
+              valueFrom: {secretKeyRef: {name: l2e-auth, key: run-secret}}
+          volumeMounts:
+            - {name: runs, mountPath: /runs}
+            - {name: auth, mountPath: /etc/l2e, readOnly: true}
       volumes:
         - name: runs
           persistentVolumeClaim: {claimName: l2e-runs}
+        - {name: auth, secret: {secretName: l2e-auth, defaultMode: 0400}}

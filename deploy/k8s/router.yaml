@@ -11,8 +11,12 @@ spec:
       containers:
         - name: router
           image: l2e:latest
-          args: ["router", "--listen", "tcp/0.0.0.0:7447"]
+          args: ["router", "/app/deploy/router.yaml", "--listen", "tcp/0.0.0.0:7447"]
           ports: [{containerPort: 7447}]
+          volumeMounts: [{name: auth, mountPath: /etc/l2e, readOnly: true}]
+      volumes:
+        # kubectl -n l2e create secret generic l2e-auth --from-file=zenoh-users --from-file=zenoh-password
+        - {name: auth, secret: {secretName: l2e-auth, defaultMode: 0400}}
 ---
 apiVersion: v1
 kind: Service

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import os
 import types
 import typing
 from pathlib import Path
@@ -16,6 +17,22 @@ T = TypeVar("T")
 
 class ConfigError(ValueError):
     """A user mistake in a config file or an override: the message says what and where."""
+
+
+def private_dir(path: Path) -> Path:
+    """A run folder only its owner can enter (0700): configs, logs and checkpoints live there."""
+    path.mkdir(parents=True, exist_ok=True)
+    os.chmod(path, 0o700)
+    return path
+
+
+def write_private(path: Path, text: str) -> Path:
+    """Write a file only its owner can read (0600), whatever the umask."""
+    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(descriptor, "w") as handle:
+        handle.write(text)
+    os.chmod(path, 0o600)
+    return path
 
 
 def apply_overrides(config: T, overrides: dict[str, Any] | None, where: str = "") -> T:

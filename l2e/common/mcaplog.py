@@ -17,6 +17,7 @@ import dataclasses
 import io
 import json
 import mmap
+import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -56,7 +57,10 @@ class McapLog:
     def __init__(self, path: str | Path, flush_period_s: float = 1.0) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._stream = self.path.open("wb")
+        # 0600: a run's logs are its owner's (docs/distributed.md, "Security model")
+        self._stream = os.fdopen(
+            os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600), "wb"
+        )
         self._writer = Writer(self._stream, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library="l2e")
         self._channels: dict[str, int] = {}

@@ -13,7 +13,9 @@ taken by the learner), so a slow learner slows the actors without ever stalling 
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import zenoh
 
@@ -35,8 +37,18 @@ class TransportConfig:
     tls_certificate: str | None = None
     tls_private_key: str | None = None
     user: str | None = None
-    """user/password authentication (both sides must set the same pair)"""
-    password: str | None = None
+    """user/password authentication: the user this process presents when it connects"""
+    password_file: str | None = None
+    """a file holding that user's password (first line); without one, the environment variable
+    L2E_ZENOH_PASSWORD. Never the password itself: configs are copied into runs/"""
+    dictionary_file: str | None = None
+    """for a process that others connect to (the learner listening, a router): `user:password`
+    lines of the peers it accepts; any other peer is refused"""
+    insecure: bool = False
+    """allow listening beyond loopback without authentication (a network you trust entirely)"""
+    secret_file: str | None = None
+    """a file holding the run secret that signs every message (l2e/common/signing.py); without
+    one, L2E_RUN_SECRET"""
     lease_ms: int = 30_000
     """a link silent this long is closed; above zenoh's 10 s because a learner busy with a long
     update burst may hold its receive thread (the Block back-pressure) for seconds"""
@@ -46,11 +58,56 @@ class TransportConfig:
             raise ValueError(f"transport mode must be peer, client or router, got '{self.mode}'")
         if not 100 <= self.lease_ms <= 3_600_000:
             raise ValueError(f"transport.lease_ms must be in [100, 3600000], got {self.lease_ms}")
-        if (self.user is None) != (self.password is None):
-            raise ValueError("transport user and password must be given together")
+        public = [e for e in self.listen if not is_loopback(e)]
+        if public and not self.authenticated and not self.insecure:
+            raise ValueError(
+                f"transport listens on {public[0]} beyond loopback without authentication: set "
+                "transport.dictionary_file (the peers' user:password lines), or TLS with client "
+                "certificates (tls_root_ca, tls_certificate, tls_private_key), or insecure: true"
+            )
+
+    @property
+    def authenticated(self) -> bool:
+        """Whether peers that connect here must prove who they are (a password or a certificate)."""
+        mutual_tls = bool(self.tls_root_ca and self.tls_certificate and self.tls_private_key)
+        return self.dictionary_file is not None or mutual_tls
+
+    def password(self) -> str:
+        """The password of `user`: from `password_file`, else L2E_ZENOH_PASSWORD."""
+        if self.password_file is not None:
+            lines = Path(self.password_file).read_text().splitlines()
+            if lines and lines[0]:
+                return lines[0]
+            raise ValueError(f"transport.password_file {self.password_file} is empty")
+        if os.environ.get(PASSWORD_ENV):
+            return os.environ[PASSWORD_ENV]
+        raise ValueError(
+            f"transport.user {self.user!r} needs transport.password_file or {PASSWORD_ENV}"
+        )
+
+
+PASSWORD_ENV = "L2E_ZENOH_PASSWORD"
+LOOPBACK_HOSTS = ("localhost", "[::1]", "::1")
+
+
+def is_loopback(endpoint: str) -> bool:
+    """tcp/127.0.0.1:7447, udp/localhost:7447, tls/[::1]:7447: only this machine can connect."""
+    address = endpoint.split("/", 1)[-1].split("#", 1)[0]
+    host = address.rsplit(":", 1)[0]
+    return host.startswith("127.") or host in LOOPBACK_HOSTS
 
 
 def zenoh_config(config: TransportConfig) -> zenoh.Config:
+    for name in (
+        "password_file",
+        "dictionary_file",
+        "tls_root_ca",
+        "tls_certificate",
+        "tls_private_key",
+    ):
+        path = getattr(config, name)
+        if path is not None and not Path(path).is_file():
+            raise ValueError(f"transport.{name}: no such file {path}")
     zconfig = zenoh.Config()
     zconfig.insert_json5("mode", json.dumps(config.mode))
     zconfig.insert_json5("listen/endpoints", json.dumps(list(config.listen)))
@@ -72,12 +129,16 @@ def zenoh_config(config: TransportConfig) -> zenoh.Config:
                 "listen_private_key": config.tls_private_key,
                 "connect_private_key": config.tls_private_key,
             }
+        if config.tls_certificate and config.tls_private_key:
+            tls["enable_mtls"] = True  # both ends show a certificate the CA signed
         zconfig.insert_json5("transport/link/tls", json.dumps(tls))
+    usrpwd = {}
     if config.user is not None:
-        zconfig.insert_json5(
-            "transport/auth/usrpwd",
-            json.dumps({"user": config.user, "password": config.password, "dictionary_file": None}),
-        )
+        usrpwd |= {"user": config.user, "password": config.password()}
+    if config.dictionary_file is not None:
+        usrpwd["dictionary_file"] = config.dictionary_file
+    if usrpwd:
+        zconfig.insert_json5("transport/auth/usrpwd", json.dumps(usrpwd))
     return zconfig
 
 

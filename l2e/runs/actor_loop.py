@@ -32,6 +32,7 @@ from l2e.common.messages import (
     policy_state,
     weights_digest,
 )
+from l2e.common.signing import run_key
 from l2e.common.transport import Keys, close_session, open_session
 from l2e.runs.run_config import RunConfig
 from l2e.sim.env import PATH_SAMPLE_S
@@ -86,6 +87,7 @@ class ActorProcess:
     def __init__(self, config: RunConfig, actor_id: int, session: zenoh.Session, log: McapLog):
         self.config, self.actor_id, self.session, self.log = config, actor_id, session, log
         keys = self.keys = Keys(config.run_name)
+        self.key = run_key(config.run_name, [config.transport, config.actor_transport])
         self.token = session.liveliness().declare_token(keys.alive_actor(actor_id))
         self.publisher = session.declare_publisher(
             keys.transitions(actor_id), congestion_control=zenoh.CongestionControl.BLOCK
@@ -118,7 +120,10 @@ class ActorProcess:
             self.learner_up = up
         while (sample := self.announcements.try_recv()) is not None:
             try:
-                if decode_announcement(sample.payload.to_bytes()).version > self.actor.version:
+                if (
+                    decode_announcement(self.key.open(sample.payload.to_bytes())).version
+                    > self.actor.version
+                ):
                     self.fetch_weights()
             except MessageError:
                 pass
@@ -131,7 +136,7 @@ class ActorProcess:
             if reply.ok is None:
                 continue
             try:
-                weights = decode_weights(reply.ok.payload.to_bytes())
+                weights = decode_weights(self.key.open(reply.ok.payload.to_bytes()))
             except MessageError:
                 continue
             if weights.version == 0:
@@ -148,7 +153,7 @@ class ActorProcess:
         flow = self.flow
         while (sample := self.credits.try_recv()) is not None:
             try:
-                epoch, consumed = decode_credits(sample.payload.to_bytes())
+                epoch, consumed = decode_credits(self.key.open(sample.payload.to_bytes()))
             except MessageError:
                 continue
             taken = consumed.get(str(self.actor_id), 0)
@@ -176,7 +181,7 @@ class ActorProcess:
         self.steps += len(rollout)
         if len(self.unsent) == self.unsent.maxlen:
             self.dropped += 1
-        self.unsent.append(encode_rollout(rollout))
+        self.unsent.append(self.key.seal(encode_rollout(rollout)))
         for episode in rollout.finished:
             self.log.write("/actor/episode", episode, schema_name="l2e.Episode")
 
@@ -221,9 +226,12 @@ def run_actor(
         return 0
     except Exception:
         # tell the learner why this actor dies, then die
+        key = run_key(config.run_name, [config.transport, config.actor_transport])
         session.put(
             Keys(config.run_name).errors(actor_id),
-            encode_body("error", {"actor_id": actor_id, "traceback": traceback.format_exc()}),
+            key.seal(
+                encode_body("error", {"actor_id": actor_id, "traceback": traceback.format_exc()})
+            ),
         )
         raise
     finally:

@@ -7,6 +7,8 @@ MCAP files and the learner checkpoints), then SIGKILL after a grace period.
 from __future__ import annotations
 
 import json
+import os
+import secrets
 import signal
 import subprocess
 import sys
@@ -17,7 +19,8 @@ from pathlib import Path
 
 import yaml
 
-from l2e.common.config import to_dict
+from l2e.common.config import private_dir, to_dict, write_private
+from l2e.common.signing import SECRET_ENV
 from l2e.common.terminal import human
 from l2e.runs.run_config import RunConfig, load_run_config, pins_no_port, with_free_port
 from l2e.sim.home_source import check_home_spec
@@ -47,12 +50,13 @@ class Child:
     exits: list[int] = field(default_factory=list)
 
     def start(self, log_dir: Path) -> None:
-        out = (log_dir / f"{self.role}.log").open("ab")
-        self.process = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT)
+        log = log_dir / f"{self.role}.log"
+        with os.fdopen(os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o600), "ab") as out:
+            self.process = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT)
         pids_path = log_dir / "processes.json"  # for users and tests: who runs where
         pids = json.loads(pids_path.read_text()) if pids_path.is_file() else {}
         pids[self.role] = self.process.pid
-        pids_path.write_text(json.dumps(pids))
+        write_private(pids_path, json.dumps(pids))
 
 
 def launch(config_path: str | None, runs: str = "runs", run_id: str | None = None, resume: bool = False,
@@ -60,9 +64,16 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
            sets: tuple[str, ...] = ()) -> dict:  # fmt: skip
     config, run_id = resolve_launch_config(config_path, run_id, sets)
     run_dir = Path(runs) / run_id
-    run_dir.mkdir(parents=True, exist_ok=True)
+    private_dir(run_dir)
     resolved = run_dir / "config.yaml"
-    resolved.write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
+    write_private(resolved, yaml.safe_dump(to_dict(config), sort_keys=False))
+    if not (
+        os.environ.get(SECRET_ENV)
+        or config.transport.secret_file
+        or config.actor_transport.secret_file
+    ):
+        # a fresh secret for this run's processes, passed down in their environment, never on disk
+        os.environ[SECRET_ENV] = secrets.token_hex(32)
     stop = stop or threading.Event()
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, lambda *_: stop.set())
@@ -96,7 +107,7 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
         session.close()
     summary["restarts"] = {c.role: c.restarts for c in (learner, *actors)}
     summary["status"] = status
-    (run_dir / "launch_summary.json").write_text(json.dumps(summary, indent=2))
+    write_private(run_dir / "launch_summary.json", json.dumps(summary, indent=2))
     return summary
 
 
@@ -152,14 +163,17 @@ def _stop_all(children: list[Child]) -> None:
 def _status_listener(config: RunConfig, status: dict):
 
     from l2e.common.messages import MessageError, decode_body
+    from l2e.common.signing import run_key
     from l2e.common.transport import Keys, open_session
 
+    key = run_key(config.run_name, [config.transport, config.actor_transport])
     session = open_session(replace(config.actor_transport, listen=()))
 
     def on_status(sample) -> None:
         try:
+            update = decode_body(key.open(sample.payload.to_bytes()), "status")
             status.clear()
-            status.update(decode_body(sample.payload.to_bytes(), "status"))
+            status.update(update)
         except MessageError:
             pass
 

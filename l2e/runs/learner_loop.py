@@ -15,7 +15,7 @@ from pathlib import Path
 
 import zenoh
 
-from l2e.common.config import to_dict
+from l2e.common.config import private_dir, to_dict
 from l2e.common.mcaplog import McapLog, next_log_path
 from l2e.common.messages import (
     MessageError,
@@ -29,6 +29,7 @@ from l2e.common.messages import (
     rollout_to_batch,
     weights_digest,
 )
+from l2e.common.signing import RunKey, run_key
 from l2e.common.transport import Keys, close_session, open_session
 from l2e.learner.learner import SAC_STEP_METRICS, Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
@@ -44,10 +45,10 @@ CHECKPOINT = "checkpoint.pt"
 class WeightsPublisher:
     """Encodes and announces weights off the training thread; serves the latest to `get`s."""
 
-    def __init__(self, session: zenoh.Session, keys: Keys) -> None:
-        self._session, self._keys = session, keys
+    def __init__(self, session: zenoh.Session, keys: Keys, key: RunKey) -> None:
+        self._session, self._keys, self._key = session, keys, key
         self._lock = threading.Lock()
-        self._latest = encode_weights(Weights(0, {}))
+        self._latest = key.seal(encode_weights(Weights(0, {})))
         self._pending: Weights | None = None
         self._wake = threading.Event()
         self._closed = False
@@ -75,11 +76,15 @@ class WeightsPublisher:
                 weights, self._pending = self._pending, None
             if weights is None:
                 continue
-            payload = encode_weights(weights)  # about 1 MB: encode here, not in the update loop
+            payload = self._key.seal(
+                encode_weights(weights)
+            )  # about 1 MB: here, not in the update loop
             with self._lock:
                 self._latest = payload
             self.published_version = weights.version
-            self.announcer.put(encode_announcement(WeightsAnnouncement(weights.version)))
+            self.announcer.put(
+                self._key.seal(encode_announcement(WeightsAnnouncement(weights.version)))
+            )
 
     def close(self) -> None:
         self._closed = True
@@ -95,6 +100,7 @@ class LearnerProcess:
         sim = config.sim
         self.config, self.run_dir = config, run_dir
         self.keys = Keys(config.run_name)
+        self.key = run_key(config.run_name, [config.transport, config.actor_transport])
         self.updates = UpdateSchedule(config.schedule.updates_per_step, config.schedule.min_replay)
         self.learner = Learner(
             seeded_learner(config), sim.state.image_size_px, sim.viewpoints.max_viewpoints
@@ -128,7 +134,7 @@ class LearnerProcess:
         self.errors = session.declare_subscriber(keys.errors_all, zenoh.handlers.RingChannel(16))
         self.status_pub = session.declare_publisher(keys.status)
         self.credits_pub = session.declare_publisher(keys.credits)
-        self.weights = WeightsPublisher(session, keys)
+        self.weights = WeightsPublisher(session, keys, self.key)
         if self.learner.phase == "sac":
             self.publish_weights()
         # last: actors that see this learner appear query its weights at once
@@ -149,7 +155,9 @@ class LearnerProcess:
             )
         while (sample := self.errors.try_recv()) is not None:
             try:
-                self.log.write("/learner/actor_error", decode_error(sample.payload.to_bytes()))
+                self.log.write(
+                    "/learner/actor_error", decode_error(self.key.open(sample.payload.to_bytes()))
+                )
             except MessageError:
                 self.counters["rejected"] += 1
 
@@ -168,7 +176,7 @@ class LearnerProcess:
         sim, counters, learner = self.config.sim, self.counters, self.learner
         try:
             rollout = decode_rollout(
-                sample.payload.to_bytes(), sim.state.image_size_px, sim.viewpoints.max_viewpoints,
+                self.key.open(sample.payload.to_bytes()), sim.state.image_size_px, sim.viewpoints.max_viewpoints,
                 max_steps=self.config.actors.steps_per_rollout,
             )  # fmt: skip
         except MessageError as error:
@@ -249,7 +257,9 @@ class LearnerProcess:
 
     def send_credits(self) -> None:
         consumed = {str(k): v for k, v in self.consumed.items()}
-        self.credits_pub.put(encode_body("credits", {"epoch": self.epoch, "consumed": consumed}))
+        self.credits_pub.put(
+            self.key.seal(encode_body("credits", {"epoch": self.epoch, "consumed": consumed}))
+        )
 
     def publish_status(self) -> bool:
         """Status for `l2e launch` and the log; True once the SAC phase has its env steps."""
@@ -265,7 +275,7 @@ class LearnerProcess:
             "alive_actors": len(self.alive), "recent_explored_m2": list(self.recent)[-5:],
             **counters, "done": counters["sac_env_steps"] >= self.config.schedule.sac_env_steps,
         }  # fmt: skip
-        self.status_pub.put(encode_body("status", status))
+        self.status_pub.put(self.key.seal(encode_body("status", status)))
         self.send_credits()
         template = {**status, **dict.fromkeys(SAC_STEP_METRICS, 0.0)}
         self.log.write(
@@ -282,7 +292,7 @@ def run_learner(
     config: RunConfig, run_dir: Path, resume: bool = False, stop: threading.Event | None = None
 ) -> dict:
     stop = stop or threading.Event()  # `l2e actor`/`l2e learner` set it on SIGTERM and Ctrl-C
-    run_dir.mkdir(parents=True, exist_ok=True)
+    private_dir(run_dir)
     process = LearnerProcess(config, run_dir, resume)
     session = open_session(config.transport)
     log = McapLog(next_log_path(run_dir, "learner"))  # a resume appends learner.r1.mcap

@@ -16,7 +16,7 @@ import numpy as np
 from l2e.actors.actor import Actor, ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.actors.seeds import actor_seed
-from l2e.common.config import to_dict
+from l2e.common.config import private_dir, to_dict, write_private
 from l2e.common.mcaplog import McapLog, next_log_path
 from l2e.common.messages import Rollout, decode_rollout, encode_rollout, rollout_to_batch
 from l2e.common.spec import Batch
@@ -60,8 +60,8 @@ class SerialRun:
     def __init__(self, config: RunConfig, run_dir: Path, resume: bool) -> None:
         sim = config.sim
         self.config, self.run_dir = config, run_dir
-        run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "config.json").write_text(json.dumps(to_dict(config), indent=2))
+        private_dir(run_dir)
+        write_private(run_dir / "config.json", json.dumps(to_dict(config), indent=2))
         self.learner = Learner(
             seeded_learner(config), sim.state.image_size_px, sim.viewpoints.max_viewpoints
         )

@@ -2,6 +2,7 @@
 
 from l2e.common.mcaplog import read_messages
 from l2e.common.messages import decode_weights
+from l2e.common.signing import run_key
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
@@ -20,7 +21,7 @@ def test_late_actor_gets_current_weights_at_once(tmp_path):
         def current_version():
             replies = list(session.get(keys.weights, timeout=2.0))
             return (
-                decode_weights(replies[0].ok.payload.to_bytes()).version
+                decode_weights(run_key("late", []).open(replies[0].ok.payload.to_bytes())).version
                 if replies and replies[0].ok
                 else 0
             )
@@ -77,3 +78,79 @@ def test_a_fresh_learner_gets_demonstrations_from_an_actor_that_kept_running(tmp
     # the actor's last weights are the second learner's, version for version
     assert held[-1]["digest"] == second_digests[held[-1]["version"]]
     assert held[-1]["digest"] not in first_digests.values()
+
+
+def test_an_impostor_without_the_secret_can_neither_serve_weights_nor_feed_rollouts(tmp_path):
+    """A peer on the network that lacks the run's secret: its weights (version 10^9, all zeros,
+    unsigned or signed with another key) are never loaded, its rollouts are rejected and counted."""
+    import zenoh
+
+    from l2e.common.messages import (
+        Weights,
+        WeightsAnnouncement,
+        decode_body,
+        encode_announcement,
+        encode_weights,
+    )
+    from l2e.common.signing import RunKey
+
+    port = free_port()
+    config = tiny_config("impostor", port, sac_env_steps=100_000)
+    learner = Running(run_learner, config, tmp_path, False)
+    actor = Running(run_actor, config, 0, tmp_path)
+    keys, key, forger = (
+        Keys("impostor"),
+        run_key("impostor", [config.transport]),
+        RunKey(b"x" * 32, True),
+    )
+    session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
+    statuses = []
+    subscriber = session.declare_subscriber(
+        keys.status,
+        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
+    )
+    try:
+        wait_for(
+            lambda: statuses and statuses[-1]["weights_version"] >= 1,
+            90,
+            "the learner's first weights",
+        )
+        (reply,) = list(session.get(keys.weights, timeout=5.0))
+        real = decode_weights(key.open(reply.ok.payload.to_bytes()))
+        zeros = Weights(10**9, {name: value * 0 for name, value in real.state.items()})
+        fakes = [encode_weights(zeros), forger.seal(encode_weights(zeros))]
+        queryable = session.declare_queryable(
+            keys.weights, lambda q: [q.reply(keys.weights, f) for f in fakes]
+        )
+        announcements = [encode_announcement(WeightsAnnouncement(10**9))]
+        announcements.append(forger.seal(announcements[0]))
+        rejected_before = statuses[-1]["rejected"]
+        publisher = session.declare_publisher(
+            keys.transitions(7), congestion_control=zenoh.CongestionControl.BLOCK
+        )
+        for _ in range(20):
+            for payload in announcements:
+                session.put(keys.announce, payload)
+            publisher.put(forger.seal(b"a rollout that would steer training"))
+        wait_for(
+            lambda: statuses[-1]["rejected"] >= rejected_before + 20,
+            60,
+            "20 forged rollouts rejected",
+        )
+        wait_for(
+            lambda: statuses[-1]["weights_version"] >= real.version + 2,
+            60,
+            "two more real versions",
+        )
+        queryable.undeclare()
+    finally:
+        subscriber.undeclare()
+        session.close()
+        stop_all([actor, learner])
+    served = {r["version"]: r["digest"] for t, _, r in read_messages(tmp_path / "learner.mcap").messages
+              if t == "/learner/weights"}  # fmt: skip
+    held = [
+        r for t, _, r in read_messages(tmp_path / "actor-0.mcap").messages if t == "/actor/weights"
+    ]
+    assert held and all(h["version"] < 10**9 and served[h["version"]] == h["digest"] for h in held)
+    assert max(h["version"] for h in held) > real.version  # it kept following the real learner

@@ -80,6 +80,16 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
     assert not killed.complete and any(t == "/actor/step" for t, _, _ in killed.messages)
     summary = json.loads((run_dir / "launch_summary.json").read_text())
     assert summary["restarts"]["actor-0"] >= 1
+    # the run's folder and files are its owner's alone; the run secret is in no file of it
+    import stat
+
+    assert stat.S_IMODE(run_dir.stat().st_mode) == 0o700
+    for path in run_dir.glob("*"):
+        if path.is_file():
+            assert stat.S_IMODE(path.stat().st_mode) == 0o600, path.name
+    secret = os.environ.get("L2E_RUN_SECRET")  # the launcher's own, unless this test set none
+    if secret:
+        assert not any(secret.encode() in p.read_bytes() for p in run_dir.glob("*") if p.is_file())
 
 
 def test_killed_learner_resumes_from_its_checkpoint(tmp_path):

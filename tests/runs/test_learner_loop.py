@@ -6,6 +6,7 @@ import zenoh
 
 from l2e.common.mcaplog import read_messages
 from l2e.common.messages import decode_body, encode_body
+from l2e.common.signing import run_key
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
@@ -81,11 +82,12 @@ def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
     config = tiny_config("garbage", port, sac_env_steps=100_000)
     learner = Running(run_learner, config, tmp_path, False)
     actor = Running(run_actor, config, 0, tmp_path)
-    keys = Keys("garbage")
+    keys, key = Keys("garbage"), run_key("garbage", [config.transport])
     session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
     statuses = []
     status_sub = session.declare_subscriber(
-        keys.status, lambda s: statuses.append(decode_body(s.payload.to_bytes(), "status"))
+        keys.status,
+        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
     )
     try:
         wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 90, "SAC updates")
@@ -103,11 +105,14 @@ def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
                 ]
             else:
                 payload = msgpack.packb({"schema": 0, "kind": "rollout"})
-            publisher.put(payload)
+            # signed as an insider would (a peer holding the run's secret): the decoders see it
+            publisher.put(key.seal(payload) if k % 2 else payload)
         # the single messages that each ended an earlier learner, and an error body of bytes
         for payload in crash_messages().values():
-            publisher.put(payload)
-        session.put(keys.errors(99), encode_body("error", {"actor_id": 99, "traceback": b"\xff"}))
+            publisher.put(key.seal(payload))
+        session.put(
+            keys.errors(99), key.seal(encode_body("error", {"actor_id": 99, "traceback": b"\xff"}))
+        )
         updates_before = statuses[-1]["sac_updates"]
         wait_for(lambda: statuses[-1]["rejected"] >= 1006, 60, "1006 rejections")
         wait_for(

@@ -59,9 +59,21 @@ def two_hosts():
 
 def test_learner_and_actor_on_two_hosts(two_hosts, tmp_path):
     host_a, host_b = two_hosts
+    # a real deployment across the link: the learner admits only the actor's user:password, and
+    # both sign their messages with the run secret of a file (deploy/multihost.yaml's layout)
+    secrets = {
+        "users": "actor:pw-0123456789\n",
+        "password": "pw-0123456789\n",
+        "secret": "s" * 64 + "\n",
+    }
+    for name, text in secrets.items():
+        (tmp_path / name).write_text(text)
+        (tmp_path / name).chmod(0o600)
     config = apply_overrides(tiny_config("twohosts", 7447, sac_env_steps=120), {
-        "transport": {"listen": ["tcp/10.203.0.1:7447"]},
-        "actor_transport": {"connect": ["tcp/10.203.0.1:7447"]},
+        "transport": {"listen": ["tcp/10.203.0.1:7447"], "dictionary_file": str(tmp_path / "users"),
+                      "secret_file": str(tmp_path / "secret")},
+        "actor_transport": {"connect": ["tcp/10.203.0.1:7447"], "user": "actor",
+                            "password_file": str(tmp_path / "password"), "secret_file": str(tmp_path / "secret")},
     })  # fmt: skip
     path = tmp_path / "twohosts.yaml"
     path.write_text(yaml.safe_dump(to_dict(config)))
