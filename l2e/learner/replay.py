@@ -5,6 +5,10 @@ The next observation's mask is stored too, so the soft target uses only viewpoin
 
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
+
 import numpy as np
 
 from l2e.common.spec import OBS_KEYS, Batch, ObservationSpec
@@ -70,6 +74,61 @@ class ReplayBuffer:
             done=self.done[index],
             horizon=self.horizon[index],
         )
+
+    # --- resuming ---------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """The filled part, oldest first, uncompressed .npy arrays in one .npz, written atomically
+        (0600)."""
+        path = Path(path)
+        arrays = {
+            "action": self.action,
+            "reward": self.reward,
+            "done": self.done,
+            "horizon": self.horizon,
+        }
+        arrays |= {f"obs.{k}": v for k, v in self.obs.items()} | {
+            f"next_obs.{k}": v for k, v in self.next_obs.items()
+        }
+        handle, temp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        with os.fdopen(handle, "wb") as out:
+            # a full ring starts at the cursor: roll it so the file runs oldest to newest
+            shift = -self._cursor if self.size == self.capacity else 0
+            np.savez(
+                out,
+                size=self.size,
+                **{k: np.roll(v[: self.size], shift, axis=0) for k, v in arrays.items()},
+            )
+        os.replace(temp, path)
+        return path
+
+    def load(self, path: str | Path) -> int:
+        """Refill from `save`'s file (no pickles) with the newest transitions that fit; returns how
+        many. Raises ValueError for
+        a file whose arrays do not match this buffer's shapes."""
+        with np.load(path, allow_pickle=False) as saved:
+            size = int(saved["size"])
+            keep = min(size, self.capacity)
+            targets = {
+                "action": self.action,
+                "reward": self.reward,
+                "done": self.done,
+                "horizon": self.horizon,
+            }
+            targets |= {f"obs.{k}": v for k, v in self.obs.items()}
+            targets |= {f"next_obs.{k}": v for k, v in self.next_obs.items()}
+            for name, target in targets.items():
+                source = saved[name]
+                if (
+                    source.shape[1:] != target.shape[1:]
+                    or source.dtype != target.dtype
+                    or len(source) != size
+                ):
+                    raise ValueError(
+                        f"{path}: {name} is {source.dtype}{source.shape}, expected {target.dtype}{target.shape}"
+                    )
+                target[:keep] = source[size - keep :]
+            self.size, self._cursor = keep, keep % self.capacity
+        return keep
 
 
 def transitions(batch: Batch):

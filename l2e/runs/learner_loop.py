@@ -33,6 +33,7 @@ from l2e.common.signing import RunKey, run_key
 from l2e.common.transport import Keys, close_session, open_session
 from l2e.learner.learner import SAC_STEP_METRICS, Learner, epoch_snapshot
 from l2e.learner.schedule import UpdateSchedule
+from l2e.runs.edge_queue import EdgeQueue
 from l2e.runs.run_config import RunConfig, seeded_learner
 
 BC_METRICS_TEMPLATE = {"phase": "bc", "update": 0, "bc/loss": 0.0, "bc/train_agreement": 0.0,
@@ -40,6 +41,9 @@ BC_METRICS_TEMPLATE = {"phase": "bc", "update": 0, "bc/loss": 0.0, "bc/train_agr
 """every field a /learner/bc record can have (the channel's schema)"""
 
 CHECKPOINT = "checkpoint.pt"
+REPLAY = "replay.npz"
+"""the replay's transitions, saved every `learner_loop.replay_checkpoint_period_s` and at shutdown"""
+VERSION_RESUME_BITS = 32
 
 
 class WeightsPublisher:
@@ -107,8 +111,18 @@ class LearnerProcess:
         )
         self.counters = {"sac_env_steps": 0, "epoch": 0, "demo_episodes": 0, "episodes": 0,
                          "received": 0, "rejected": 0}  # fmt: skip
+        self.restored = 0
+        """transitions the replay got back from its checkpoint on resume"""
         if resume and (run_dir / CHECKPOINT).is_file():
             self.counters |= self.learner.load(run_dir / CHECKPOINT).get("counters", {})
+            # versions stay monotone across resumes: the weights a crashed learner published after
+            # its checkpoint never share a number with the resumed one's (resume k starts at k << 32)
+            self.counters["resumes"] = self.counters.get("resumes", 0) + 1
+            self.learner.version = max(
+                self.learner.version, self.counters["resumes"] << VERSION_RESUME_BITS
+            )
+            if (run_dir / REPLAY).is_file():
+                self.restored = self.learner.replay.load(run_dir / REPLAY)
         self.alive: set[str] = set()
         self.versions: dict[int, int] = {}
         """the weights version each actor last acted with"""
@@ -123,11 +137,10 @@ class LearnerProcess:
 
     def open(self, session: zenoh.Session, log: McapLog) -> None:
         """Liveliness, the bounded transitions queue, actor presence, errors, status, weights."""
-        keys, capacity = self.keys, self.config.learner_loop.queue_capacity
+        keys, loop = self.keys, self.config.learner_loop
         self.session, self.log = session, log
-        self.queue = session.declare_subscriber(
-            keys.transitions_all, zenoh.handlers.FifoChannel(capacity)
-        )
+        self.queue = EdgeQueue(loop.queue_capacity, loop.queue_bytes, loop.max_message_bytes)
+        self.queue_subscriber = session.declare_subscriber(keys.transitions_all, self.queue)
         self.presence = session.liveliness().declare_subscriber(
             keys.alive_actors, zenoh.handlers.RingChannel(256), history=True
         )
@@ -141,8 +154,9 @@ class LearnerProcess:
         self.token = session.liveliness().declare_token(keys.alive_learner)
 
     def close(self) -> None:
-        self.save()
-        self.queue.undeclare()  # unblocks actors waiting in a Block put before the session closes
+        self.save(replay=True)
+        self.queue.close()  # frees a receive thread waiting for room, then no more arrive
+        self.queue_subscriber.undeclare()  # unblocks actors waiting in a Block put before the session closes
         self.weights.close()
         self.token.undeclare()
 
@@ -166,23 +180,30 @@ class LearnerProcess:
         fills the queue and the actors wait: nothing is dropped). True if one was taken."""
         learner, counters = self.learner, self.counters
         due = self.updates.due(counters["sac_env_steps"], learner.sac_updates, len(learner.replay))
-        sample = self.queue.try_recv() if learner.phase == "bc" or due == 0 else None
-        if sample is not None:
-            self.ingest(sample)
-        return sample is not None
+        if learner.phase != "bc" and due > 0:
+            return False
+        # rejections cost microseconds: drain a run of them in one pass, so a flood of garbage
+        # does not stand between the real rollouts and the learner (one accepted rollout ends it)
+        for _ in range(self.config.learner_loop.max_rejects_per_poll):
+            sample = self.queue.try_recv()
+            if sample is None:
+                return False
+            if self.ingest(sample):
+                return True
+        return True
 
-    def ingest(self, sample) -> None:
+    def ingest(self, payload: bytes) -> bool:
         """Validate one rollout and put it in replay (demonstrations also in the BC set)."""
         sim, counters, learner = self.config.sim, self.counters, self.learner
         try:
             rollout = decode_rollout(
-                self.key.open(sample.payload.to_bytes()), sim.state.image_size_px, sim.viewpoints.max_viewpoints,
+                self.key.open(payload), sim.state.image_size_px, sim.viewpoints.max_viewpoints,
                 max_steps=self.config.actors.steps_per_rollout,
             )  # fmt: skip
         except MessageError as error:
             counters["rejected"] += 1
             self.log.write("/learner/rejected", {"reason": str(error)[:200]})
-            return
+            return False
         counters["received"] += len(rollout)
         self.consumed[rollout.actor_id] = self.consumed.get(rollout.actor_id, 0) + 1
         self.send_credits()
@@ -201,6 +222,7 @@ class LearnerProcess:
             counters["episodes"] += 1
             self.recent.append(float(episode.get("explored_m2", 0.0)))
             self.log.write("/learner/episode", episode)
+        return True
 
     def _snapshot_epochs(self) -> None:
         epoch = self.counters["sac_env_steps"] // self.config.schedule.epoch_env_steps
@@ -273,6 +295,7 @@ class LearnerProcess:
             "replay": len(learner.replay), "weights_version": self.weights.published_version,
             "actor_versions": {str(k): v for k, v in self.versions.items()},
             "alive_actors": len(self.alive), "recent_explored_m2": list(self.recent)[-5:],
+            "oversized": self.queue.oversized, "queued_bytes": self.queue.held_bytes,
             **counters, "done": counters["sac_env_steps"] >= self.config.schedule.sac_env_steps,
         }  # fmt: skip
         self.status_pub.put(self.key.seal(encode_body("status", status)))
@@ -283,9 +306,11 @@ class LearnerProcess:
         )
         return status["done"]
 
-    def save(self) -> None:
+    def save(self, replay: bool = False) -> None:
         extra = {"counters": self.counters, "config": to_dict(self.config)}
         self.learner.save(self.run_dir / CHECKPOINT, extra)
+        if replay and len(self.learner.replay):
+            self.learner.replay.save(self.run_dir / REPLAY)
 
 
 def run_learner(
@@ -299,7 +324,12 @@ def run_learner(
     loop = config.learner_loop
     try:
         process.open(session, log)
-        last_status = last_checkpoint = time.monotonic()
+        last_status = last_checkpoint = last_replay = time.monotonic()
+        if process.restored:
+            log.write(
+                "/learner/resumed",
+                {"replay_restored": process.restored, "weights_version": process.learner.version},
+            )
         while not stop.is_set():
             process.poll_peers()
             took = process.take_rollout()
@@ -320,7 +350,9 @@ def run_learner(
                     stop.set()
             if now - last_checkpoint >= loop.checkpoint_period_s:
                 last_checkpoint = now
-                process.save()
+                replay = now - last_replay >= loop.replay_checkpoint_period_s
+                last_replay = now if replay else last_replay
+                process.save(replay=replay)
         process.close()
         return process.counters
     finally:

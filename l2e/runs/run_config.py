@@ -79,13 +79,30 @@ class LearnerLoopConfig:
     """bounded subscriber queue; the actors' credit windows keep it from filling (when full, zenoh
     blocks: congestion control Block, nothing dropped)"""
     checkpoint_period_s: float = 30.0
+    replay_checkpoint_period_s: float = 300.0
+    """the replay is saved (runs/<id>/replay.npz) at most this often, and at shutdown: a kill -9
+    loses at most this long of transitions, a resume gets the rest back"""
     status_period_s: float = 1.0
     max_updates_per_poll: int = 4
     """updates between two looks at the queue, so the loop stays responsive"""
+    max_rejects_per_poll: int = 256
+    """rejected messages drained in one pass before the loop goes on"""
+    max_message_bytes: int = 8 << 20
+    """the largest rollout message the learner takes; a bigger one is dropped on arrival and
+    counted (a rollout of 8 steps at 128 px is about 30 KB)"""
+    queue_bytes: int = 256 << 20
+    """unread rollout messages held at most (runs/edge_queue.py): the learner's memory bound
+    under a flood"""
 
     def __post_init__(self) -> None:
         check_ranges(self, "learner_loop", queue_capacity=(1, 1 << 16), checkpoint_period_s=(0.1, INF),
-                     status_period_s=(0.01, 3600), max_updates_per_poll=(1, 1 << 16))  # fmt: skip
+                     replay_checkpoint_period_s=(0.1, INF), status_period_s=(0.01, 3600),
+                     max_updates_per_poll=(1, 1 << 16), max_rejects_per_poll=(1, 1 << 20),
+                     max_message_bytes=(1 << 16, 1 << 30), queue_bytes=(1 << 16, 1 << 34))  # fmt: skip
+        if self.max_message_bytes > self.queue_bytes:
+            raise ValueError(
+                f"learner_loop.max_message_bytes {self.max_message_bytes} exceeds queue_bytes {self.queue_bytes}"
+            )
 
 
 MAX_ACTORS = 4096

@@ -33,3 +33,23 @@ def test_n_step_replay_holds_discounted_returns_of_a_real_episode_stream():
         expected = sum(0.9**k * rewards[t + k] for k in range(horizon))
         assert replay.reward[t] == pytest.approx(expected, rel=1e-5)
     assert np.isfinite(learner.sac_step()["losses/qf_loss"])
+
+
+def test_the_replay_saves_and_loads_back_what_it_holds(tmp_path):
+    from l2e.learner.replay import ReplayBuffer
+
+    buffer = ReplayBuffer(capacity=10, image_size_px=8, max_viewpoints=4)
+    spec_obs = {k: v[0] for k, v in buffer.obs.items()}
+    for n in range(13):  # wraps around: the last 10 are kept
+        obs = {k: np.full_like(v, n % 5) for k, v in spec_obs.items()}
+        buffer.add(obs, n % 4, float(n), obs, n == 12)
+    buffer.save(tmp_path / "replay.npz")
+    again = ReplayBuffer(capacity=10, image_size_px=8, max_viewpoints=4)
+    assert again.load(tmp_path / "replay.npz") == 10
+    assert again.reward.tolist() == [float(n) for n in range(3, 13)]  # oldest first
+    assert [int(again.obs["image"][k].max()) for k in range(10)] == [n % 5 for n in range(3, 13)]
+    smaller = ReplayBuffer(capacity=4, image_size_px=8, max_viewpoints=4)
+    assert smaller.load(tmp_path / "replay.npz") == 4
+    assert smaller.reward.tolist() == [9.0, 10.0, 11.0, 12.0]  # the newest that fit
+    with pytest.raises(ValueError, match="image is uint8"):
+        ReplayBuffer(capacity=10, image_size_px=16, max_viewpoints=4).load(tmp_path / "replay.npz")

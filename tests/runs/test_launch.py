@@ -134,9 +134,37 @@ def test_killed_learner_resumes_from_its_checkpoint(tmp_path):
             assert first["sac_updates"] >= saved and first["phase"] == "sac"  # no BC again
             # the crashed learner's log is kept as it was
             assert len(read_messages(run_dir / "learner.mcap").messages) == len(killed.messages)
+            # every version after the resume is above every version before it (resume 1: 2^32 up)
+            before = max(r["version"] for t, _, r in killed.messages if t == "/learner/weights")
+            wait_for(lambda: any(t == "/learner/weights" for t, _, _ in read_messages(new_log).messages), 60,
+                     "the resumed learner's weights")  # fmt: skip
+            after = [
+                r["version"]
+                for t, _, r in read_messages(new_log).messages
+                if t == "/learner/weights"
+            ]
+            assert min(after) >= 1 << 32 > before
         finally:
             resumed.send_signal(signal.SIGTERM)
             resumed.wait(timeout=20)
+        # a clean stop saves the replay: the next resume gets its transitions back
+        assert (run_dir / "replay.npz").is_file()
+        again = subprocess.Popen([sys.executable, "-m", "l2e.cli", "learner", str(config_path), "--run-dir",
+                                  str(run_dir), "--resume"])  # fmt: skip
+        try:
+            third = run_dir / "learner.r2.mcap"
+
+            def resumed_records():
+                if not third.is_file():
+                    return []
+                return [r for t, _, r in read_messages(third).messages if t == "/learner/resumed"]
+
+            wait_for(resumed_records, 60, "the second resume's record")
+            (record,) = resumed_records()
+            assert record["replay_restored"] > 0 and record["weights_version"] >= 2 << 32
+        finally:
+            again.send_signal(signal.SIGTERM)
+            again.wait(timeout=20)
     finally:
         if learner.poll() is None:
             learner.kill()

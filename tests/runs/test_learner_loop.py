@@ -11,7 +11,7 @@ from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
 from tests.common.test_messages import crash_messages
-from tests.conftest import Running, free_port, tiny_config, viewer_decode, wait_for
+from tests.conftest import Running, free_port, stop_all, tiny_config, viewer_decode, wait_for
 
 
 def _assert_a_viewer_draws(path, result):
@@ -126,3 +126,47 @@ def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
         session.close()
         actor.join(20)
         learner.join(20)
+
+
+def test_a_flood_and_oversized_messages_do_not_stop_training(tmp_path):
+    """5 MB messages against a 1 MiB limit never reach the learner's queue; 3,000 forged ones
+    are drained, rejected and counted while the real actor's rollouts keep coming."""
+    import time
+
+    from l2e.common.config import apply_overrides
+
+    port = free_port()
+    config = apply_overrides(tiny_config("flood", port, sac_env_steps=100_000),
+                             {"learner_loop": {"max_message_bytes": 1 << 20}})  # fmt: skip
+    learner = Running(run_learner, config, tmp_path, False)
+    actor = Running(run_actor, config, 0, tmp_path)
+    keys, key = Keys("flood"), run_key("flood", [config.transport])
+    session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
+    statuses = []
+    status_sub = session.declare_subscriber(
+        keys.status,
+        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
+    )
+    try:
+        wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 90, "SAC updates")
+        publisher = session.declare_publisher(
+            keys.transitions(98), congestion_control=zenoh.CongestionControl.BLOCK
+        )
+        rejected, received = statuses[-1]["rejected"], statuses[-1]["received"]
+        for _ in range(5):
+            publisher.put(b"\0" * (5 << 20))  # above the limit: dropped on arrival, never queued
+        started = time.monotonic()
+        for k in range(3000):
+            publisher.put(key.seal(b"x") if k % 2 else b"forged" * 10)
+        wait_for(lambda: statuses[-1]["rejected"] >= rejected + 3000, 60, "3000 rejections")
+        drained_s = time.monotonic() - started
+        wait_for(
+            lambda: statuses[-1]["received"] > received + 40, 60, "real rollouts after the flood"
+        )
+        assert statuses[-1]["rejected"] == rejected + 3000  # the oversized ones never got in
+        assert statuses[-1]["oversized"] == 5
+        assert drained_s < 30 and learner.thread.is_alive()
+    finally:
+        status_sub.undeclare()
+        session.close()
+        stop_all([actor, learner])
