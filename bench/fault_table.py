@@ -58,7 +58,15 @@ def _config(folder: Path, name: str, port: int | None) -> Path:
 
 
 def _metrics(path: Path) -> list[dict]:
-    return [r for t, _, r in read_messages(path, {"/learner/metrics"}).messages if t == "/learner/metrics"] if path.is_file() else []
+    return (
+        [
+            r
+            for t, _, r in read_messages(path, {"/learner/metrics"}).messages
+            if t == "/learner/metrics"
+        ]
+        if path.is_file()
+        else []
+    )
 
 
 def _rss_mb(pid: int) -> float:
@@ -74,12 +82,20 @@ def actor_kill(folder: Path) -> list:
                                  "--run-id", "r", "--quiet"], stdout=subprocess.DEVNULL)  # fmt: skip
     run = runs / "r"
     try:
-        wait_for(lambda: any(m.get("sac_updates", 0) > 0 for m in _metrics(run / "learner.mcap")), 120, "SAC")
+        wait_for(
+            lambda: any(m.get("sac_updates", 0) > 0 for m in _metrics(run / "learner.mcap")),
+            120,
+            "SAC",
+        )
         pid = json.loads((run / "processes.json").read_text())["actor-0"]
         killed_at = time.time_ns()
         os.kill(pid, signal.SIGKILL)
         restarted = run / "actor-0.r1.mcap"
-        wait_for(lambda: restarted.is_file() and read_messages(restarted, {"/actor/step"}).messages, 120, "restart")
+        wait_for(
+            lambda: restarted.is_file() and read_messages(restarted, {"/actor/step"}).messages,
+            120,
+            "restart",
+        )
         back_s = (time.time_ns() - killed_at) / 1e9
     finally:
         launcher.send_signal(signal.SIGTERM)
@@ -96,9 +112,18 @@ def learner_kill(folder: Path, how: signal.Signals) -> list:
     run = folder / name
     actor = subprocess.Popen([*CLI, "actor", str(config), "--id", "0", "--run-dir", str(folder / f"{name}-actor")],
                              stdout=subprocess.DEVNULL)  # fmt: skip
-    learner = subprocess.Popen([*CLI, "learner", str(config), "--run-dir", str(run)], stdout=subprocess.DEVNULL)
+    learner = subprocess.Popen(
+        [*CLI, "learner", str(config), "--run-dir", str(run)], stdout=subprocess.DEVNULL
+    )
     try:
-        wait_for(lambda: (run / "checkpoint.pt").is_file() and any(m.get("sac_updates", 0) >= 40 for m in _metrics(run / "learner.mcap")), 180, "updates")
+        wait_for(
+            lambda: (
+                (run / "checkpoint.pt").is_file()
+                and any(m.get("sac_updates", 0) >= 40 for m in _metrics(run / "learner.mcap"))
+            ),
+            180,
+            "updates",
+        )
         time.sleep(3)
         learner.send_signal(how)
         learner.wait(timeout=30)
@@ -133,11 +158,16 @@ def flood(folder: Path) -> list:
     keys, key = Keys("flood"), run_key("flood", [TransportConfig()])
     session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
     statuses = []
-    subscriber = session.declare_subscriber(keys.status, lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")))
+    subscriber = session.declare_subscriber(
+        keys.status,
+        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
+    )
     try:
         wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 180, "SAC")
         before_mb, rejected = _rss_mb(learner.pid), statuses[-1]["rejected"]
-        publisher = session.declare_publisher(keys.transitions(98), congestion_control=zenoh.CongestionControl.BLOCK)
+        publisher = session.declare_publisher(
+            keys.transitions(98), congestion_control=zenoh.CongestionControl.BLOCK
+        )
         started = time.monotonic()
         for _ in range(5):
             publisher.put(b"\0" * (9 << 20))  # above the 8 MiB default
@@ -162,7 +192,9 @@ def sigint(folder: Path) -> list:
     launcher = subprocess.Popen([*CLI, "launch", str(_config(folder, "sigint", None)), "--runs", str(runs),
                                  "--run-id", "r", "--quiet"], stdout=subprocess.DEVNULL)  # fmt: skip
     run = runs / "r"
-    wait_for(lambda: any(m.get("sac_updates", 0) > 0 for m in _metrics(run / "learner.mcap")), 120, "SAC")
+    wait_for(
+        lambda: any(m.get("sac_updates", 0) > 0 for m in _metrics(run / "learner.mcap")), 120, "SAC"
+    )
     started = time.monotonic()
     launcher.send_signal(signal.SIGINT)
     launcher.wait(timeout=60)
