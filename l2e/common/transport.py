@@ -61,7 +61,7 @@ class TransportConfig:
         public = [e for e in self.listen if not is_loopback(e)]
         if public and not self.authenticated and not self.insecure:
             raise ValueError(
-                f"transport listens on {public[0]} beyond loopback without authentication: set "
+                f"listens on {public[0]} beyond loopback without authentication: set "
                 "transport.dictionary_file (the peers' user:password lines), or TLS with client "
                 "certificates (tls_root_ca, tls_certificate, tls_private_key), or insecure: true"
             )
