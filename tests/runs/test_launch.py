@@ -64,7 +64,7 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
                  90, "training to go on after the crash")  # fmt: skip
     finally:
         children = list(pids().values()) if (run_dir / "processes.json").is_file() else []
-        launcher.send_signal(signal.SIGTERM)
+        launcher.send_signal(signal.SIGINT)  # Ctrl-C: the same clean stop as SIGTERM
         try:
             launcher.wait(timeout=15)  # children get SIGTERM, then SIGKILL after 8 s
         finally:
@@ -73,7 +73,7 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
                 for pid in children:
                     if _alive(pid):
                         os.kill(pid, signal.SIGKILL)
-    assert not any(_alive(pid) for pid in children)
+    assert not any(_alive(pid) for pid in children) and launcher.returncode == 0
     for name in ("learner.mcap", "actor-0.r1.mcap"):
         assert read_messages(run_dir / name).complete  # finalized on shutdown
     killed = read_messages(run_dir / "actor-0.mcap")  # the killed actor's log is kept and readable
