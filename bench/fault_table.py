@@ -33,10 +33,8 @@ from common import report  # noqa: E402
 
 from l2e.common.config import to_dict  # noqa: E402
 from l2e.common.mcaplog import read_messages  # noqa: E402
-from l2e.common.messages import decode_body  # noqa: E402
-from l2e.common.signing import run_key  # noqa: E402
 from l2e.common.transport import Keys, TransportConfig, open_session  # noqa: E402
-from tests.conftest import free_port, tiny_config  # noqa: E402
+from tests.conftest import free_port, status_feed, tiny_config  # noqa: E402
 
 CLI = [sys.executable, "-m", "l2e.cli"]
 
@@ -155,13 +153,9 @@ def flood(folder: Path) -> list:
                                stdout=subprocess.DEVNULL)  # fmt: skip
     actor = subprocess.Popen([*CLI, "actor", str(config), "--id", "0", "--run-dir", str(folder / "flood-actor")],
                              stdout=subprocess.DEVNULL)  # fmt: skip
-    keys, key = Keys("flood"), run_key("flood", [TransportConfig()])
+    keys = Keys("flood")
     session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
-    statuses = []
-    subscriber = session.declare_subscriber(
-        keys.status,
-        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
-    )
+    subscriber, statuses = status_feed(session, tiny_config("flood", port))
     try:
         wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 180, "SAC")
         before_mb, rejected = _rss_mb(learner.pid), statuses[-1]["rejected"]

@@ -199,3 +199,18 @@ def viewer_decode(path) -> dict:
                          timeout=60, cwd=VIEWER)  # fmt: skip
     assert out.stdout, out.stderr
     return json.loads(out.stdout)
+
+
+def status_feed(session, config: RunConfig):
+    """Subscribe `session` to the run's learner status, opened with the run key as launch does:
+    (subscriber, statuses), the list growing with each status; undeclare the subscriber after."""
+    from l2e.common.messages import decode_body
+    from l2e.common.signing import run_key
+    from l2e.common.transport import Keys
+
+    key, statuses = run_key(config.run_name, [config.transport]), []
+    subscriber = session.declare_subscriber(
+        Keys(config.run_name).status,
+        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
+    )
+    return subscriber, statuses

@@ -6,7 +6,7 @@ from l2e.common.signing import run_key
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
-from tests.conftest import Running, free_port, stop_all, tiny_config, wait_for
+from tests.conftest import Running, free_port, status_feed, stop_all, tiny_config, wait_for
 
 
 def test_late_actor_gets_current_weights_at_once(tmp_path):
@@ -88,7 +88,6 @@ def test_an_impostor_without_the_secret_can_neither_serve_weights_nor_feed_rollo
     from l2e.common.messages import (
         Weights,
         WeightsAnnouncement,
-        decode_body,
         encode_announcement,
         encode_weights,
     )
@@ -104,11 +103,7 @@ def test_an_impostor_without_the_secret_can_neither_serve_weights_nor_feed_rollo
         RunKey(b"x" * 32, True),
     )
     session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
-    statuses = []
-    subscriber = session.declare_subscriber(
-        keys.status,
-        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
-    )
+    subscriber, statuses = status_feed(session, config)
     try:
         wait_for(
             lambda: statuses and statuses[-1]["weights_version"] >= 1,

@@ -5,13 +5,21 @@ import numpy as np
 import zenoh
 
 from l2e.common.mcaplog import read_messages
-from l2e.common.messages import decode_body, encode_body
+from l2e.common.messages import encode_body
 from l2e.common.signing import run_key
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
 from l2e.runs.learner_loop import run_learner
 from tests.common.test_messages import crash_messages
-from tests.conftest import Running, free_port, stop_all, tiny_config, viewer_decode, wait_for
+from tests.conftest import (
+    Running,
+    free_port,
+    status_feed,
+    stop_all,
+    tiny_config,
+    viewer_decode,
+    wait_for,
+)
 
 
 def _assert_a_viewer_draws(path, result):
@@ -84,11 +92,7 @@ def test_garbage_on_the_transitions_key_is_rejected_and_counted(tmp_path):
     actor = Running(run_actor, config, 0, tmp_path)
     keys, key = Keys("garbage"), run_key("garbage", [config.transport])
     session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
-    statuses = []
-    status_sub = session.declare_subscriber(
-        keys.status,
-        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
-    )
+    status_sub, statuses = status_feed(session, config)
     try:
         wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 90, "SAC updates")
         publisher = session.declare_publisher(
@@ -142,11 +146,7 @@ def test_a_flood_and_oversized_messages_do_not_stop_training(tmp_path):
     actor = Running(run_actor, config, 0, tmp_path)
     keys, key = Keys("flood"), run_key("flood", [config.transport])
     session = open_session(TransportConfig(connect=(f"tcp/127.0.0.1:{port}",)))
-    statuses = []
-    status_sub = session.declare_subscriber(
-        keys.status,
-        lambda s: statuses.append(decode_body(key.open(s.payload.to_bytes()), "status")),
-    )
+    status_sub, statuses = status_feed(session, config)
     try:
         wait_for(lambda: statuses and statuses[-1]["sac_updates"] > 0, 90, "SAC updates")
         publisher = session.declare_publisher(
