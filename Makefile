@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean baselines lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
+.PHONY: setup run test lint bench docs clean baselines tour-sweep lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
 $(BIN)/l2e: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -44,7 +44,15 @@ clean:
 
 # Baseline table and plots of docs/baselines.md
 baselines: setup
-	$(BIN)/l2e bench --homes all --planners $(BASELINES) --seeds 10 --out runs/baselines
+	$(BIN)/l2e bench --homes all --planners $(RULES) --seeds 10 --out runs/baselines
+	$(BIN)/l2e bench --homes large --planners $(RULES) --seeds 3 --out runs/baselines_large
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners $(RULES) --seeds 1 --out runs/baselines_plans
+	$(BIN)/l2e bench --homes large --planners nf,nfig,tour --seeds 1 --budget-scale 6 --out runs/baselines_large_long
+
+# The tour planner's switch margin, on large training homes (never the suite's seeds)
+TOUR_SWEEP_HOMES = $(subst $(space),$(comma),$(foreach k,0 1 2 3 4 5,large-seed:100000$(k)))
+tour-sweep: setup
+	$(BIN)/l2e bench --homes $(TOUR_SWEEP_HOMES) --planners nfig,tour:0,tour:0.25,tour:0.5,tour:1,tour:3 --seeds 0-1 --out runs/tour_sweep
 
 # The NF+IG lambda sweep of docs/baselines.md
 lambda-sweep: setup
@@ -59,6 +67,9 @@ CKPT ?= runs/$(RUN)/best.pt
 # every table's planners: the four baselines and the policy sampled at its picked temperature, as
 # trained (T 1) and greedy
 BASELINES := nf,ig,nfig,rs
+# every rule-based planner, the tour planner included (docs/baselines.md); Tables I and II still
+# compare against BASELINES, as they were measured (#26 regenerates them against RULES)
+RULES := $(BASELINES),tour
 PLANNERS = $(BASELINES),l2e:$(CKPT),l2e@1:$(CKPT),l2e-greedy:$(CKPT)
 # start seeds per home for Tables I and II (0..SEEDS-1); 20 narrows the intervals about 1.4x
 SEEDS ?= 10

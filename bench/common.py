@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import time
 from pathlib import Path
 
 from rich.console import Console
@@ -28,19 +29,27 @@ def machine() -> dict:
         "python": platform.python_version(),
         "cpu": platform.processor() or platform.machine(),
         "cores": os.cpu_count(),
+        "date": time.strftime("%Y-%m-%d"),
     }
 
 
-def report(name: str, columns: list[str], rows: list[list], extra: dict | None = None) -> Path:
-    """Print `rows` as a table and write bench/results/<name>.json."""
+def report(
+    name: str,
+    columns: list[str],
+    rows: list[list],
+    extra: dict | None = None,
+    out_dir: str | Path | None = None,
+) -> Path:
+    """Print `rows` as a table and write <out_dir>/<name>.json (default bench/results), with the
+    machine, the commit and the date."""
     table = Table(title=name)
     for column in columns:
         table.add_column(column)
     for row in rows:
         table.add_row(*[f"{v:.4g}" if isinstance(v, float) else str(v) for v in row])
     Console().print(table)
-    out = Path(__file__).parent / "results" / f"{name}.json"
-    out.parent.mkdir(exist_ok=True)
+    out = Path(out_dir or Path(__file__).parent / "results") / f"{name}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
     records = [dict(zip(columns, row, strict=True)) for row in rows]
     out.write_text(json.dumps({"machine": machine(), "rows": records, **(extra or {})}, indent=2))
     print(f"wrote {out}")

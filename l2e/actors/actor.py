@@ -8,7 +8,8 @@ import numpy as np
 from l2e.common.messages import Weights
 from l2e.common.model import ModelConfig
 from l2e.common.policy import Policy, draw
-from l2e.explore.planners import BASELINES, NearestFrontier
+from l2e.explore.planners import NearestFrontier
+from l2e.explore.tour import RULES
 
 
 class Actor(Policy):
@@ -31,18 +32,18 @@ class Actor(Policy):
 
 class ExpertActor:
     """A rule-based expert behind the Actor interface, for the demonstration phase: NF (the
-    paper's) unless `expert` names another baseline (learner.bc.expert)."""
+    paper's) unless `expert` names another rule (learner.bc.expert), the tour planner included."""
 
     version = 0
 
     def __init__(self, expert: str = "nf") -> None:
-        self.expert = BASELINES[expert]()
+        self.expert = RULES[expert]()
 
     def act(self, observation: dict, env=None) -> int:
         # viewpoints are sorted by distance, so NF's choice is slot 0; ask the rule when the env
         # is known (the others need the viewpoints themselves)
         if env is not None and env.decision.viewpoints:
-            return self.expert.select(env.decision.viewpoints)
+            return self.expert.select(env.decision.viewpoints, observation, env.decision)
         if not isinstance(self.expert, NearestFrontier):
             raise ValueError(f"the {self.expert.name} expert needs the env to choose")
         return 0

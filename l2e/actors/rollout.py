@@ -40,7 +40,7 @@ class EnvRunner:
             raise ValueError("at least one training home is needed")
         for home in homes:
             check_home_spec(home)
-        self.env = ExplorationEnv(replace(sim, home=homes[0]))
+        self.env = ExplorationEnv(replace(sim, home=homes[0], coverage_every_step=False))
         self.homes = homes
         self.seed = seed
         self.actor_id = actor_id

@@ -85,10 +85,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
         run_bench,
         write_outputs,
     )
-    from l2e.sim.home_source import plan_files, resolve_home
+    from l2e.sim.home_source import LARGE_SUITE, plan_files, resolve_home
 
     if args.homes == "all":
         homes = list(BUILTIN_HOMES)
+    elif args.homes == "large":
+        homes = list(LARGE_SUITE)
     elif args.homes.startswith("plans:") or Path(args.homes).is_dir():
         homes = plan_files(args.homes)
     else:
@@ -160,7 +162,8 @@ def add_explore_commands(sub) -> None:
     bench.add_argument(
         "--homes",
         default="all",
-        help="'all', a comma list of homes, a folder of .json plans, or one half of it "
+        help="'all' (the five built-in homes), 'large' (the 20 large generated homes, large:0 .. "
+        "large:19), a comma list of homes, a folder of .json plans, or one half of it "
         "(plans:FOLDER#train or plans:FOLDER#heldout, split by a hash of each file name)",
     )
     bench.add_argument(

@@ -21,6 +21,7 @@ from l2e.explore.state import (
     PATH_BIT,
     POSITION_COLUMNS,
     ROBOT_FEATURES,
+    TOUR_COLUMNS,
 )
 
 MASKED_LOGIT = -1e8
@@ -47,6 +48,10 @@ class ModelConfig:
     viewpoint is in the image: what the map looks like around it, which global pooling loses"""
     path_channel: bool = False
     """read the image's path bit (`StateConfig.path_in_image`) as a fourth input channel"""
+    tour_features: bool = False
+    """also read the tour columns of the viewpoint features (`StateConfig.tour_features` fills
+    them): each viewpoint's place on the shortest tour and the cost of going there first, which
+    a network scoring one viewpoint at a time cannot work out"""
 
     def __post_init__(self) -> None:
         if self.encoder not in ("small_cnn", "efficientnet_b0"):
@@ -164,12 +169,19 @@ class ScoringHead(nn.Module):
     ReLU layers."""
 
     def __init__(
-        self, world_dim: int, hidden_dim: int, viewpoint_features: int, local_dim: int = 0
+        self,
+        world_dim: int,
+        hidden_dim: int,
+        viewpoint_features: int,
+        local_dim: int = 0,
+        tour_features: bool = False,
     ) -> None:
         super().__init__()
         self.viewpoint_features = viewpoint_features
+        self.tour_features = tour_features
+        tour_dim = TOUR_COLUMNS.stop - TOUR_COLUMNS.start if tour_features else 0
         self.net = nn.Sequential(
-            nn.Linear(world_dim + viewpoint_features + local_dim, hidden_dim),
+            nn.Linear(world_dim + viewpoint_features + tour_dim + local_dim, hidden_dim),
             nn.ReLU(),
             nn.Linear(hidden_dim, hidden_dim),
             nn.ReLU(),
@@ -184,6 +196,8 @@ class ScoringHead(nn.Module):
             world.vector[batch_index],
             viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features],
         ]
+        if self.tour_features:
+            parts.append(viewpoints_BKF[batch_index, slot_index, TOUR_COLUMNS])
         if world.local is not None:
             parts.append(world.local[batch_index, slot_index])
         rows = torch.cat(parts, dim=1)
@@ -230,8 +244,9 @@ class L2EModel(nn.Module):
     def _head(self) -> ScoringHead:
         config = self.config
         return ScoringHead(
-            self.encoder.out_dim, config.hidden_dim, config.viewpoint_features, config.local_dim
-        )
+            self.encoder.out_dim, config.hidden_dim, config.viewpoint_features, config.local_dim,
+            config.tour_features,
+        )  # fmt: skip
 
 
 def masked_policy(logits_BK: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

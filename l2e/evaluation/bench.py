@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import multiprocessing
 import os
 from collections import defaultdict
@@ -33,7 +34,7 @@ def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
         _PLANNERS[planner_spec] = make_planner(planner_spec)
     planner = _PLANNERS[planner_spec]
     planner.name = planner_spec
-    key = f"{home}@{planner.image_size_px}/{planner.path_in_image}"
+    key = f"{home}@{planner.image_size_px}/{planner.path_in_image}/{planner.tour_in_state}"
     if key not in _ENVS:
         _ENVS[key] = evaluation_env(home, config, planner)
     return run_episode(_ENVS[key], planner, seed)
@@ -93,7 +94,13 @@ def load_results(path: str | Path) -> list[EpisodeResult]:
         raise ValueError(f"--include: no such file {path}")
     try:
         return [
-            EpisodeResult(**{**r, "area_curve": [tuple(p) for p in r["area_curve"]]})
+            EpisodeResult(
+                **{
+                    **r,
+                    "area_curve": [tuple(p) for p in r["area_curve"]],
+                    "coverage_curve": [tuple(p) for p in r.get("coverage_curve", [])],
+                }
+            )  # fmt: skip
             for r in json.loads(path.read_text())
         ]
     except (json.JSONDecodeError, TypeError, KeyError) as error:
@@ -128,7 +135,12 @@ def write_outputs(results: list[EpisodeResult], out_dir: Path) -> dict[str, Path
         writer.writeheader()
         writer.writerows(rows)
     paths["json"].write_text(
-        json.dumps([{**r.summary(), "area_curve": r.area_curve} for r in results])
+        json.dumps(
+            [
+                {**r.summary(), "area_curve": r.area_curve, "coverage_curve": r.coverage_curve}
+                for r in results
+            ]
+        )  # fmt: skip
     )
     paths["table"].write_text(markdown_table(results))
     homes = sorted({r.home for r in results})
@@ -187,7 +199,64 @@ def markdown_table(results: list[EpisodeResult]) -> str:
         lines += ["", *against_best_baseline(stats, homes, learned, baselines)]
     lines.append(f"{len(seeds)} seeds per home and planner (same start poses for every planner); "
                  f"collisions over all {len(results)} episodes: {collisions}.")  # fmt: skip
+    lines += ["", *coverage_table(results)]
     return "\n".join(lines) + "\n"
+
+
+def median_time_s(times: list[float | None]) -> float | None:
+    """The median time to a coverage level, an episode that never got there counting as later
+    than any that did: None when half or more never did."""
+    ordered = sorted(math.inf if t is None else t for t in times)
+    middle = ordered[(len(ordered) - 1) // 2 : len(ordered) // 2 + 1]
+    value = float(np.mean(middle)) if middle else math.inf
+    return value if math.isfinite(value) else None
+
+
+def coverage_table(results: list[EpisodeResult]) -> list[str]:
+    """The coverage-time measures per planner over all its episodes (and per home, for a few
+    homes): coverage of the explorable area at the end, T90 and T99 (median, with how many
+    episodes reached the level at all), the area under the coverage curve over the budget,
+    path length and goal switches."""
+    homes = list(dict.fromkeys(r.home for r in results))
+    planners = list(dict.fromkeys(r.planner for r in results))
+    header = ["planner", "coverage", "T90 s (median)", "reached 90 %", "T99 s (median)",
+              "reached 99 %", "AUC", "path (m)", "goal switches"]  # fmt: skip
+    lines = [
+        "Coverage of the explorable area (what the sensor sees from where the robot can drive), "
+        "over all homes and seeds; T90 / T99 are the sim seconds to 90 / 99 % of it, median over "
+        "the episodes with one that never got there counted as later than all (- where half or "
+        "more never did); AUC is the mean coverage over the budget.",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+    ]
+
+    def row(label: str, runs: list[EpisodeResult]) -> str:
+        n = len(runs)
+        t90, t99 = median_time_s([r.t90_s for r in runs]), median_time_s([r.t99_s for r in runs])
+        cells = [
+            label,
+            f"{np.mean([r.coverage for r in runs]):.1%}",
+            "-" if t90 is None else f"{t90:.0f}",
+            f"{sum(r.t90_s is not None for r in runs)} of {n}",
+            "-" if t99 is None else f"{t99:.0f}",
+            f"{sum(r.t99_s is not None for r in runs)} of {n}",
+            f"{np.mean([r.auc for r in runs]):.3f}",
+            f"{np.mean([r.path_length_m for r in runs]):.1f}",
+            f"{np.mean([r.goal_switches for r in runs]):.1f}",
+        ]
+        return "| " + " | ".join(cells) + " |"
+
+    for planner in planners:
+        lines.append(row(planner, [r for r in results if r.planner == planner]))
+    if 1 < len(homes) <= 10:
+        lines += ["", "| home / " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        for home in homes:
+            for planner in planners:
+                runs = [r for r in results if r.home == home and r.planner == planner]
+                if runs:
+                    lines.append(row(f"{home} / {planner}", runs))
+    return lines
 
 
 def against_best_baseline(stats, homes, learned, baselines) -> list[str]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass, field
 
+from l2e.evaluation.coverage import coverage_auc, time_to_coverage_s
 from l2e.evaluation.planners import make_planner
 from l2e.explore.planners import Planner
 from l2e.sim.env import ExplorationEnv, SimConfig
@@ -24,12 +25,24 @@ class EpisodeResult:
     wall_s: float
     goal_switches: int = 0
     """decisions that left a goal that was still a viewpoint (dithering shows here)"""
+    budget_s: float = float("nan")
+    explorable_m2: float = float("nan")
+    """what the sensor can see from where the robot can drive (coverage's denominator)"""
+    t90_s: float | None = None
+    """sim time to 90 % coverage of the explorable area; None (empty in the CSV) if never"""
+    t99_s: float | None = None
+    auc: float = float("nan")
+    """mean coverage over the budget (0..1): higher when the area comes sooner"""
+    path_length_m: float = float("nan")
     area_curve: list[tuple[float, float]] = field(default_factory=list)
     """(sim time s, explored m2) after every decision"""
+    coverage_curve: list[tuple[float, float]] = field(default_factory=list)
+    """(sim time s, coverage 0..1) after every decision"""
 
     def summary(self) -> dict:
         out = asdict(self)
         out.pop("area_curve")
+        out.pop("coverage_curve")
         return out
 
 
@@ -47,12 +60,14 @@ def run_episode(
     observation, info = env.reset(seed=seed, options={"home": home} if home else None)
     planner.reset(seed)
     curve = [(info["sim_time_s"], info["explored_m2"])]
+    coverage_curve = [(info["sim_time_s"], env.coverage())]
     decisions, terminated, truncated = 0, False, False
     while not (terminated or truncated):
-        action = planner.select(env.decision.viewpoints, observation)
+        action = planner.select(env.decision.viewpoints, observation, env.decision)
         observation, _, terminated, truncated, info = env.step(action)
         decisions += 1
         curve.append((info["sim_time_s"], info["explored_m2"]))
+        coverage_curve.append((info["sim_time_s"], info.get("coverage", float("nan"))))
         if on_step is not None:
             on_step(env, action, info)
     return EpisodeResult(
@@ -60,14 +75,21 @@ def run_episode(
         planner=planner_name,
         seed=seed,
         explored_m2=info["explored_m2"],
-        coverage=info["coverage"],
+        coverage=env.coverage(),
         collisions=info["collisions"],
         sim_time_s=info["sim_time_s"],
         decisions=decisions,
         terminated=terminated,
         wall_s=time.perf_counter() - start,
         goal_switches=info["goal_switches"],
+        budget_s=env.budget_s,
+        explorable_m2=env.explorable_m2,
+        t90_s=time_to_coverage_s(coverage_curve, 0.9),
+        t99_s=time_to_coverage_s(coverage_curve, 0.99),
+        auc=coverage_auc(coverage_curve, env.budget_s),
+        path_length_m=env.path_length_m,
         area_curve=curve,
+        coverage_curve=coverage_curve,
     )
 
 
@@ -82,4 +104,6 @@ def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> 
         config = replace(config, state=replace(config.state, image_size_px=size))
     if getattr(planner, "path_in_image", False):
         config = replace(config, state=replace(config.state, path_in_image=True))
+    if getattr(planner, "tour_in_state", False):
+        config = replace(config, state=replace(config.state, tour_features=True))
     return ExplorationEnv(config)

@@ -6,7 +6,8 @@ from __future__ import annotations
 import difflib
 
 from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
-from l2e.explore.planners import BASELINES, NearestFrontierInformationGain, Planner
+from l2e.explore.planners import NearestFrontierInformationGain, Planner
+from l2e.explore.tour import RULES, TourConfig, TourPlanner
 
 LEARNED = ("l2e", "l2e-greedy", "l2e-q")
 """the learned planners' names: the policy sampled as in training or its argmax, and the
@@ -14,7 +15,7 @@ critics' argmax"""
 
 
 def make_planner(spec: str) -> Planner:
-    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, or the learned policy: `l2e[@T][:CHECKPOINT]`
+    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, `tour`, `tour:SWITCH_MARGIN_M`, or the learned policy: `l2e[@T][:CHECKPOINT]`
     (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
     T 0 is argmax)
     or `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
@@ -26,6 +27,15 @@ def make_planner(spec: str) -> Planner:
         except ValueError:
             raise ValueError(
                 f"planner '{spec}': lambda must be a number >= 0, got '{argument}'"
+            ) from None
+    if name == "tour":
+        if not argument:
+            return TourPlanner()
+        try:
+            return TourPlanner(TourConfig(switch_margin_m=float(argument)))
+        except ValueError:
+            raise ValueError(
+                f"planner '{spec}': the switch margin must be a number of metres >= 0, got '{argument}'"
             ) from None
     name, at, temperature = name.partition("@")
     if at and name != "l2e":
@@ -42,13 +52,13 @@ def make_planner(spec: str) -> Planner:
             for path in paths
         ]
         return members[0] if len(members) == 1 else PolicyEnsemble(members, sampled=sampled)
-    if name not in BASELINES:
-        close = difflib.get_close_matches(name, [*BASELINES, *LEARNED], n=1)
+    if name not in RULES:
+        close = difflib.get_close_matches(name, [*RULES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, l2e[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:MARGIN_M], l2e[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
         )
-    return BASELINES[name]()
+    return RULES[name]()
 
 
 def _temperature(spec: str, text: str) -> float | None:

@@ -30,12 +30,15 @@ class PolicyPlanner(Planner):
         temperature: float = 1.0,
         by_value: bool = False,
         path_in_image: bool = False,
+        tour_in_state: bool = False,
     ) -> None:
         self.actor = actor
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
         self.path_in_image = path_in_image
         """whether its images showed the robot's path; evaluation envs draw it likewise"""
+        self.tour_in_state = tour_in_state
+        """whether its viewpoint features held the tour columns; evaluation envs fill them too"""
         self.sampled = sampled
         self.temperature = temperature
         self.by_value = by_value
@@ -45,7 +48,7 @@ class PolicyPlanner(Planner):
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
 
-    def select(self, viewpoints, observation=None) -> int:
+    def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
         probs = self.distribution(observation)
         return draw(probs, observation, self.rng) if self.sampled else int(np.argmax(probs))
@@ -95,7 +98,8 @@ class PolicyPlanner(Planner):
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
         trained = sim.get("state", {})
         draws_path = bool(trained.get("path_in_image", False))
-        return cls(actor, trained.get("image_size_px"), sampled, temperature, by_value, draws_path)
+        return cls(actor, trained.get("image_size_px"), sampled, temperature, by_value, draws_path,
+                   bool(trained.get("tour_features", False)))  # fmt: skip
 
 
 class PolicyEnsemble(Planner):
@@ -119,9 +123,12 @@ class PolicyEnsemble(Planner):
             )
         if len({member.path_in_image for member in members}) > 1:
             raise ValueError("ensemble members differ in whether the image shows the robot's path")
+        if len({member.tour_in_state for member in members}) > 1:
+            raise ValueError("ensemble members differ in whether they read the tour features")
         self.members = members
         self.image_size_px = members[0].image_size_px
         self.path_in_image = members[0].path_in_image
+        self.tour_in_state = members[0].tour_in_state
         self.sampled = sampled
         self.rng = np.random.default_rng(0)
 
@@ -134,7 +141,7 @@ class PolicyEnsemble(Planner):
             [m.distribution(observation) for m in self.members], axis=0, dtype=np.float64
         )
 
-    def select(self, viewpoints, observation=None) -> int:
+    def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
         probs = self.probabilities(observation)
         return draw(probs, observation, self.rng) if self.sampled else int(np.argmax(probs))

@@ -9,7 +9,8 @@ clock and takes its drive commands, and the map it plans on fills as the robot's
     explorer = Explorer(grid, robot, ExplorerConfig(...))
     explorer.start()                       # the first decision (turning on the spot if needed)
     while explorer.decision.viewpoints:
-        explorer.go_to(planner.select(explorer.decision.viewpoints, observation))
+        viewpoints = explorer.decision.viewpoints
+        explorer.go_to(planner.select(viewpoints, observation, explorer.decision))
 """
 
 from __future__ import annotations

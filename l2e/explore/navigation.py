@@ -63,6 +63,9 @@ class DistanceField:
     distance_m: np.ndarray
     parent: np.ndarray
     source_ij: tuple[int, int]
+    cell_size_m: float = 0.05
+    navigable: np.ndarray | None = None
+    """the cells the pass could enter (the tour planner measures between viewpoints on them)"""
 
     def distance_to(self, i: int, j: int) -> float:
         return float(self.distance_m[i, j])
@@ -81,7 +84,7 @@ def compute_distance_field(
         (grid.soft_radius_m - grid.obstacle_distance_m) / max(soft, 1e-6), 0.0, 1.0
     )
     distance, parent = _dijkstra(navigable, penalty.astype(np.float64), source[0], source[1])
-    return DistanceField(distance * grid.cell_size_m, parent, source)
+    return DistanceField(distance * grid.cell_size_m, parent, source, grid.cell_size_m, navigable)
 
 
 def _nearest_navigable(navigable: np.ndarray, ij: tuple[int, int], radius_cells: int):

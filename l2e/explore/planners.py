@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from l2e.explore.decision import DecisionState
 from l2e.explore.viewpoints import Viewpoint
 
 NFIG_LAMBDA_M = 10.0
@@ -22,7 +23,10 @@ class Planner:
     """Picks the index of the next viewpoint.
 
     planner.reset(seed)
-    index = planner.select(viewpoints, observation)   # viewpoints sorted by distance
+    index = planner.select(viewpoints, observation, decision)   # viewpoints sorted by distance
+
+    `decision` (the `DecisionState` the viewpoints came from: the map and the distance field) is
+    for planners that look beyond the viewpoints' own figures, as the tour planner does.
     """
 
     name = "planner"
@@ -30,11 +34,18 @@ class Planner:
     """a learned planner needs the state image at the size it was trained on"""
     path_in_image: bool = False
     """and with the robot's path drawn in it where it was trained so"""
+    tour_in_state: bool = False
+    """and with the tour columns of the viewpoint features filled where it reads them"""
 
     def reset(self, seed: int | None = None) -> None:
         """Called at the start of each episode."""
 
-    def select(self, viewpoints: list[Viewpoint], observation: dict | None = None) -> int:
+    def select(
+        self,
+        viewpoints: list[Viewpoint],
+        observation: dict | None = None,
+        decision: DecisionState | None = None,
+    ) -> int:
         raise NotImplementedError
 
 
@@ -43,7 +54,7 @@ class NearestFrontier(Planner):
 
     name = "nf"
 
-    def select(self, viewpoints, observation=None) -> int:
+    def select(self, viewpoints, observation=None, decision=None) -> int:
         return int(np.argmin([v.distance_m for v in viewpoints]))
 
 
@@ -52,7 +63,7 @@ class InformationGain(Planner):
 
     name = "ig"
 
-    def select(self, viewpoints, observation=None) -> int:
+    def select(self, viewpoints, observation=None, decision=None) -> int:
         return int(np.argmax([v.frontier_size for v in viewpoints]))
 
 
@@ -67,7 +78,7 @@ class NearestFrontierInformationGain(Planner):
         if not (math.isfinite(self.lambda_m) and self.lambda_m >= 0):
             raise ValueError(f"NF+IG lambda must be a number >= 0, got {self.lambda_m}")
 
-    def select(self, viewpoints, observation=None) -> int:
+    def select(self, viewpoints, observation=None, decision=None) -> int:
         return int(np.argmax(nfig_scores(viewpoints, self.lambda_m)))
 
 
@@ -90,7 +101,7 @@ class RandomSample(Planner):
     def reset(self, seed: int | None = None) -> None:
         self._rng = np.random.default_rng(seed)
 
-    def select(self, viewpoints, observation=None) -> int:
+    def select(self, viewpoints, observation=None, decision=None) -> int:
         return int(self._rng.integers(len(viewpoints)))
 
 

@@ -39,7 +39,7 @@ MAX_PIXEL_VALUE = VIEWPOINT_PX | PATH_BIT
 FEATURE_LIMIT = 10.0
 """features are scaled to about [-1, 3] and clipped to +-FEATURE_LIMIT"""
 ROBOT_FEATURES = 8
-VIEWPOINT_FEATURES = 24
+VIEWPOINT_FEATURES = 26
 BASE_VIEWPOINT_FEATURES = 17
 """the feature set every checkpoint before the lookahead columns was trained on (ModelConfig)"""
 ROBOT_FEATURE_NAMES = (
@@ -54,6 +54,7 @@ VIEWPOINT_FEATURE_NAMES = (
     "m to the nearest other viewpoint / 5", "other viewpoints within 3 m / 5",
     "unknown m2 near frontier, 2x window / 36", "(D + next - best) m / 5", "s spent within 2 m / 30",
     "image row / side", "image column / side",
+    "position on the tour / 10", "(tour through it first - best tour) m / 5",
 )  # fmt: skip
 """columns 15-17 carry the tuned NF+IG rule (lambda I - D, planners.NFIG_LAMBDA_M): a trade-off
 the policy would otherwise have to rediscover from a linear mix of D and I in every new layout.
@@ -63,7 +64,10 @@ the robot comes back for it later), what a two-step nearest-first tour costs thr
 unknown area on a larger scale, and how long the robot has already hovered near it. A network reads
 the first `ModelConfig.viewpoint_features` columns, so older checkpoints keep their 17. The last two
 place the viewpoint in the image (0-1), where a network with `local_features` samples its encoder's
-feature maps; no scoring net reads them as features."""
+feature maps; no scoring net reads them as features. The last two (`TOUR_COLUMNS`) are the tour
+planner's view (`l2e.explore.tour.tour_features`): where the viewpoint comes in the shortest open
+tour, and how much longer that tour gets if the robot goes to it first. They are zero unless
+`StateConfig.tour_features`, and a network reads them with `ModelConfig.tour_features`."""
 OBS_KEYS = ("image", "robot", "viewpoints", "action_mask")
 
 
@@ -117,6 +121,7 @@ class ObservationSpec:
 
 
 POSITION_COLUMNS = slice(22, 24)
+TOUR_COLUMNS = slice(24, 26)
 NEIGHBOUR_RADIUS_M = 3.0
 HOVER_RADIUS_M = 2.0
 ISOLATION_CAP_M = 10.0
@@ -137,6 +142,9 @@ class StateConfig:
     path_in_image: bool = False
     """mark the pixels of the robot's past path (PATH_BIT): where it has been, which the map alone
     does not say; a network reads it with `ModelConfig.path_channel`"""
+    tour_features: bool = False
+    """fill the tour columns (`TOUR_COLUMNS`) of the viewpoint features: a tour solve per decision
+    (about 2-20 ms), so off unless a network reads them (`ModelConfig.tour_features`)"""
 
     def __post_init__(self) -> None:
         if self.image_size_px < 16:
@@ -233,9 +241,12 @@ def viewpoint_features(
     current_goal_xy_m: tuple[float, float] | None = None,
     path_xy_m: np.ndarray | None = None,
     path_period_s: float = 0.0,
+    tour: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """(max_viewpoints, VIEWPOINT_FEATURES), zero rows for padding. `path_xy_m` (N, 2) are the
-    robot's past positions, one every `path_period_s` seconds."""
+    robot's past positions, one every `path_period_s` seconds; `tour` is each viewpoint's position
+    on the tour and the tour's extra metres through it first (`tour.tour_features`), or None
+    (zero columns)."""
     out = np.zeros((max_viewpoints, VIEWPOINT_FEATURES), dtype=np.float32)
     if not viewpoints:
         return out
@@ -286,6 +297,8 @@ def viewpoint_features(
             hover_s[k] / 30.0,
             (v.ij[0] + 0.5) / side_cells,
             (v.ij[1] + 0.5) / side_cells,
+            tour[0][k] / 10.0 if tour is not None else 0.0,
+            tour[1][k] / 5.0 if tour is not None else 0.0,
         )
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 

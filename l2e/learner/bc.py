@@ -10,10 +10,10 @@ from torch.nn import functional as F
 
 from l2e.common.config import check_ranges
 from l2e.common.model import L2EModel
-from l2e.explore.planners import BASELINES
+from l2e.explore.tour import RULES
 
-EXPERTS = tuple(name for name in BASELINES if name != "rs")
-"""the baselines that may demonstrate (RS is no expert)"""
+EXPERTS = tuple(name for name in RULES if name != "rs")
+"""the rules that may demonstrate (RS is no expert): NF (the paper's), IG, NF+IG and the tour"""
 
 
 @dataclass(frozen=True)

@@ -148,6 +148,12 @@ class RunConfig:
                 f"sim.state.path_in_image is {drawn} but learner.model.path_channel is {read}: "
                 "set both, or neither"
             )
+        filled, read = self.sim.state.tour_features, self.learner.model.tour_features
+        if filled != read:
+            raise ValueError(
+                f"sim.state.tour_features is {filled} but learner.model.tour_features is {read}: "
+                "set both, or neither"
+            )
 
 
 def seeded_learner(config: RunConfig) -> LearnerConfig:

@@ -22,18 +22,22 @@ from l2e.explore.state import (
     to_rgb,
     viewpoint_features,
 )
+from l2e.explore.tour import tour_features
 from l2e.explore.viewpoints import ViewpointConfig
 from l2e.sim.floorplan import FloorPlan
 from l2e.sim.home_source import draw_home, resolve_home
 from l2e.sim.homegen import GeneratorConfig
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
-from l2e.sim.raster import rasterize, sample_start_pose
+from l2e.sim.raster import explorable_free, rasterize, sample_start_pose
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
 from l2e.sim.world import HomeWorld
 
 RENDER_MIN_PX = 256
 """render() upscales the state image (by whole pixels) to at least this size"""
+EXPLORABLE_CACHE_SIZE = 256
+"""homes whose explorable area a process keeps (a 400 m2 home's mask is 0.2 MB)"""
+_EXPLORABLE: dict[tuple, np.ndarray] = {}
 PATH_SAMPLE_S = 0.5
 """the robot's past path reaches the viewpoint features (time spent near each) at this spacing"""
 
@@ -61,6 +65,11 @@ class SimConfig:
     """subtracted from the reward when a decision leaves a goal that is still a viewpoint: the
     1 Hz decisions otherwise barely tell keeping a goal from switching, and a learned policy
     dithers between goals (docs/results_log.md). Evaluation reads explored_m2, never the reward"""
+    coverage_every_step: bool = True
+    """put `coverage` (of the explorable area, a ground-truth measure) in every step's info, as
+    evaluation needs for its coverage-time metrics; the explorable area costs up to a few seconds
+    per new home, which training actors, drawing a new home per episode and never reading it,
+    leave out (False: info has no `coverage`)"""
     random_start: bool = True
     """sample a start pose per seed; False uses the plan's first listed start"""
     cell_size_m: float = 0.05
@@ -292,18 +301,43 @@ class ExplorationEnv(gym.Env):
             "viewpoints": viewpoint_features(
                 self.grid, pose, viewpoints, k, state.unknown_window_m, self.explorer.goal_xy_m,
                 path_xy_m, stride * self.config.control_period_s,
+                tour_features(self.decision, viewpoints) if state.tour_features else None,
             ),
             "action_mask": mask,
         }  # fmt: skip
 
     def coverage(self) -> float:
-        known_free = (self.grid.data == FREE) & self.raster.reachable_free
-        return float(known_free.sum()) / max(float(self.raster.reachable_free.sum()), 1.0)
+        """The share of the explorable area (`explorable_m2`) that the map knows as free."""
+        explorable = self.explorable()
+        known_free = (self.grid.data == FREE) & explorable
+        return float(known_free.sum()) / max(float(explorable.sum()), 1.0)
+
+    def explorable(self) -> np.ndarray:
+        """The free cells the sensor can see from where the robot can drive (`raster.explorable_free`,
+        computed once per home)."""
+        key = (self.plan.name, self.config.generator, self.config.cell_size_m,
+               self.config.robot.radius_m, self.sensor.config.max_range_m)  # fmt: skip
+        if key not in _EXPLORABLE:
+            if len(_EXPLORABLE) >= EXPLORABLE_CACHE_SIZE:
+                _EXPLORABLE.pop(next(iter(_EXPLORABLE)))
+            _EXPLORABLE[key] = explorable_free(self.raster, *key[3:])
+        return _EXPLORABLE[key]
+
+    @property
+    def explorable_m2(self) -> float:
+        return float(self.explorable().sum()) * self.config.cell_size_m**2
+
+    @property
+    def path_length_m(self) -> float:
+        """How far the robot's centre has travelled this episode."""
+        xy = np.asarray(self.trajectory, dtype=np.float64)[:, :2]
+        return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
 
     def _info(self) -> dict:
+        coverage = {"coverage": self.coverage()} if self.config.coverage_every_step else {}
         return {
             "explored_m2": self.grid.explored_m2,
-            "coverage": self.coverage(),
+            **coverage,
             "collisions": self.world.collisions,
             "sim_time_s": self.world.time_s,
             "num_viewpoints": len(self.decision.viewpoints),

@@ -1,5 +1,6 @@
 """Resolve what a user names as a home: a built-in name, a HouseExpo JSON file, `generated:SEED`,
-or a folder of plans (`plans:FOLDER`, optionally one half of it: `plans:FOLDER#train`).
+a member of the large suite (`large:K`), or a folder of plans (`plans:FOLDER`, optionally one half
+of it: `plans:FOLDER#train`). For training, `generated` and `large-train` draw a new home per episode.
 
 A folder's halves are fixed by a hash of each file's name, not by its order or count, so a plan
 stays on its side when plans are added: train on one half, judge generalization on the other.
@@ -13,7 +14,14 @@ from pathlib import Path
 import numpy as np
 
 from l2e.sim.floorplan import FloorPlan
-from l2e.sim.homegen import GeneratorConfig, generate_home
+from l2e.sim.homegen import (
+    LARGE_SUITE_SIZE,
+    LARGE_TRAIN_SEED_MIN,
+    GeneratorConfig,
+    generate_home,
+    large_home,
+    large_training_home,
+)
 from l2e.sim.homes import BUILTIN_HOMES, make_home
 from l2e.sim.houseexpo import load_houseexpo
 
@@ -29,6 +37,15 @@ def resolve_home(spec: str, generator: GeneratorConfig | None = None) -> FloorPl
         if not seed_text.lstrip("-").isdigit():
             raise ValueError(f"'{spec}': the generator seed must be an integer, got '{seed_text}'")
         return generate_home(int(seed_text), generator)
+    for prefix, make in (("large:", large_home), ("large-seed:", large_training_home)):
+        if spec.startswith(prefix):
+            text = spec.removeprefix(prefix)
+            if not text.isdigit():
+                raise ValueError(f"'{spec}': expected an integer after '{prefix}', got '{text}'")
+            try:
+                return make(int(text))
+            except ValueError as error:
+                raise ValueError(f"'{spec}': {error}") from None
     if spec.startswith("plans:"):
         raise ValueError(f"'{spec}' names a folder of plans: draw one with draw_home()")
     if spec.endswith(".json") or Path(spec).exists():
@@ -40,6 +57,8 @@ def draw_home(spec: str, rng: np.random.Generator) -> str:
     """A concrete home for one episode: `generated` gets a fresh seed, `plans:...` a random file."""
     if spec == "generated":
         return f"generated:{int(rng.integers(1 << 30))}"
+    if spec == "large-train":
+        return f"large-seed:{int(rng.integers(LARGE_TRAIN_SEED_MIN, 1 << 30))}"
     if spec.startswith("plans:"):
         files = plan_files(spec)
         return files[int(rng.integers(len(files)))]
@@ -48,7 +67,7 @@ def draw_home(spec: str, rng: np.random.Generator) -> str:
 
 def check_home_spec(spec: str) -> None:
     """Raise a ValueError naming `spec` if no episode could be drawn from it."""
-    if spec == "generated":
+    if spec in ("generated", "large-train"):
         return
     if spec.startswith("plans:"):
         plan_files(spec)
@@ -76,3 +95,7 @@ def plan_files(spec: str) -> list[str]:
 def plan_half(name: str) -> str:
     """`train` or `heldout`, from a hash of the plan's name: stable as the folder grows."""
     return "train" if hashlib.sha256(name.encode()).digest()[0] % 2 == 0 else "heldout"
+
+
+LARGE_SUITE = tuple(f"large:{k}" for k in range(LARGE_SUITE_SIZE))
+"""`--homes large`: the evaluation suite of large homes"""

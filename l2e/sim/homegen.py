@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from l2e.sim.floorplan import FloorPlan, PlanBuilder, box, legs
+from l2e.sim.houseexpo import budget_for_area_s
 from l2e.sim.raster import drivable_component, rasterize
 
 
@@ -178,3 +179,52 @@ def all_rooms_reachable(plan: FloorPlan, config: GeneratorConfig | None = None) 
         if not drivable[i0 : i1 + 1, j0 : j1 + 1].any():
             return False
     return True
+
+
+LARGE_HOME_CONFIG = GeneratorConfig(
+    width_m=(14.0, 24.0), height_m=(11.0, 19.0), max_room_area_m2=30.0, corridor_probability=0.6
+)
+"""Homes where a plan must reason about the whole home: 150-400 m2 in 12 to 25 rooms and
+corridors (a corridor counts as a room), with dead ends and the generator's furniture"""
+LARGE_SUITE_SIZE = 20
+LARGE_AREA_M2 = (150.0, 400.0)
+"""the reachable free area a member of the suite must have"""
+LARGE_MIN_ROOMS = 8
+LARGE_SUITE_SEEDS = tuple(range(LARGE_SUITE_SIZE))
+"""the generator seeds of the suite: the first seeds from 0 up that pass `suite_member_ok` (its
+test checks every one), fixed here so that a suite member costs one generation"""
+LARGE_TRAIN_SEED_MIN = 1_000_000
+"""training draws large homes from seeds at or above this; the suite's are far below it"""
+
+
+def large_home(index: int) -> FloorPlan:
+    """Member `index` (0 .. LARGE_SUITE_SIZE - 1) of the fixed evaluation suite of large homes
+    (`--homes large`): the index-th generator seed, from 0 up, whose home has LARGE_AREA_M2 of
+    reachable free space and LARGE_MIN_ROOMS rooms, named `large_<index>`."""
+    if not 0 <= index < LARGE_SUITE_SIZE:
+        raise ValueError(f"large home index must be in 0..{LARGE_SUITE_SIZE - 1}, got {index}")
+    return _with_area_budget(
+        generate_home(LARGE_SUITE_SEEDS[index], LARGE_HOME_CONFIG), f"large_{index}"
+    )
+
+
+def large_training_home(seed: int) -> FloorPlan:
+    """A large home for training, from a seed at or above LARGE_TRAIN_SEED_MIN (never the suite's)."""
+    if seed < LARGE_TRAIN_SEED_MIN:
+        raise ValueError(
+            f"large training seeds start at {LARGE_TRAIN_SEED_MIN} (lower ones hold the "
+            f"evaluation suite), got {seed}"
+        )
+    return _with_area_budget(generate_home(seed, LARGE_HOME_CONFIG), f"large_seed_{seed}")
+
+
+def suite_member_ok(plan: FloorPlan) -> bool:
+    """Whether a generated home qualifies for the large suite (area and room count)."""
+    area_m2 = rasterize(plan, 0.05, LARGE_HOME_CONFIG.drivable_radius_m).reachable_free_m2
+    return LARGE_AREA_M2[0] <= area_m2 <= LARGE_AREA_M2[1] and len(plan.rooms) >= LARGE_MIN_ROOMS
+
+
+def _with_area_budget(plan: FloorPlan, name: str) -> FloorPlan:
+    """The floor plans' budget rule (`houseexpo.budget_for_area_s` of the reachable free area)."""
+    area_m2 = rasterize(plan, 0.05, LARGE_HOME_CONFIG.drivable_radius_m).reachable_free_m2
+    return FloorPlan(**{**plan.__dict__, "name": name, "time_budget_s": budget_for_area_s(area_m2)})

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from PIL import Image, ImageDraw
 from scipy import ndimage
@@ -125,3 +126,48 @@ def sample_start_pose(
     i, j = candidates[rng.integers(len(candidates))]
     x, y = raster.ij_to_xy(int(i), int(j))
     return (x, y, float(rng.uniform(-math.pi, math.pi)))
+
+
+EXPLORABLE_STRIDE_M = 0.2
+"""spacing of the robot positions the explorable area is seen from (finer changes it by < 0.5 %)"""
+EXPLORABLE_RAYS = 720
+"""rays per position: 0.5 degree, 3.5 cm apart at 4 m, finer than a 5 cm cell"""
+
+
+def explorable_free(raster: PlanRaster, drivable_radius_m: float, max_range_m: float) -> np.ndarray:
+    """The free cells a sensor of `max_range_m` sees from some position the robot can drive to
+    from its start (the drivable component, every `EXPLORABLE_STRIDE_M`, looking all around):
+    what a planner could map at best, so coverage's fair denominator. From the world itself, not
+    from any planner's run; furniture legs let rays through between them, as they do the sensor's."""
+    component = drivable_component(raster, drivable_radius_m)
+    stride = max(1, round(EXPLORABLE_STRIDE_M / raster.cell_size_m))
+    positions = np.argwhere(component[::stride, ::stride]) * stride
+    # also every drivable cell next to a non-drivable one: the positions nearest the walls and
+    # the furniture see what the sparse lattice behind them cannot
+    edge = component & ~ndimage.binary_erosion(component)
+    positions = np.concatenate([positions, np.argwhere(edge)]).astype(np.int64)
+    angles = np.linspace(0.0, 2 * np.pi, EXPLORABLE_RAYS, endpoint=False)
+    seen = _cast_from(
+        raster.obstacle, raster.free, positions, np.cos(angles), np.sin(angles),
+        max_range_m / raster.cell_size_m,
+    )  # fmt: skip
+    return seen & raster.free
+
+
+@numba.njit(cache=True)
+def _cast_from(obstacle, free, positions, cos, sin, range_cells):
+    """Mark every cell that a ray from a cell centre in `positions` crosses before an obstacle or
+    the range (half-cell steps; out-of-home cells stop a ray, as the outline's wall would)."""
+    rows, cols = obstacle.shape
+    seen = np.zeros((rows, cols), dtype=np.bool_)
+    steps = int(range_cells * 2)
+    for p in range(len(positions)):
+        ci, cj = positions[p, 0] + 0.5, positions[p, 1] + 0.5
+        for r in range(len(cos)):
+            di, dj = sin[r] * 0.5, cos[r] * 0.5
+            for s in range(steps + 1):
+                i, j = int(ci + di * s), int(cj + dj * s)
+                if i < 0 or j < 0 or i >= rows or j >= cols or obstacle[i, j] or not free[i, j]:
+                    break
+                seen[i, j] = True
+    return seen

@@ -32,3 +32,20 @@ def test_the_digest_tells_weights_apart():
     assert weights_digest(state) == weights_digest(same)
     assert weights_digest(state) != weights_digest(dict(state, a=np.full(3, 1e-6, np.float32)))
     assert weights_digest(state) != weights_digest(dict(state, b=np.ones(4, np.float32)))
+
+
+def test_the_tour_planner_demonstrates_through_the_env():
+    from l2e.actors.actor import ExpertActor
+    from l2e.explore.tour import TourPlanner
+    from l2e.sim.env import ExplorationEnv, SimConfig
+
+    env = ExplorationEnv(SimConfig(home="furnished_home_1", time_budget_s=10.0))
+    observation, _ = env.reset(seed=2)
+    expert = ExpertActor("tour")
+    reference = TourPlanner()
+    for _ in range(4):
+        action = expert.act(observation, env)
+        assert action == reference.select(env.decision.viewpoints, observation, env.decision)
+        observation, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break

@@ -130,3 +130,19 @@ def test_the_efficientnet_encoder_scores_viewpoints():
     obs = _obs(2, 4, [4, 3], size=64)
     logits = _scores(model, obs)[0]
     assert logits.shape == (2, 4) and torch.isfinite(logits[0]).all()
+
+
+def test_the_tour_columns_reach_only_a_network_that_reads_them():
+    from l2e.explore.state import TOUR_COLUMNS
+
+    obs = _obs(2, 4, [4, 3])
+    obs["viewpoints"][..., TOUR_COLUMNS] = 0.0
+    moved = dict(obs, viewpoints=obs["viewpoints"].clone())
+    moved["viewpoints"][0, 1, TOUR_COLUMNS] = torch.tensor([0.3, 0.8])
+    plain = L2EModel(TINY)
+    for a, b in zip(_scores(plain, obs), _scores(plain, moved), strict=True):
+        torch.testing.assert_close(a, b)
+    reading = L2EModel(ModelConfig(**{**TINY.__dict__, "tour_features": True}))
+    before, after = _scores(reading, obs)[0], _scores(reading, moved)[0]
+    assert not torch.allclose(before[0, 1], after[0, 1])
+    torch.testing.assert_close(before[1], after[1])  # the other state is untouched

@@ -103,3 +103,32 @@ def test_intervals_are_student_t_with_the_sample_std():
     areas = [10.0, 12.0, 14.0]  # sample std 2: half-width 4.303 * 2 / sqrt(3) = 4.97
     table = markdown_table([_episode("h", "nf", s, a) for s, a in enumerate(areas)])
     assert "12.0 ± 5.0" in table and "Student-t" in table
+
+
+def test_the_coverage_columns_come_from_each_episodes_curve(tmp_path):
+    # one planner that maps the whole (small) home within a long budget, one that never moves on
+    config = replace(SimConfig(time_budget_s=240.0), state=StateConfig(image_size_px=32))
+    results = run_bench(["empty_home_1"], ["tour"], [0], config, workers=1, progress=False)
+    episode = results[0]
+    assert episode.explorable_m2 > 0 and episode.budget_s == 240.0
+    curve = np.array(episode.coverage_curve)
+    assert curve[0, 1] < 0.9 <= curve[-1, 1] <= 1.0  # it got to 90 % of the explorable area
+    assert 0 < episode.t90_s < episode.sim_time_s and episode.path_length_m > 1.0
+    assert 0 < episode.auc < 1
+    table = markdown_table(results)
+    assert "| tour | " in table and "1 of 1" in table  # reached 90 %
+    paths = write_outputs(results, tmp_path)
+    header = paths["csv"].read_text().splitlines()[0].split(",")
+    assert {"t90_s", "t99_s", "auc", "path_length_m", "goal_switches", "explorable_m2"} <= set(
+        header
+    )
+    short = replace(episode, t90_s=None, t99_s=None)
+    assert "| tour | " in markdown_table([short]) and "0 of 1" in markdown_table([short])
+
+
+def test_median_time_counts_an_episode_that_never_got_there_as_the_latest():
+    from l2e.evaluation.bench import median_time_s
+
+    assert median_time_s([10.0, 30.0, None]) == 30.0
+    assert median_time_s([10.0, None]) is None  # half never did
+    assert median_time_s([10.0, 20.0, 30.0, None]) == 25.0

@@ -98,3 +98,13 @@ def test_one_seed_sets_the_run_and_its_learner_unless_the_learner_names_its_own(
     assert config.learner.seed is None and seeded_learner(config).seed == 7
     own = load_run_config(None, ["seed=7", "learner.seed=3"])
     assert seeded_learner(own).seed == 3
+
+
+def test_filling_the_tour_columns_and_reading_them_go_together():
+    with pytest.raises(ValueError, match="tour_features is False but learner.model.tour_features"):
+        apply_overrides(RunConfig(), {"learner": {"model": {"tour_features": True}}})
+    both = apply_overrides(
+        RunConfig(),
+        {"sim": {"state": {"tour_features": True}}, "learner": {"model": {"tour_features": True}}},
+    )
+    assert both.sim.state.tour_features and both.learner.model.tour_features

@@ -1,0 +1,240 @@
+"""The tour planner (FUEL's global tour): the next goal is the first viewpoint of the shortest open
+tour from the robot through every candidate viewpoint, by path length.
+
+    planner = TourPlanner(TourConfig())
+    index = planner.select(decision.viewpoints, None, decision)
+
+A greedy rule goes to the best viewpoint now and pays for it later with trips back across the home;
+a tour orders all of them at once. Travel costs are path lengths: from the robot, the decision's
+own distance field; between viewpoints, Dijkstra on the navigable cells coarsened to
+`coarse_cell_m`. Each viewpoint's gain does not enter the order: a tour visits every viewpoint
+once, so a per-viewpoint reward would add the same amount to every tour. With a `switch_margin_m`
+the kept goal changes only when a tour that starts elsewhere is that much shorter than the tour
+that keeps it (measured: any margin explored less than none; see its docstring).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import fast_tsp
+import numba
+import numpy as np
+
+from l2e.explore.decision import DecisionState
+from l2e.explore.navigation import _sift_down, _sift_up
+from l2e.explore.planners import BASELINES, Planner
+from l2e.explore.state import current_goal_index
+from l2e.explore.viewpoints import Viewpoint
+
+ROBOT = 0
+"""the robot's row and column in a tour's cost matrix; viewpoint k is k + 1"""
+
+
+@dataclass(frozen=True)
+class TourConfig:
+    """What the tour weighs (swept in docs/baselines.md)."""
+
+    switch_margin_m: float = 0.0
+    """metres of tour a new first goal must save over the tour that keeps the goal (the fresh tour
+    with the kept goal moved to its front). 0 follows the fresh tour: on large training homes
+    (not the evaluation suite) 0.25, 0.5, 1 and 3 m each explored less (docs/baselines.md), and
+    the fresh tour already switches goals less often than NF+IG"""
+    coarse_cell_m: float = 0.2
+    """cell size of the grid the viewpoint-to-viewpoint paths are measured on (4 map cells)"""
+    solver_time_s: float = 0.002
+    """fast-tsp's search time per tour (exact up to 20 viewpoints): at K = 32 in the large homes,
+    2 ms found the best tour of every solver tried (bench/tour_solvers.py)"""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.switch_margin_m) and self.switch_margin_m >= 0):
+            raise ValueError(
+                f"tour switch_margin_m must be a number >= 0, got {self.switch_margin_m}"
+            )
+        if not self.coarse_cell_m > 0:
+            raise ValueError(f"tour coarse_cell_m must be positive, got {self.coarse_cell_m}")
+        if not self.solver_time_s > 0:
+            raise ValueError(f"tour solver_time_s must be positive, got {self.solver_time_s}")
+
+
+class TourPlanner(Planner):
+    """Goes to the first viewpoint of the shortest open tour; keeps its goal unless a clearly
+    shorter tour starts elsewhere."""
+
+    name = "tour"
+
+    def __init__(self, config: TourConfig | None = None) -> None:
+        self.config = config or TourConfig()
+        self._goal_xy_m: tuple[float, float] | None = None
+        self.order: list[int] = []
+        """the last decision's tour: viewpoint indices in visiting order (a state feature)"""
+        self.cost_m: np.ndarray = np.zeros((1, 1))
+        """the last decision's travel costs, robot first (`ROBOT`)"""
+
+    def reset(self, seed: int | None = None) -> None:
+        self._goal_xy_m = None
+        self.order = []
+
+    def select(self, viewpoints, observation=None, decision=None) -> int:
+        if decision is None or decision.field is None:
+            raise ValueError("the tour planner needs the decision state (map and distance field)")
+        if len(viewpoints) == 1:
+            self.order, self._goal_xy_m = [0], viewpoints[0].xy_m
+            return 0
+        self.cost_m = tour_costs_m(decision, viewpoints, self.config.coarse_cell_m)
+        fresh = solve_open_tour(self.cost_m, self.config.solver_time_s)
+        order = fresh
+        kept = current_goal_index(viewpoints, self._goal_xy_m)
+        if kept >= 0 and fresh[1] != kept + 1:
+            through_kept = first_moved(fresh, kept + 1)
+            saving_m = tour_length_m(self.cost_m, through_kept) - tour_length_m(self.cost_m, fresh)
+            if saving_m < self.config.switch_margin_m:
+                order = through_kept
+        self.order = [node - 1 for node in order[1:]]
+        self._goal_xy_m = viewpoints[self.order[0]].xy_m
+        return self.order[0]
+
+
+def tour_features(
+    decision: DecisionState, viewpoints: list[Viewpoint], config: TourConfig | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per viewpoint: its position on the shortest open tour (0 is the tour's first) and how many
+    metres longer the tour gets with it visited first (0 for the first): what the tour planner
+    decides by, as state features a policy can read."""
+    config = config or TourConfig()
+    n = len(viewpoints)
+    if n == 0 or decision.field is None:
+        return np.zeros(n), np.zeros(n)
+    if n == 1:
+        return np.zeros(1), np.zeros(1)
+    cost = tour_costs_m(decision, viewpoints, config.coarse_cell_m)
+    order = solve_open_tour(cost, config.solver_time_s)
+    best_m = tour_length_m(cost, order)
+    position = np.empty(n)
+    position[[node - 1 for node in order[1:]]] = np.arange(n)
+    extra_m = np.array([tour_length_m(cost, first_moved(order, k + 1)) - best_m for k in range(n)])
+    return position, np.maximum(extra_m, 0.0)
+
+
+def first_moved(order: list[int], node: int) -> list[int]:
+    """The tour `order` with `node` moved to right after the robot: what going there first costs
+    (at most; a fresh solve from it could be shorter, for one more solve's time)."""
+    return [ROBOT, node, *[n for n in order[1:] if n != node]]
+
+
+def tour_costs_m(decision: DecisionState, viewpoints: list[Viewpoint], coarse_cell_m: float):
+    """(K + 1, K + 1) path lengths in metres, robot first: the robot's row is the decision's distance
+    field (exact), the rest coarse Dijkstra between viewpoints; symmetric."""
+    field = decision.field
+    factor = max(1, round(coarse_cell_m / field.cell_size_m))
+    coarse = _coarsen(field.navigable, factor)
+    cells = np.array([v.ij for v in viewpoints], dtype=np.int64) // factor
+    between = _pairwise_lengths(coarse, cells) * factor * field.cell_size_m
+    cost = np.zeros((len(viewpoints) + 1,) * 2)
+    cost[1:, 1:] = np.triu(between) + np.triu(between, 1).T
+    cost[0, 1:] = cost[1:, 0] = [v.distance_m for v in viewpoints]
+    # two viewpoints the coarse grid cannot join (a gap narrower than a coarse cell) are joined
+    # through the robot, which reaches both
+    through_robot = cost[0, 1:, None] + cost[None, 0, 1:]
+    cost[1:, 1:] = np.where(np.isfinite(cost[1:, 1:]), cost[1:, 1:], through_robot)
+    return cost
+
+
+def tour_length_m(cost_m: np.ndarray, order: list[int]) -> float:
+    """The length of the open tour visiting `order` (no return)."""
+    return float(sum(cost_m[a, b] for a, b in zip(order[:-1], order[1:], strict=True)))
+
+
+def solve_open_tour(cost_m: np.ndarray, time_s: float = 0.002) -> list[int]:
+    """The shortest open path from the robot (node `ROBOT`) through every node, by fast-tsp.
+
+    fast-tsp solves symmetric closed tours in integers (at most 65535): one extra node, joined to
+    the robot at 0 and to every other node at the largest cost, makes its best closed tour the best
+    open path from the robot plus that constant. Lengths are scaled so the longest edge is 4000."""
+    n = len(cost_m)
+    if n <= 2:
+        return list(range(n))
+    scale = 4000.0 / max(float(cost_m.max()), 1e-9)
+    m = np.full((n + 1, n + 1), 65535, dtype=np.int64)
+    m[:n, :n] = np.round(cost_m * scale)
+    m[n, n] = 0
+    m[n, ROBOT] = m[ROBOT, n] = 0
+    tour = fast_tsp.find_tour(m.tolist(), time_s, max_threads=1)
+    k = tour.index(ROBOT)
+    tour = tour[k:] + tour[:k]
+    if tour[1] == n:  # the extra node right after the robot: the path runs the other way
+        tour = [ROBOT, *tour[1:][::-1]]
+    return [t for t in tour if t != n]
+
+
+def _coarsen(navigable: np.ndarray, factor: int) -> np.ndarray:
+    """A coarse cell is navigable when any of its factor x factor cells is (navigable cells on the
+    two sides of a wall lie two inflation radii apart, far more than a coarse cell)."""
+    rows, cols = navigable.shape
+    padded = np.zeros((-(-rows // factor) * factor, -(-cols // factor) * factor), dtype=bool)
+    padded[:rows, :cols] = navigable
+    return padded.reshape(padded.shape[0] // factor, factor, -1, factor).any(axis=(1, 3))
+
+
+@numba.njit(cache=True)
+def _pairwise_lengths(navigable, cells):
+    """8-connected shortest path lengths (in cells) between every two of `cells`, upper triangle
+    (k > s) and diagonal: one Dijkstra from each (navigation's indexed heap), stopped once it has
+    settled the cells after its own (the lower triangle is the same paths backwards). inf where
+    none joins them."""
+    rows, cols = navigable.shape
+    size = rows * cols
+    n = len(cells)
+    out = np.full((n, n), np.inf)
+    wanted = np.zeros(size, dtype=np.int64)  # how many of the cells still to settle are here
+    di = (-1, -1, -1, 0, 0, 1, 1, 1)
+    dj = (-1, 0, 1, -1, 1, -1, 0, 1)
+    cost = np.empty(size)
+    heap = np.empty(size, dtype=np.int64)
+    where = np.empty(size, dtype=np.int64)
+    for s in range(n):
+        wanted[:] = 0
+        left = 0
+        for k in range(s + 1, n):
+            wanted[cells[k, 0] * cols + cells[k, 1]] += 1
+            left += 1
+        cost[:] = np.inf
+        where[:] = -1
+        source = cells[s, 0] * cols + cells[s, 1]
+        cost[source] = 0.0
+        heap[0] = source
+        where[source] = 0
+        count = 1
+        while count > 0 and left > 0:
+            index = heap[0]
+            where[index] = -2  # settled
+            left -= wanted[index]
+            count -= 1
+            if count > 0:
+                heap[0] = heap[count]
+                where[heap[0]] = 0
+                _sift_down(heap, where, cost, 0, count)
+            i, j = index // cols, index % cols
+            for m in range(8):
+                a, b = i + di[m], j + dj[m]
+                if a < 0 or b < 0 or a >= rows or b >= cols or not navigable[a, b]:
+                    continue
+                neighbour = a * cols + b
+                if where[neighbour] == -2:
+                    continue
+                step = 1.4142135623730951 if di[m] != 0 and dj[m] != 0 else 1.0
+                if cost[index] + step < cost[neighbour]:
+                    cost[neighbour] = cost[index] + step
+                    if where[neighbour] == -1:
+                        heap[count] = neighbour
+                        where[neighbour] = count
+                        count += 1
+                    _sift_up(heap, where, cost, where[neighbour])
+        for k in range(s, n):
+            out[s, k] = cost[cells[k, 0] * cols + cells[k, 1]]
+    return out
+
+
+RULES = {**BASELINES, "tour": TourPlanner}
+"""every rule-based planner by name: the paper's four baselines and the tour planner"""
