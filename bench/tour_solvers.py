@@ -1,11 +1,14 @@
-"""Which TSP solver the tour planner uses: tour length and time per solve on K = 32 viewpoints.
+"""Which TSP solver the tour planner uses, and what a tour decision costs: tour length and time per
+solve on K = 32 viewpoints, and the planner's time per decision in real episodes.
 
-    python bench/tour_solvers.py [--instances 40] [--out bench/results]
+    python bench/tour_solvers.py [--instances 40] [--episodes 4] [--out bench/results]
 
 Instances: in the large homes (`--homes large`) fully mapped, the robot and 32 viewpoints at random
-drivable cells, path lengths as the tour planner measures them (its cost matrix, robot first). Each
-solver finds the shortest open path from the robot through all 32; quality is its length over the
-best any solver found on that instance (1.000 = the best). One core, one thread.
+drivable cells, path lengths as the tour planner measures them (its cost matrix, robot first): the
+worst case, since a real decision's map is partly known and its paths shorter. Each solver finds the
+shortest open path from the robot through all 32; quality is its length over the best any solver
+found on that instance (1.000 = the best). Then the tour planner's `select` (cost matrix, solve,
+the kept-goal check) timed at every decision of tour episodes in large homes. One core, one thread.
 """
 
 from __future__ import annotations
@@ -20,10 +23,11 @@ import elkai
 import numpy as np
 from common import machine, report
 
+from l2e.evaluation.episode import evaluation_env, run_episode
 from l2e.explore.decision import DecisionState
 from l2e.explore.grid import FREE, OCCUPIED, OccupancyGrid
 from l2e.explore.navigation import compute_distance_field
-from l2e.explore.tour import ROBOT, solve_open_tour, tour_costs_m, tour_length_m
+from l2e.explore.tour import ROBOT, TourPlanner, solve_open_tour, tour_costs_m, tour_length_m
 from l2e.explore.viewpoints import Viewpoint
 from l2e.sim.home_source import LARGE_SUITE, resolve_home
 from l2e.sim.raster import drivable_component, rasterize
@@ -63,8 +67,8 @@ def instances(count: int, seed: int = 0) -> list[np.ndarray]:
     return out
 
 
-def elkai_solver(runs: int):
-    """LKH-3 on the asymmetric matrix whose every return to the robot is free."""
+def elkai_float_solver(runs: int):
+    """LKH-3 on the metres as floats (elkai rounds them itself)."""
 
     def solve(cost):
         sub = cost.copy()
@@ -74,9 +78,32 @@ def elkai_solver(runs: int):
     return solve
 
 
+def elkai_solver(runs: int):
+    """The tour planner's own `solve_open_tour`: LKH-3 on whole millimetres."""
+    return lambda cost: solve_open_tour(cost, runs)
+
+
 def fast_tsp_solver(budget_s: float):
-    """The tour planner's own `solve_open_tour` (fast-tsp), at this time budget."""
-    return lambda cost: solve_open_tour(cost, budget_s)
+    """fast-tsp wants a symmetric integer matrix (at most 65535): one extra node, joined to the
+    robot at 0 and to every other node at the largest cost, makes its best closed tour the best
+    open path from the robot. Its search runs for a wall-clock budget, so its tours change with the
+    machine's load once there are more than 20 nodes."""
+    import fast_tsp
+
+    def solve(cost):
+        n = len(cost)
+        m = np.full((n + 1, n + 1), 65535, dtype=np.int64)
+        m[:n, :n] = np.round(cost * (4000.0 / cost.max()))
+        m[n, n] = 0
+        m[n, ROBOT] = m[ROBOT, n] = 0
+        tour = fast_tsp.find_tour(m.tolist(), budget_s, max_threads=1)
+        k = tour.index(ROBOT)
+        tour = tour[k:] + tour[:k]
+        if tour[1] == n:
+            tour = [ROBOT, *tour[1:][::-1]]
+        return [t for t in tour if t != n]
+
+    return solve
 
 
 def ortools_solver(budget_ms: int):
@@ -114,19 +141,26 @@ def ortools_solver(budget_ms: int):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--instances", type=int, default=40)
+    parser.add_argument("--episodes", type=int, default=4, help="tour episodes in large homes")
     parser.add_argument("--out", default=None, help="folder for the JSON (default bench/results)")
     args = parser.parse_args()
     cases = instances(args.instances)
     solvers = {
-        "elkai (LKH-3), 1 run": elkai_solver(1),
-        "elkai (LKH-3), 10 runs": elkai_solver(10),
+        "elkai (LKH-3) on float metres, 1 run": elkai_float_solver(1),
+        "elkai (LKH-3) on integer mm, 1 run (picked)": elkai_solver(1),
+        "elkai (LKH-3) on integer mm, 10 runs": elkai_solver(10),
         "fast-tsp, 1 ms": fast_tsp_solver(0.001),
         "fast-tsp, 2 ms": fast_tsp_solver(0.002),
         "fast-tsp, 5 ms": fast_tsp_solver(0.005),
         "fast-tsp, 20 ms": fast_tsp_solver(0.02),
-        "OR-Tools, cheapest arc": ortools_solver(0),
-        "OR-Tools, guided local search 20 ms": ortools_solver(20),
     }
+    try:
+        import ortools  # noqa: F401  (it pins protobuf < 7, which the logs' packages outgrow)
+
+        solvers["OR-Tools, cheapest arc"] = ortools_solver(0)
+        solvers["OR-Tools, guided local search 20 ms"] = ortools_solver(20)
+    except ImportError:
+        print("OR-Tools is not installed: its rows are left out (pip install ortools)")
     lengths = {name: [] for name in solvers}
     times = {name: [] for name in solvers}
     for cost, _ in cases:
@@ -143,16 +177,52 @@ def main() -> None:
         rows.append([name, float(ratio.mean()), float(ratio.max()), float(np.mean(ratio <= 1 + 1e-9)),
                      float(np.median(times[name]) * 1e3), float(np.max(times[name]) * 1e3)])  # fmt: skip
     costs_ms = [t * 1e3 for _, t in cases]
+    select_ms, counts = episode_decisions(args.episodes)
+    select_ms, counts = np.array(select_ms), np.array(counts)
+    many = select_ms[counts >= 24]
+    decision = {
+        "decisions": len(select_ms),
+        "select_ms_median": float(np.median(select_ms)),
+        "select_ms_p95": float(np.percentile(select_ms, 95)),
+        "select_ms_max": float(select_ms.max()),
+        "viewpoints_median": float(np.median(counts)),
+        "viewpoints_max": int(counts.max()),
+        "select_ms_median_k_ge_24": float(np.median(many)) if len(many) else None,
+        "k32_worst_case_ms_median": float(np.median(costs_ms))
+        + float(np.median(times["elkai (LKH-3) on integer mm, 1 run (picked)"]) * 1e3),
+    }  # fmt: skip
     report(
         "tour_solvers",
         ["solver", "length / best (mean)", "worst", "share best", "ms per solve (median)", "ms (max)"],
         rows,
         {"instances": len(cases), "viewpoints": K,
-         "cost_matrix_ms_median": float(np.median(costs_ms)), "cost_matrix_ms_max": float(np.max(costs_ms))},
+         "cost_matrix_ms_median": float(np.median(costs_ms)), "cost_matrix_ms_max": float(np.max(costs_ms)),
+         "tour_decisions": decision},
         out_dir=args.out,
     )  # fmt: skip
     print(f"cost matrix (coarse Dijkstra between 32 viewpoints): median {np.median(costs_ms):.2f} ms, "
           f"max {np.max(costs_ms):.2f} ms; machine {machine()}")  # fmt: skip
+    print(f"tour decisions in {args.episodes} large-home episodes: {decision}")
+
+
+def episode_decisions(episodes: int) -> tuple[list[float], list[int]]:
+    """The tour planner's select time (ms) and viewpoint count at every decision of `episodes`
+    tour episodes in the large suite (seed 0)."""
+    select_ms, counts = [], []
+
+    class Timed(TourPlanner):
+        def select(self, viewpoints, observation=None, decision=None):
+            start = time.perf_counter()
+            index = super().select(viewpoints, observation, decision)
+            select_ms.append((time.perf_counter() - start) * 1e3)
+            counts.append(len(viewpoints))
+            return index
+
+    run_episode(evaluation_env("empty_home_1"), Timed(), 0)  # compile
+    select_ms.clear(), counts.clear()
+    for k in range(episodes):
+        run_episode(evaluation_env(LARGE_SUITE[k]), Timed(), 0)
+    return select_ms, counts
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import fast_tsp
+import elkai
 import numba
 import numpy as np
 
@@ -43,9 +43,9 @@ class TourConfig:
     the fresh tour already switches goals less often than NF+IG"""
     coarse_cell_m: float = 0.2
     """cell size of the grid the viewpoint-to-viewpoint paths are measured on (4 map cells)"""
-    solver_time_s: float = 0.002
-    """fast-tsp's search time per tour (exact up to 20 viewpoints): at K = 32 in the large homes,
-    2 ms found the best tour of every solver tried (bench/tour_solvers.py)"""
+    solver_runs: int = 1
+    """LKH-3 runs per tour (elkai): at K = 32 in the large homes one run found the best tour of
+    every solver tried (bench/tour_solvers.py)"""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.switch_margin_m) and self.switch_margin_m >= 0):
@@ -54,8 +54,8 @@ class TourConfig:
             )
         if not self.coarse_cell_m > 0:
             raise ValueError(f"tour coarse_cell_m must be positive, got {self.coarse_cell_m}")
-        if not self.solver_time_s > 0:
-            raise ValueError(f"tour solver_time_s must be positive, got {self.solver_time_s}")
+        if self.solver_runs < 1:
+            raise ValueError(f"tour solver_runs must be >= 1, got {self.solver_runs}")
 
 
 class TourPlanner(Planner):
@@ -83,7 +83,7 @@ class TourPlanner(Planner):
             self.order, self._goal_xy_m = [0], viewpoints[0].xy_m
             return 0
         self.cost_m = tour_costs_m(decision, viewpoints, self.config.coarse_cell_m)
-        fresh = solve_open_tour(self.cost_m, self.config.solver_time_s)
+        fresh = solve_open_tour(self.cost_m, self.config.solver_runs)
         order = fresh
         kept = current_goal_index(viewpoints, self._goal_xy_m)
         if kept >= 0 and fresh[1] != kept + 1:
@@ -109,7 +109,7 @@ def tour_features(
     if n == 1:
         return np.zeros(1), np.zeros(1)
     cost = tour_costs_m(decision, viewpoints, config.coarse_cell_m)
-    order = solve_open_tour(cost, config.solver_time_s)
+    order = solve_open_tour(cost, config.solver_runs)
     best_m = tour_length_m(cost, order)
     position = np.empty(n)
     position[[node - 1 for node in order[1:]]] = np.arange(n)
@@ -146,26 +146,27 @@ def tour_length_m(cost_m: np.ndarray, order: list[int]) -> float:
     return float(sum(cost_m[a, b] for a, b in zip(order[:-1], order[1:], strict=True)))
 
 
-def solve_open_tour(cost_m: np.ndarray, time_s: float = 0.002) -> list[int]:
-    """The shortest open path from the robot (node `ROBOT`) through every node, by fast-tsp.
-
-    fast-tsp solves symmetric closed tours in integers (at most 65535): one extra node, joined to
-    the robot at 0 and to every other node at the largest cost, makes its best closed tour the best
-    open path from the robot plus that constant. Lengths are scaled so the longest edge is 4000."""
+def solve_open_tour(cost_m: np.ndarray, runs: int = 1) -> list[int]:
+    """The shortest open path from the robot (node `ROBOT`) through every node: LKH-3 (elkai) on
+    the asymmetric matrix whose every return to the robot is free, so that its best closed tour is
+    the best open path. LKH is seeded, so the same map gives the same tour on any machine and
+    under any load (a solver with a time budget would not); lengths go in as whole millimetres,
+    as LKH wants integers (elkai's float path rounds coarser and found tours 1.5 % longer)."""
     n = len(cost_m)
     if n <= 2:
         return list(range(n))
-    scale = 4000.0 / max(float(cost_m.max()), 1e-9)
-    m = np.full((n + 1, n + 1), 65535, dtype=np.int64)
-    m[:n, :n] = np.round(cost_m * scale)
-    m[n, n] = 0
-    m[n, ROBOT] = m[ROBOT, n] = 0
-    tour = fast_tsp.find_tour(m.tolist(), time_s, max_threads=1)
+    millimetres = np.round(cost_m * 1000.0).astype(np.int64)
+    millimetres[:, ROBOT] = 0
+    if n == 3:  # two orders; LKH wants more nodes
+        a, b = (
+            (1, 2)
+            if millimetres[0, 1] + millimetres[1, 2] <= millimetres[0, 2] + millimetres[2, 1]
+            else (2, 1)
+        )
+        return [ROBOT, a, b]
+    tour = elkai.DistanceMatrix(millimetres.tolist()).solve_tsp(runs)[:-1]
     k = tour.index(ROBOT)
-    tour = tour[k:] + tour[:k]
-    if tour[1] == n:  # the extra node right after the robot: the path runs the other way
-        tour = [ROBOT, *tour[1:][::-1]]
-    return [t for t in tour if t != n]
+    return tour[k:] + tour[:k]
 
 
 def _coarsen(navigable: np.ndarray, factor: int) -> np.ndarray:

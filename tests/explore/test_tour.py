@@ -108,8 +108,8 @@ def test_the_tour_planner_needs_the_decision_and_names_bad_settings():
     with pytest.raises(ValueError, match="switch margin"):
         make_planner("tour:-1")
     assert make_planner("tour:2.5").config.switch_margin_m == 2.5
-    with pytest.raises(ValueError, match="solver_time_s"):
-        TourConfig(solver_time_s=0)
+    with pytest.raises(ValueError, match="solver_runs"):
+        TourConfig(solver_runs=0)
 
 
 def test_tour_features_give_each_viewpoints_place_and_the_cost_of_going_first():

@@ -81,3 +81,25 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
     again = run_serial(longer, tmp_path / "run", resume=True, progress=False)
     assert "bc" not in again and again["counters"]["sac_env_steps"] >= 240
     assert again["sac_updates"] > summary["sac_updates"]
+
+
+def test_the_tour_demonstrates_and_its_features_reach_the_trained_policy(tmp_path):
+    # the tour planner's config in small: its demonstrations, BC on them, a little SAC; the
+    # checkpoint reads the tour columns, and evaluating it fills them
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.policy_planner import PolicyPlanner
+
+    config = apply_overrides(RunConfig(sim=SIM), {
+        "sim": {"state": {"tour_features": True}},
+        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+                              "hidden_dim": 16, "tour_features": True},
+                    "bc": {"demo_episodes": 1, "updates": 5, "batch_size": 16, "expert": "tour"},
+                    "sac": {"batch_size": 16}, "replay_capacity": 1000, "threads": 1},
+        "schedule": {"sac_env_steps": 40, "epoch_env_steps": 40, "min_replay": 16, "weights_every_updates": 20,
+                     "train_homes": ["empty_home_1"], "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+    })  # fmt: skip
+    summary = run_serial(config, tmp_path / "run", progress=False)
+    assert summary["sac_updates"] >= 1 and "holdout_agreement" in summary["bc"]
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "run" / "checkpoint.pt"))
+    assert planner.tour_in_state and planner.actor.model.config.tour_features
+    assert evaluation_env("empty_home_1", planner=planner).config.state.tour_features
