@@ -1,13 +1,21 @@
-"""Learner speed: SAC and BC updates/s at batch 64 and 128 per encoder, inference per decision.
+"""Learner speed: SAC updates/s at batch 128, before and after each speedup in the same run, and
+inference per decision.
 
-    python bench/learner_speed.py [--threads 2]
-Target for the default encoder on 2 cores: >= 8 SAC updates/s at batch 128, <= 2 ms inference.
-Data: random 128 px palette images, K_max = 32 with 12 valid viewpoints (a typical state).
+    python bench/learner_speed.py [--image 96] [--threads 1,2] [--repeats 20] [--out bench/results]
+
+Variants, each a fresh Learner on the same random batches (96 px palette images by default, the
+training size of deploy/train_mix_plans.yaml; K_max = 32 with 12 valid viewpoints, a typical state):
+- `before`: the palette looked up by advanced indexing and the scoring nets' first layer on whole
+  [world, viewpoint] rows, as until this change (re-created here by patching the model);
+- `now`: the embedding lookup and the split first layer (the same numbers; tests/common/test_model.py);
+- `now + compile`: `learner.compile: true` (its compile time is reported apart).
+Each rate is the best of three timed blocks (the machine is shared: the best is the least disturbed).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from dataclasses import replace
@@ -20,19 +28,20 @@ sys.path.insert(0, str(Path(__file__).parent))
 from common import report  # noqa: E402
 
 from l2e.actors.actor import Actor  # noqa: E402
-from l2e.common.model import ModelConfig  # noqa: E402
+from l2e.common import model as model_module  # noqa: E402
+from l2e.common.model import ModelConfig, WorldFeatures  # noqa: E402
 from l2e.common.spec import Batch  # noqa: E402
-from l2e.explore.state import VIEWPOINT_FEATURES  # noqa: E402
+from l2e.explore.state import PALETTE_MASK, PATH_BIT, VIEWPOINT_FEATURES  # noqa: E402
 from l2e.learner.learner import Learner, LearnerConfig  # noqa: E402
 
-IMAGE, K, VALID = 128, 32, 12
+K, VALID = 32, 12
 
 
-def random_batch(n: int, rng) -> Batch:
+def random_batch(n: int, rng, image_px: int = 96) -> Batch:
     mask = np.zeros((n, K), np.int8)
     mask[:, :VALID] = 1
     obs = {
-        "image": rng.integers(0, 6, (n, IMAGE, IMAGE), dtype=np.uint8),
+        "image": rng.integers(0, 6, (n, 1, image_px, image_px), dtype=np.uint8),
         "robot": rng.normal(size=(n, 8)).astype(np.float32),
         "viewpoints": (rng.normal(size=(n, K, VIEWPOINT_FEATURES)) * mask[:, :, None]).astype(
             np.float32
@@ -43,49 +52,91 @@ def random_batch(n: int, rng) -> Batch:
     return Batch(obs, action, rng.random(n).astype(np.float32), obs, np.zeros(n, np.float32))
 
 
+def _before_encoder(self, image_B1HW, robot_BF, positions_BK2=None):
+    pixels = image_B1HW.long().squeeze(1)
+    rgb = self.palette[pixels & PALETTE_MASK].permute(0, 3, 1, 2)
+    if self.path_channel:
+        rgb = torch.cat([rgb, (pixels & PATH_BIT).unsqueeze(1).float() / PATH_BIT], dim=1)
+    image, local = self.image(rgb, positions_BK2)
+    return WorldFeatures(torch.cat([image, self.robot(robot_BF)], dim=1), local)
+
+
+def _before_head(self, world, viewpoints_BKF, mask_BK):
+    b, k, _ = viewpoints_BKF.shape
+    batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
+    parts = [
+        world.vector[batch_index],
+        viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features],
+    ]
+    if world.local is not None:
+        parts.append(world.local[batch_index, slot_index])
+    scores = world.vector.new_zeros(b, k)
+    scores[batch_index, slot_index] = self.net(torch.cat(parts, dim=1)).squeeze(1)
+    return scores
+
+
+@contextlib.contextmanager
+def before():
+    """The model as it computed until this change (same results, slower)."""
+    saved = model_module.WorldEncoder.forward, model_module.ScoringHead.forward
+    model_module.WorldEncoder.forward, model_module.ScoringHead.forward = (
+        _before_encoder,
+        _before_head,
+    )
+    try:
+        yield
+    finally:
+        model_module.WorldEncoder.forward, model_module.ScoringHead.forward = saved
+
+
 def rate(fn, repeats: int) -> float:
+    """Calls per second: the best of three blocks of `repeats` calls."""
     fn()
-    start = time.perf_counter()
-    for _ in range(repeats):
-        fn()
-    return repeats / (time.perf_counter() - start)
+    best = 0.0
+    for _ in range(3):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        best = max(best, repeats / (time.perf_counter() - start))
+    return best
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--threads", type=int, default=2)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--image", type=int, default=96, help="image side in px")
+    parser.add_argument("--threads", default="1,2", help="torch threads to try, comma separated")
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--batch", type=int, default=128)
+    parser.add_argument("--out", default=None, help="folder for the JSON (default bench/results)")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    encoders = [("small_cnn", 256, False), ("small_cnn", 256, True), ("small_cnn", 512, False)]
-    try:
-        import efficientnet_pytorch  # noqa: F401
-
-        encoders.append(("efficientnet_b0", 512, False))
-    except ImportError:
-        print(
-            "efficientnet-pytorch not installed: skipping efficientnet_b0 (pip install '.[effnet]')"
-        )
+    data = random_batch(1024, rng, args.image)
     rows = []
-    for encoder, hidden, local in encoders:
-        model = ModelConfig(encoder=encoder, hidden_dim=hidden, local_features=local)
-        repeats = 3 if encoder == "efficientnet_b0" else 20
-        for batch_size in (64, 128):
-            config = LearnerConfig(model=model, threads=args.threads, replay_capacity=1024)
-            config = replace(config, sac=replace(config.sac, batch_size=batch_size),
-                             bc=replace(config.bc, batch_size=batch_size))  # fmt: skip
-            learner = Learner(config, IMAGE, K)
-            learner.add_demonstrations(random_batch(1024, rng))
-            bc = rate(learner.bc_step, repeats)
-            learner.finish_bc()
-            sac = rate(learner.sac_step, repeats)
-            actor = Actor(model)
-            observation = {k: v[0] for k, v in random_batch(1, rng).obs.items()}
-            inference_ms = 1e3 / rate(lambda a=actor, o=observation: a.act(o, greedy=True), 50)
-            name = f"{encoder} (hidden {hidden}{', local features' if local else ''})"
-            rows.append([name, batch_size, sac, bc, inference_ms])
+    for threads in [int(t) for t in args.threads.split(",")]:
+        for variant in ("before", "now", "now + compile"):
+            config = LearnerConfig(model=ModelConfig(), threads=threads, replay_capacity=1024,
+                                   compile=variant.endswith("compile"))  # fmt: skip
+            config = replace(config, sac=replace(config.sac, batch_size=args.batch))
+            with before() if variant == "before" else contextlib.nullcontext():
+                learner = Learner(config, args.image, K)
+                learner.add_demonstrations(data)
+                learner.finish_bc()
+                start = time.perf_counter()
+                learner.sac_step()  # compiles, when it does
+                first_s = time.perf_counter() - start
+                sac = rate(learner.sac_step, args.repeats)
+                actor = Actor(ModelConfig())
+                observation = {k: v[0] for k, v in random_batch(1, rng, args.image).obs.items()}
+                inference_ms = 1e3 / rate(lambda a=actor, o=observation: a.act(o, greedy=True), 50)
+            rows.append([variant, threads, sac, 1e3 / sac, first_s, inference_ms])
             print(rows[-1], flush=True)
-    report("learner_speed", ["encoder", "batch", "SAC updates/s", "BC updates/s", "inference ms/decision"],
-           rows, {"threads": args.threads, "torch": torch.__version__})  # fmt: skip
+    baseline = {r[1]: r[2] for r in rows if r[0] == "before"}
+    rows = [[*r[:3], r[2] / baseline[r[1]], *r[3:]] for r in rows]
+    report("learner_speed",
+           ["variant", "threads", "SAC updates/s", "x before", "ms per update", "first update s",
+            "inference ms/decision"],
+           rows, {"torch": torch.__version__, "image_px": args.image, "batch": args.batch},
+           out_dir=args.out)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -156,8 +156,10 @@ class WorldEncoder(nn.Module):
         self.out_dim = config.image_feature_dim + config.robot_feature_dim
 
     def forward(self, image_B1HW, robot_BF, positions_BK2=None) -> WorldFeatures:
-        pixels = image_B1HW.long().squeeze(1)
-        rgb = self.palette[pixels & PALETTE_MASK].permute(0, 3, 1, 2)  # palette indices to RGB
+        pixels = image_B1HW.squeeze(1)
+        # palette indices to RGB: an embedding lookup (index_select) is 3x faster than advanced
+        # indexing, with the same values (bench/learner_speed.py)
+        rgb = F.embedding((pixels & PALETTE_MASK).long(), self.palette).permute(0, 3, 1, 2)
         if self.path_channel:
             rgb = torch.cat([rgb, (pixels & PATH_BIT).unsqueeze(1).float() / PATH_BIT], dim=1)
         image, local = self.image(rgb, positions_BK2)
@@ -192,17 +194,21 @@ class ScoringHead(nn.Module):
         """Scores (B, K); masked entries are 0 and never computed."""
         b, k, _ = viewpoints_BKF.shape
         batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
-        parts = [
-            world.vector[batch_index],
-            viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features],
-        ]
+        parts = [viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features]]
         if self.tour_features:
             parts.append(viewpoints_BKF[batch_index, slot_index, TOUR_COLUMNS])
         if world.local is not None:
             parts.append(world.local[batch_index, slot_index])
-        rows = torch.cat(parts, dim=1)
+        # The first layer on [world, viewpoint] rows is split in two: the world's part once per
+        # state, then added to each of its viewpoints' rows, not once per viewpoint (the same
+        # sums, about 10x fewer multiply-adds in this layer at 12 valid viewpoints per state)
+        first = self.net[0]
+        world_dim = world.vector.shape[1]
+        per_state = F.linear(world.vector, first.weight[:, :world_dim], first.bias)
+        per_row = F.linear(torch.cat(parts, dim=1), first.weight[:, world_dim:])
+        hidden = self.net[1:](per_state[batch_index] + per_row)
         scores = world.vector.new_zeros(b, k)
-        scores[batch_index, slot_index] = self.net(rows).squeeze(1)
+        scores[batch_index, slot_index] = hidden.squeeze(1)
         return scores
 
 

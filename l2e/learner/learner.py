@@ -50,24 +50,41 @@ class LearnerConfig:
     """None: the run's seed (RunConfig.seed, through runs.run_config.seeded_learner; 0 for a
     Learner on its own)"""
     threads: int = 2
+    device: str = "cpu"
+    """where the networks train: `cpu`, or `cuda` / `cuda:N` (the replay stays in host memory;
+    each sampled batch goes to the device from pinned memory)"""
+    compile: bool = False
+    """torch.compile the image encoder (in place, so checkpoints keep their names): its gradient
+    pass runs about 1.4x faster on a CPU, after a compile of about 30 s that inductor caches on
+    disk for the next run (bench/learner_speed.py)"""
 
     def __post_init__(self) -> None:
         check_ranges(self, "learner", replay_capacity=(1, 1 << 26), threads=(1, 1024))
         if self.seed is not None and not 0 <= self.seed < 2**32:
             raise ValueError(f"learner.seed must be in [0, 2**32), got {self.seed}")
+        kind, _, index = self.device.partition(":")
+        if kind not in ("cpu", "cuda") or (index and not (kind == "cuda" and index.isdigit())):
+            raise ValueError(f"learner.device must be cpu, cuda or cuda:N, got '{self.device}'")
 
 
-def to_tensors(batch: Batch) -> dict:
+def to_tensors(batch: Batch, device: torch.device | None = None) -> dict:
+    """A sampled batch as tensors on `device` (from pinned memory for a GPU)."""
+    cuda = device is not None and device.type == "cuda"
+
+    def tensor(array):
+        out = torch.from_numpy(np.ascontiguousarray(array))
+        return out.pin_memory().to(device, non_blocking=True) if cuda else out
+
     def obs(d):
-        return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in d.items()}
+        return {k: tensor(v) for k, v in d.items()}
 
     return {
         "obs": obs(batch.obs),
         "next_obs": obs(batch.next_obs),
-        "action": torch.from_numpy(batch.action),
-        "reward": torch.from_numpy(batch.reward),
-        "done": torch.from_numpy(batch.done),
-        **({} if batch.horizon is None else {"horizon": torch.from_numpy(batch.horizon)}),
+        "action": tensor(batch.action),
+        "reward": tensor(batch.reward),
+        "done": tensor(batch.done),
+        **({} if batch.horizon is None else {"horizon": tensor(batch.horizon)}),
     }
 
 
@@ -78,7 +95,12 @@ class Learner:
         torch.manual_seed(seed)
         torch.set_num_threads(config.threads)
         self.rng = np.random.default_rng(seed)
-        self.model = L2EModel(config.model)
+        self.device = torch.device(config.device)
+        if self.device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError(f"learner.device is '{config.device}' but torch finds no CUDA device")
+        self.model = L2EModel(config.model).to(self.device)
+        if config.compile:
+            self.model.encoder.image.compile()
         self.replay = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.demos = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.holdout = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
@@ -111,7 +133,7 @@ class Learner:
     # --- behaviour cloning -----------------------------------------------------------------
     def bc_step(self) -> dict:
         assert self.phase == "bc", "bc_step() after finish_bc()"
-        batch = to_tensors(self.demos.sample(self.config.bc.batch_size, self.rng))
+        batch = to_tensors(self.demos.sample(self.config.bc.batch_size, self.rng), self.device)
         loss, agreement = bc_loss(self.model, batch["obs"], batch["action"])
         self.bc_optimizer.zero_grad()
         loss.backward()
@@ -123,8 +145,9 @@ class Learner:
         if len(self.holdout) == 0:
             return None
         n = len(self.holdout)
-        obs = {k: torch.from_numpy(v[:n]) for k, v in self.holdout.obs.items()}
-        return bc_agreement(self.model, obs, torch.from_numpy(self.holdout.action[:n]))
+        obs = {k: torch.from_numpy(v[:n]).to(self.device) for k, v in self.holdout.obs.items()}
+        action = torch.from_numpy(self.holdout.action[:n]).to(self.device)
+        return bc_agreement(self.model, obs, action)
 
     def finish_bc(self) -> None:
         """Keep the pretrained encoder, re-initialize the heads (Sec. II-E; the policy head is
@@ -137,6 +160,8 @@ class Learner:
         c = self.config.sac
         self.phase = "sac"
         self.target = copy.deepcopy(self.model).requires_grad_(False)
+        if self.config.compile:
+            self.target.encoder.image.compile()
         critic_params = [
             *self.model.encoder.parameters(),
             *self.model.qf1.parameters(),
@@ -144,13 +169,15 @@ class Learner:
         ]
         self.critic_optimizer = torch.optim.Adam(critic_params, lr=c.critic_lr)
         self.actor_optimizer = torch.optim.Adam(self.model.policy.parameters(), lr=c.actor_lr)
-        self.log_alpha = torch.tensor(float(np.log(c.initial_alpha)), requires_grad=True)
+        self.log_alpha = torch.tensor(
+            float(np.log(c.initial_alpha)), requires_grad=True, device=self.device
+        )
         self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=c.alpha_lr)
 
     def sac_step(self) -> dict:
         assert self.phase == "sac", "call finish_bc() before sac_step()"
         c = self.config.sac
-        batch = to_tensors(self.replay.sample(c.batch_size, self.rng))
+        batch = to_tensors(self.replay.sample(c.batch_size, self.rng), self.device)
         qf_loss, actor_loss, alpha_loss, metrics = sac_losses(
             self.model, self.target, self.log_alpha, batch, c
         )

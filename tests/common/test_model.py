@@ -146,3 +146,41 @@ def test_the_tour_columns_reach_only_a_network_that_reads_them():
     before, after = _scores(reading, obs)[0], _scores(reading, moved)[0]
     assert not torch.allclose(before[0, 1], after[0, 1])
     torch.testing.assert_close(before[1], after[1])  # the other state is untouched
+
+
+def test_the_split_first_layer_scores_as_the_plain_one_on_whole_rows():
+    # the world's part of the first layer is applied once per state; on [world, viewpoint] rows
+    # through the unsplit layers the scores are the same
+    model = L2EModel(ModelConfig(**{**TINY.__dict__, "tour_features": True}))
+    obs = _obs(3, 5, [5, 2, 4])
+    world = model.world(obs)
+    mask = obs["action_mask"].bool()
+    b, s = mask.nonzero(as_tuple=True)
+    from l2e.explore.state import TOUR_COLUMNS
+
+    head = model.qf1
+    rows = torch.cat([world.vector[b], obs["viewpoints"][b, s, : head.viewpoint_features],
+                      obs["viewpoints"][b, s, TOUR_COLUMNS]], dim=1)  # fmt: skip
+    plain = head.net(rows).squeeze(1)
+    torch.testing.assert_close(head(world, obs["viewpoints"], mask)[b, s], plain)
+
+
+def test_the_palette_lookup_gives_the_colours_of_the_palette():
+    from l2e.explore.state import PALETTE_MASK, PALETTE_RGB, PATH_BIT
+
+    encoder = L2EModel(TINY).encoder
+    pixels = torch.randint(0, len(PALETTE_RGB), (2, 1, 16, 16), dtype=torch.uint8)
+    pixels[0, 0, :4] |= PATH_BIT  # the path bit does not change the colour
+    seen = {}
+
+    def record(rgb, positions):
+        seen["rgb"] = rgb
+        return torch.zeros(2, TINY.image_feature_dim), None
+
+    encoder.image.forward = record
+    encoder(pixels, torch.zeros(2, 8))
+    expected = (
+        torch.tensor(PALETTE_RGB, dtype=torch.float32)[pixels.long().squeeze(1) & PALETTE_MASK]
+        / 255
+    )
+    torch.testing.assert_close(seen["rgb"], expected.permute(0, 3, 1, 2), rtol=0, atol=0)

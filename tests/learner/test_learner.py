@@ -55,3 +55,44 @@ def test_checkpoint_round_trip_gives_identical_outputs(tmp_path):
             )
     assert restored.sac_updates == 3
     assert not list(tmp_path.glob("*.tmp"))  # the temp file was renamed
+
+
+def _learner(**changes):
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=500, threads=1,
+                           sac=SACConfig(batch_size=32), **changes)  # fmt: skip
+    learner = Learner(config, 32, 4)
+    learner.add(_bandit_batch(200, 4, np.random.default_rng(1))[0])
+    return learner
+
+
+def test_a_compiled_encoder_gives_the_same_updates_and_checkpoint_names():
+    eager, compiled = _learner(), _learner(compile=True)
+    for _ in range(3):
+        a, b = eager.sac_step(), compiled.sac_step()
+        for key in ("losses/qf_loss", "losses/actor_loss", "losses/entropy"):
+            assert np.isclose(a[key], b[key], rtol=1e-4, atol=1e-6), key
+    assert list(eager.model.state_dict()) == list(compiled.model.state_dict())
+    for name, value in eager.model.state_dict().items():
+        torch.testing.assert_close(compiled.model.state_dict()[name], value, rtol=1e-3, atol=1e-5)
+
+
+def test_a_device_that_is_not_there_is_named():
+    import pytest
+
+    with pytest.raises(ValueError, match="learner.device must be cpu, cuda or cuda:N, got 'gpu'"):
+        LearnerConfig(device="gpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match="torch finds no CUDA device"):
+            Learner(LearnerConfig(model=TINY, device="cuda"), 32, 4)
+
+
+def test_the_cuda_learner_trains_like_the_cpu_one():
+    import pytest
+
+    if not torch.cuda.is_available():
+        pytest.skip("no CUDA device here (the device check runs it on a GPU machine)")
+    cpu, gpu = _learner(), _learner(device="cuda")
+    for _ in range(3):
+        a, b = cpu.sac_step(), gpu.sac_step()
+        assert np.isclose(a["losses/qf_loss"], b["losses/qf_loss"], rtol=1e-3, atol=1e-5)
+    assert all(isinstance(v, np.ndarray) for v in gpu.weights().state.values())  # host arrays
