@@ -15,7 +15,7 @@ critics' argmax"""
 
 
 def make_planner(spec: str) -> Planner:
-    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, `tour`, `tour:SWITCH_MARGIN_M`, or the learned policy: `l2e[@T][:CHECKPOINT]`
+    """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, `tour`, `tour:DETOUR_WEIGHT`, or the learned policy: `l2e[@T][:CHECKPOINT]`
     (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
     T 0 is argmax)
     or `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
@@ -32,10 +32,10 @@ def make_planner(spec: str) -> Planner:
         if not argument:
             return TourPlanner()
         try:
-            return TourPlanner(TourConfig(switch_margin_m=float(argument)))
+            return TourPlanner(TourConfig(detour_weight=float(argument)))
         except ValueError:
             raise ValueError(
-                f"planner '{spec}': the switch margin must be a number of metres >= 0, got '{argument}'"
+                f"planner '{spec}': the detour weight must be a number >= 0 or inf, got '{argument}'"
             ) from None
     name, at, temperature = name.partition("@")
     if at and name != "l2e":
@@ -56,7 +56,7 @@ def make_planner(spec: str) -> Planner:
         close = difflib.get_close_matches(name, [*RULES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:MARGIN_M], l2e[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT], l2e[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
         )
     return RULES[name]()
 

@@ -1,5 +1,5 @@
-"""The tour planner (FUEL's global tour): the next goal is the first viewpoint of the shortest open
-tour from the robot through every candidate viewpoint, by path length.
+"""The tour planner (FUEL's global tour): the shortest open tour from the robot through every
+candidate viewpoint, by path length, and the next goal chosen with it.
 
     planner = TourPlanner(TourConfig())
     index = planner.select(decision.viewpoints, None, decision)
@@ -7,10 +7,17 @@ tour from the robot through every candidate viewpoint, by path length.
 A greedy rule goes to the best viewpoint now and pays for it later with trips back across the home;
 a tour orders all of them at once. Travel costs are path lengths: from the robot, the decision's
 own distance field; between viewpoints, Dijkstra on the navigable cells coarsened to
-`coarse_cell_m`. Each viewpoint's gain does not enter the order: a tour visits every viewpoint
-once, so a per-viewpoint reward would add the same amount to every tour. With a `switch_margin_m`
-the kept goal changes only when a tour that starts elsewhere is that much shorter than the tour
-that keeps it (measured: any margin explored less than none; see its docstring).
+`coarse_cell_m`.
+
+A viewpoint's gain cannot enter the tour's order (a tour visits every viewpoint once, so a reward
+per viewpoint adds the same to every tour), yet what matters for coverage over time is how soon
+the area comes, not how short the whole tour is. So the goal is the viewpoint with the best
+
+    gain_weight_m * I(v) - D(v) - detour_weight * (tour with v first - shortest tour)
+
+NF+IG's score less what going there first adds to the tour: 0 is NF+IG, infinity the plain tour's
+first viewpoint (docs/baselines.md sweeps it). With a `switch_margin_m` the kept goal changes only
+for a score that much better.
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ import numpy as np
 
 from l2e.explore.decision import DecisionState
 from l2e.explore.navigation import _sift_down, _sift_up
-from l2e.explore.planners import BASELINES, Planner
+from l2e.explore.planners import BASELINES, NFIG_LAMBDA_M, Planner, nfig_scores
 from l2e.explore.state import current_goal_index
 from l2e.explore.viewpoints import Viewpoint
 
@@ -36,11 +43,14 @@ ROBOT = 0
 class TourConfig:
     """What the tour weighs (swept in docs/baselines.md)."""
 
+    detour_weight: float = math.inf
+    """metres of score one metre of extra tour costs (inf: the plain tour's first viewpoint)"""
+    gain_weight_m: float = NFIG_LAMBDA_M
+    """metres of travel one metre of frontier is worth: NF+IG's lambda, as tuned for it"""
     switch_margin_m: float = 0.0
-    """metres of tour a new first goal must save over the tour that keeps the goal (the fresh tour
-    with the kept goal moved to its front). 0 follows the fresh tour: on large training homes
-    (not the evaluation suite) 0.25, 0.5, 1 and 3 m each explored less (docs/baselines.md), and
-    the fresh tour already switches goals less often than NF+IG"""
+    """metres of score a new goal must gain over the kept one. With the plain tour (detour weight
+    inf), 0.25, 0.5, 1 and 3 m each explored less than 0 on large training homes (not the
+    evaluation suite; docs/baselines.md), and the plain tour switches goals less than NF+IG"""
     coarse_cell_m: float = 0.2
     """cell size of the grid the viewpoint-to-viewpoint paths are measured on (4 map cells)"""
     solver_runs: int = 1
@@ -48,6 +58,10 @@ class TourConfig:
     every solver tried (bench/tour_solvers.py)"""
 
     def __post_init__(self) -> None:
+        if not self.detour_weight >= 0:
+            raise ValueError(f"tour detour_weight must be a number >= 0, got {self.detour_weight}")
+        if not (math.isfinite(self.gain_weight_m) and self.gain_weight_m >= 0):
+            raise ValueError(f"tour gain_weight_m must be a number >= 0, got {self.gain_weight_m}")
         if not (math.isfinite(self.switch_margin_m) and self.switch_margin_m >= 0):
             raise ValueError(
                 f"tour switch_margin_m must be a number >= 0, got {self.switch_margin_m}"
@@ -59,8 +73,9 @@ class TourConfig:
 
 
 class TourPlanner(Planner):
-    """Goes to the first viewpoint of the shortest open tour; keeps its goal unless a clearly
-    shorter tour starts elsewhere."""
+    """Goes to the viewpoint with the best NF+IG score less the detour it adds to the shortest
+    tour (with the defaults, the tour's first); keeps its goal unless another scores
+    `switch_margin_m` better."""
 
     name = "tour"
 
@@ -68,7 +83,7 @@ class TourPlanner(Planner):
         self.config = config or TourConfig()
         self._goal_xy_m: tuple[float, float] | None = None
         self.order: list[int] = []
-        """the last decision's tour: viewpoint indices in visiting order (a state feature)"""
+        """the last decision's tour, the chosen goal first: viewpoint indices in visiting order"""
         self.cost_m: np.ndarray = np.zeros((1, 1))
         """the last decision's travel costs, robot first (`ROBOT`)"""
 
@@ -82,18 +97,32 @@ class TourPlanner(Planner):
         if len(viewpoints) == 1:
             self.order, self._goal_xy_m = [0], viewpoints[0].xy_m
             return 0
-        self.cost_m = tour_costs_m(decision, viewpoints, self.config.coarse_cell_m)
-        fresh = solve_open_tour(self.cost_m, self.config.solver_runs)
-        order = fresh
+        c = self.config
+        self.cost_m = tour_costs_m(decision, viewpoints, c.coarse_cell_m)
+        fresh = solve_open_tour(self.cost_m, c.solver_runs)
+        extra_m = detours_m(self.cost_m, fresh)
+        if math.isinf(c.detour_weight):
+            score = -extra_m
+            score[fresh[1] - 1] = 0.0  # the tour's own first wins ties
+        else:
+            score = nfig_scores(viewpoints, c.gain_weight_m) - c.detour_weight * extra_m
+        choice = int(np.argmax(score))
         kept = current_goal_index(viewpoints, self._goal_xy_m)
-        if kept >= 0 and fresh[1] != kept + 1:
-            through_kept = first_moved(fresh, kept + 1)
-            saving_m = tour_length_m(self.cost_m, through_kept) - tour_length_m(self.cost_m, fresh)
-            if saving_m < self.config.switch_margin_m:
-                order = through_kept
-        self.order = [node - 1 for node in order[1:]]
-        self._goal_xy_m = viewpoints[self.order[0]].xy_m
-        return self.order[0]
+        if kept >= 0 and score[choice] - score[kept] < c.switch_margin_m:
+            choice = kept
+        self.order = [node - 1 for node in first_moved(fresh, choice + 1)[1:]]
+        self._goal_xy_m = viewpoints[choice].xy_m
+        return choice
+
+
+def detours_m(cost_m: np.ndarray, order: list[int]) -> np.ndarray:
+    """Per viewpoint (node k + 1): how much longer the tour `order` gets with it moved to the front
+    (0 for the first; at most, as a fresh solve from it could do better)."""
+    best_m = tour_length_m(cost_m, order)
+    extra = [
+        tour_length_m(cost_m, first_moved(order, k + 1)) - best_m for k in range(len(cost_m) - 1)
+    ]
+    return np.maximum(np.array(extra), 0.0)
 
 
 def tour_features(
@@ -110,11 +139,9 @@ def tour_features(
         return np.zeros(1), np.zeros(1)
     cost = tour_costs_m(decision, viewpoints, config.coarse_cell_m)
     order = solve_open_tour(cost, config.solver_runs)
-    best_m = tour_length_m(cost, order)
     position = np.empty(n)
     position[[node - 1 for node in order[1:]]] = np.arange(n)
-    extra_m = np.array([tour_length_m(cost, first_moved(order, k + 1)) - best_m for k in range(n)])
-    return position, np.maximum(extra_m, 0.0)
+    return position, detours_m(cost, order)
 
 
 def first_moved(order: list[int], node: int) -> list[int]:

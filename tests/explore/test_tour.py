@@ -2,13 +2,15 @@
 the goal is the tour's first viewpoint (not the nearest), and a kept goal resists small savings."""
 
 import itertools
+import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from l2e.evaluation.planners import make_planner
 from l2e.explore.decision import make_decision_state
-from l2e.explore.planners import NearestFrontier
+from l2e.explore.planners import NearestFrontier, NearestFrontierInformationGain
 from l2e.explore.tour import (
     ROBOT,
     TourConfig,
@@ -95,7 +97,7 @@ def test_a_kept_goal_stays_unless_a_new_tour_saves_the_margin():
     decision, viewpoints = _decision_and_viewpoints(CORRIDOR, (1, 21), [(1, 13), (1, 24), (1, 51)])
     right = next(k for k, v in enumerate(viewpoints) if v.ij == (1, 24))
     for margin_m, keeps in [(0.0, False), (1.0, True)]:
-        # keeping the right goal (0.3 + 1.1 + 3.8 = 5.2 m) costs 0.6 m more than the best tour
+        # keeping the right goal (0.3 + 1.1 + 3.8 = 5.2 m) costs about 0.6 m more than the best tour
         planner = TourPlanner(TourConfig(switch_margin_m=margin_m))
         planner._goal_xy_m = viewpoints[right].xy_m
         chosen = planner.select(viewpoints, None, decision)
@@ -105,9 +107,10 @@ def test_a_kept_goal_stays_unless_a_new_tour_saves_the_margin():
 def test_the_tour_planner_needs_the_decision_and_names_bad_settings():
     with pytest.raises(ValueError, match="decision state"):
         TourPlanner().select([object(), object()])
-    with pytest.raises(ValueError, match="switch margin"):
+    with pytest.raises(ValueError, match="detour weight"):
         make_planner("tour:-1")
-    assert make_planner("tour:2.5").config.switch_margin_m == 2.5
+    assert make_planner("tour:2.5").config.detour_weight == 2.5
+    assert make_planner("tour:inf").config.detour_weight == float("inf")
     with pytest.raises(ValueError, match="solver_runs"):
         TourConfig(solver_runs=0)
 
@@ -143,3 +146,23 @@ def test_the_env_fills_the_tour_columns_only_when_asked():
         assert columns.any() == filled
         if filled:
             assert sorted(columns[:, 0] * 10) == pytest.approx(list(range(n)))
+
+
+def test_the_detour_weight_runs_from_nfig_to_the_plain_tour():
+    # the far right viewpoint has a large frontier: NF+IG goes there; the plain tour goes left;
+    # a detour weight in between trades NF+IG's score against what the detour adds to the tour
+    decision, viewpoints = _decision_and_viewpoints(CORRIDOR, (1, 21), [(1, 13), (1, 24), (1, 51)])
+    big = next(k for k, v in enumerate(viewpoints) if v.ij == (1, 51))
+    viewpoints[big] = replace(viewpoints[big], frontier_size=20)  # 2 m of frontier at 0.1 m
+    chosen = {
+        weight: viewpoints[
+            TourPlanner(TourConfig(detour_weight=weight)).select(viewpoints, None, decision)
+        ].ij
+        for weight in (0.0, 1.0, 3.0, math.inf)
+    }
+    assert chosen[0.0] == viewpoints[NearestFrontierInformationGain().select(viewpoints)].ij
+    assert chosen[0.0] == (1, 51) and chosen[math.inf] == (1, 13)
+    # NF+IG scores 9.2, 9.7 and 17.0 m (left, near right, far right); going first adds 0, about
+    # 0.7 and 3.4 m to the tour: weight 1 still takes the big frontier (13.6 against 9.2), weight 3
+    # goes left (9.2 against 7.6 and 6.8)
+    assert chosen[1.0] == (1, 51) and chosen[3.0] == (1, 13)
