@@ -49,10 +49,11 @@ baselines: setup
 	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --planners $(RULES) --seeds 1 --out runs/baselines_plans
 	$(BIN)/l2e bench --homes large --planners nf,nfig,tour --seeds 1 --budget-scale 6 --out runs/baselines_large_long
 
-# The tour planner's switch margin, on large training homes (never the suite's seeds)
-TOUR_SWEEP_HOMES = $(subst $(space),$(comma),$(foreach k,0 1 2 3 4 5,large-seed:100000$(k)))
+# The tour planner's detour weight, on training homes (never the suite's seeds): six large
+# generated homes and six of the default generator
+TOUR_SWEEP_HOMES = $(subst $(space),$(comma),$(foreach k,0 1 2 3 4 5,large-seed:100000$(k)) $(foreach k,0 1 2 3 4 5,generated:500$(k)))
 tour-sweep: setup
-	$(BIN)/l2e bench --homes $(TOUR_SWEEP_HOMES) --planners nfig,tour:0,tour:0.25,tour:0.5,tour:1,tour:3 --seeds 0-1 --out runs/tour_sweep
+	$(BIN)/l2e bench --homes $(TOUR_SWEEP_HOMES) --planners nfig,tour:0.25,tour:0.5,tour:1,tour:2,tour:inf --seeds 0-1 --out runs/tour_sweep
 
 # The NF+IG lambda sweep of docs/baselines.md
 lambda-sweep: setup

@@ -130,12 +130,14 @@ def add_explore_commands(sub) -> None:
         "explore", help="run one exploration episode and print explored area, coverage, collisions"
     )
     explore.add_argument(
-        "--home", default="furnished_home_1", help="built-in name, .json plan, or generated:SEED"
+        "--home",
+        default="furnished_home_1",
+        help="built-in name, .json plan, generated:SEED, or large:K (the large suite, K 0-19)",
     )
     explore.add_argument(
         "--planner",
         default="nf",
-        help="nf, ig, nfig[:LAMBDA], rs, l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
+        help="nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT] (the tour planner), l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
         "checkpoint's), l2e-greedy[:CHECKPOINT] or l2e-q[:CHECKPOINT] (the critics' argmax); "
         "A.pt+B.pt as CHECKPOINT averages the policies",
     )
@@ -169,7 +171,7 @@ def add_explore_commands(sub) -> None:
     bench.add_argument(
         "--planners",
         default="nf,ig,nfig,rs",
-        help="comma list: nf,ig,nfig[:L],rs,l2e[@T][:PATH],l2e-greedy[:PATH],l2e-q[:PATH]; PATH may be "
+        help="comma list: nf,ig,nfig[:L],rs,tour[:W],l2e[@T][:PATH],l2e-greedy[:PATH],l2e-q[:PATH]; PATH may be "
         "A.pt+B.pt+... (an ensemble: the mean of the policies' distributions)",
     )
     bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")

@@ -23,7 +23,7 @@ from l2e.evaluation.episode import EpisodeResult, evaluation_env, run_episode
 from l2e.evaluation.planners import make_planner
 from l2e.sim.env import ExplorationEnv, SimConfig  # noqa: F401
 
-_ENVS: dict[str, ExplorationEnv] = {}
+_ENVS: dict[tuple, ExplorationEnv] = {}
 _PLANNERS: dict[str, object] = {}
 
 
@@ -34,7 +34,8 @@ def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
         _PLANNERS[planner_spec] = make_planner(planner_spec)
     planner = _PLANNERS[planner_spec]
     planner.name = planner_spec
-    key = f"{home}@{planner.image_size_px}/{planner.path_in_image}/{planner.tour_in_state}"
+    # the config is part of the key: a process that ran one bench keeps its envs for the next
+    key = (home, planner.image_size_px, planner.path_in_image, planner.tour_in_state, config)
     if key not in _ENVS:
         _ENVS[key] = evaluation_env(home, config, planner)
     return run_episode(_ENVS[key], planner, seed)

@@ -43,14 +43,16 @@ ROBOT = 0
 class TourConfig:
     """What the tour weighs (swept in docs/baselines.md)."""
 
-    detour_weight: float = math.inf
-    """metres of score one metre of extra tour costs (inf: the plain tour's first viewpoint)"""
+    detour_weight: float = 0.25
+    """metres of score one metre of extra tour costs (0: NF+IG; inf: the plain tour's first
+    viewpoint). 0.25 explored the most on training homes (`make tour-sweep`: 4.7 % above the
+    mean of the sweep's planners, NF+IG 0.2 % below, the plain tour 8.9 % below; docs/baselines.md)"""
     gain_weight_m: float = NFIG_LAMBDA_M
     """metres of travel one metre of frontier is worth: NF+IG's lambda, as tuned for it"""
     switch_margin_m: float = 0.0
     """metres of score a new goal must gain over the kept one. With the plain tour (detour weight
     inf), 0.25, 0.5, 1 and 3 m each explored less than 0 on large training homes (not the
-    evaluation suite; docs/baselines.md), and the plain tour switches goals less than NF+IG"""
+    evaluation suite; docs/baselines.md)"""
     coarse_cell_m: float = 0.2
     """cell size of the grid the viewpoint-to-viewpoint paths are measured on (4 map cells)"""
     solver_runs: int = 1
@@ -74,7 +76,7 @@ class TourConfig:
 
 class TourPlanner(Planner):
     """Goes to the viewpoint with the best NF+IG score less the detour it adds to the shortest
-    tour (with the defaults, the tour's first); keeps its goal unless another scores
+    tour (at detour weight inf, the tour's first); keeps its goal unless another scores
     `switch_margin_m` better."""
 
     name = "tour"

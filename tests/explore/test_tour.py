@@ -87,7 +87,7 @@ def test_the_goal_is_the_first_of_the_tour_not_the_nearest():
     # Nearest first (right, right, back left) drives 0.3 + 2.7 + 3.8 m; left first 0.8 + 3.8 m.
     decision, viewpoints = _decision_and_viewpoints(CORRIDOR, (1, 21), [(1, 13), (1, 24), (1, 51)])
     assert NearestFrontier().select(viewpoints) == 0 and viewpoints[0].ij == (1, 24)
-    planner = TourPlanner(TourConfig(switch_margin_m=1.0))
+    planner = TourPlanner(TourConfig(detour_weight=math.inf, switch_margin_m=1.0))
     index = planner.select(viewpoints, None, decision)
     assert viewpoints[index].ij == (1, 13)
     assert [viewpoints[k].ij for k in planner.order] == [(1, 13), (1, 24), (1, 51)]
@@ -98,7 +98,7 @@ def test_a_kept_goal_stays_unless_a_new_tour_saves_the_margin():
     right = next(k for k, v in enumerate(viewpoints) if v.ij == (1, 24))
     for margin_m, keeps in [(0.0, False), (1.0, True)]:
         # keeping the right goal (0.3 + 1.1 + 3.8 = 5.2 m) costs about 0.6 m more than the best tour
-        planner = TourPlanner(TourConfig(switch_margin_m=margin_m))
+        planner = TourPlanner(TourConfig(detour_weight=math.inf, switch_margin_m=margin_m))
         planner._goal_xy_m = viewpoints[right].xy_m
         chosen = planner.select(viewpoints, None, decision)
         assert (chosen == right) is keeps

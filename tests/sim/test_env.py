@@ -107,6 +107,20 @@ def test_full_coverage_with_unlimited_budget(home):
     result = run_episode(env, "nf", seed=1)
     assert result.terminated
     assert result.coverage >= 0.95
+    # coverage's denominator, the explorable area, is computed from the world alone; a complete
+    # run maps no free cell outside it (it is no underestimate) and nearly all of it
+    from l2e.explore.grid import FREE
+
+    assert not ((env.grid.data == FREE) & env.raster.free & ~env.explorable()).any()
+    assert result.explorable_m2 <= env.raster.reachable_free_m2 + 1e-9
+
+
+def test_training_envs_leave_coverage_out_of_each_steps_info():
+    env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL, coverage_every_step=False))
+    _, info = env.reset(seed=0)
+    *_, info = env.step(0)
+    assert "coverage" not in info and "explored_m2" in info
+    assert 0 < env.coverage() < 1  # still there when asked
 
 
 def test_budget_scale_shortens_the_episode_and_rejects_nonsense():
