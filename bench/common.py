@@ -33,6 +33,20 @@ def machine() -> dict:
     }
 
 
+def add_out(parser):
+    """Every bench's `--out FOLDER` (default bench/results): where its JSON goes."""
+    parser.add_argument("--out", default=None, help="folder for the JSON (default bench/results)")
+    return parser
+
+
+def parse_out(description: str | None) -> str | None:
+    """`--out` for a bench with no other options."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=(description or "").split("\n\n")[0])
+    return add_out(parser).parse_args().out
+
+
 def report(
     name: str,
     columns: list[str],

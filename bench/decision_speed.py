@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import report  # noqa: E402
+from common import parse_out, report  # noqa: E402
 
 from l2e.evaluation.episode import run_episode  # noqa: E402
 from l2e.evaluation.planners import make_planner  # noqa: E402
@@ -28,6 +28,7 @@ SEEDS = range(3)
 
 
 def main() -> None:
+    out_dir = parse_out(__doc__)
     decision_ms: list[float] = []
     planner = make_planner("nf")
 
@@ -68,6 +69,7 @@ def main() -> None:
         {
             "note": "episode wall time includes physics, 10 Hz scans, mapping and a 128 px state image"
         },
+        out_dir=out_dir,
     )
 
 

@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parents[1]))
 import yaml  # noqa: E402
 import zenoh  # noqa: E402
-from common import report  # noqa: E402
+from common import parse_out, report  # noqa: E402
 
 from l2e.common.config import to_dict  # noqa: E402
 from l2e.common.mcaplog import read_messages  # noqa: E402
@@ -199,6 +199,7 @@ def sigint(folder: Path) -> list:
 
 
 def main() -> None:
+    out_dir = parse_out(__doc__)
     os.environ.setdefault("L2E_RUN_SECRET", os.urandom(16).hex())  # one secret for every process
     rows = []
     with tempfile.TemporaryDirectory() as folder:
@@ -206,7 +207,7 @@ def main() -> None:
                          lambda f: learner_kill(f, signal.SIGTERM), flood, sigint):  # fmt: skip
             rows.append(scenario(Path(folder)))
             print(rows[-1], flush=True)
-    report("fault_table", ["fault", "what happened", "cost", "lost"], rows)
+    report("fault_table", ["fault", "what happened", "cost", "lost"], rows, out_dir=out_dir)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import report  # noqa: E402
+from common import add_out, report  # noqa: E402
 from mcap_encoding import record_episode  # noqa: E402
 
 from l2e.common import scene_msgs  # noqa: E402
@@ -86,7 +86,7 @@ def main() -> None:
         default=10.0,
         help="decisions per second of one actor (default 10)",
     )
-    args = parser.parse_args()
+    args = add_out(parser).parse_args()
     decisions = int(args.hours * 3600 * args.steps_per_s)
     frames = record_episode(600)
     rows = []
@@ -107,7 +107,7 @@ def main() -> None:
             memory_mb, wall_s = peak_memory_mb(code)
             rows.append([name, decisions, size_mb, memory_mb, wall_s])
     report("inspect_memory", ["reader", "decisions", "log MB", "peak RSS MB", "wall s"], rows,
-           {"hours": args.hours, "steps_per_s": args.steps_per_s})  # fmt: skip
+           {"hours": args.hours, "steps_per_s": args.steps_per_s}, out_dir=args.out)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import report  # noqa: E402
+from common import add_out, report  # noqa: E402
 
 from l2e.actors.actor import Actor  # noqa: E402
 from l2e.common import model as model_module  # noqa: E402
@@ -107,8 +107,7 @@ def main() -> None:
     parser.add_argument("--threads", default="1,2", help="torch threads to try, comma separated")
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--batch", type=int, default=128)
-    parser.add_argument("--out", default=None, help="folder for the JSON (default bench/results)")
-    args = parser.parse_args()
+    args = add_out(parser).parse_args()
     rng = np.random.default_rng(0)
     data = random_batch(1024, rng, args.image)
     rows = []

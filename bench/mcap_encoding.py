@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import report  # noqa: E402
+from common import add_out, report  # noqa: E402
 
 from l2e.common import scene_msgs  # noqa: E402
 from l2e.common.mcaplog import McapLog  # noqa: E402
@@ -189,7 +189,7 @@ def main() -> None:
         "--decisions", type=int, default=200, help="decisions recorded (default 200)"
     )
     parser.add_argument("--repeats", type=int, default=3, help="writes per encoding (default 3)")
-    args = parser.parse_args()
+    args = add_out(parser).parse_args()
     frames = record_episode(args.decisions)
     schemas = official_json_schemas()
     rows = []
@@ -210,7 +210,8 @@ def main() -> None:
                 [name, 1e3 * min(times) / len(frames), size / len(frames) / 1024, size / 2**20]
             )
     report("mcap_encoding", ["encoding", "ms per decision", "KiB per decision", "file MiB"], rows,
-           {"decisions": len(frames), "json_schemas": "official" if schemas else "open (run npm ci in tests/viewer)"})  # fmt: skip
+           {"decisions": len(frames), "json_schemas": "official" if schemas else "open (run npm ci in tests/viewer)"},
+           out_dir=args.out)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import report  # noqa: E402
+from common import parse_out, report  # noqa: E402
 
 from l2e.explore.grid import OccupancyGrid  # noqa: E402
 from l2e.sim.homes import make_home  # noqa: E402
@@ -72,6 +72,7 @@ def scripted_drive_rtf(seconds: float = 120.0) -> float:
 
 
 def main() -> None:
+    out_dir = parse_out(__doc__)
     configs = {
         "90 deg / 4 m / 5 cm, 52 beams": SensorConfig(fov_rad=math.radians(90), beam_count=52),
         "default narrow (70 deg, 40 beams)": SENSOR_PROFILES["narrow"],
@@ -93,7 +94,7 @@ def main() -> None:
     rows.append(
         ["scripted drive furnished_home_1, real-time factor", scripted_drive_rtf(), "", "x"]
     )
-    report("sim_speed", ["measure", "median", "p95", "unit"], rows)
+    report("sim_speed", ["measure", "median", "p95", "unit"], rows, out_dir=out_dir)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import elkai
 import numpy as np
-from common import machine, report
+from common import add_out, machine, report
 
 from l2e.evaluation.episode import evaluation_env, run_episode
 from l2e.explore.decision import DecisionState
@@ -142,8 +142,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--instances", type=int, default=40)
     parser.add_argument("--episodes", type=int, default=4, help="tour episodes in large homes")
-    parser.add_argument("--out", default=None, help="folder for the JSON (default bench/results)")
-    args = parser.parse_args()
+    args = add_out(parser).parse_args()
     cases = instances(args.instances)
     solvers = {
         "elkai (LKH-3) on float metres, 1 run": elkai_float_solver(1),

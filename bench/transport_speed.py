@@ -13,6 +13,7 @@ import json
 import socket
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 from dataclasses import replace
@@ -20,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 import zenoh  # noqa: E402
-from common import report  # noqa: E402
+from common import parse_out, report  # noqa: E402
 
 from l2e.actors.actor import ExpertActor  # noqa: E402
 from l2e.actors.rollout import EnvRunner  # noqa: E402
@@ -33,6 +34,9 @@ from l2e.common.messages import (  # noqa: E402
 from l2e.common.transport import TransportConfig, open_session  # noqa: E402
 from l2e.explore.state import StateConfig  # noqa: E402
 from l2e.sim.env import SimConfig  # noqa: E402
+
+SCRATCH = tempfile.TemporaryDirectory(prefix="l2e_bench_")
+"""payloads, configs and runs of this bench, removed at exit (not fixed names in /tmp)"""
 
 STEPS = 8
 
@@ -73,7 +77,7 @@ SENDER = textwrap.dedent("""
 def throughput(port: int, mode: str, payload: bytes, count: int, decode: bool) -> float:
     session = open_session(TransportConfig(listen=(f"tcp/127.0.0.1:{port}",)))
     subscriber = session.declare_subscriber("bench/t", zenoh.handlers.FifoChannel(256))
-    path = Path("/tmp/l2e_bench_payload.bin")
+    path = Path(SCRATCH.name) / "payload.bin"
     path.write_bytes(payload)
     sender = subprocess.Popen(
         [sys.executable, "-c", SENDER, str(port), mode, str(len(payload)), str(count), str(path)]
@@ -129,9 +133,9 @@ def launch_steps_per_s(actors: int, seconds: float = 60.0) -> float:
               "schedule": {"sac_env_steps": 100000},
               "transport": {"listen": [f"tcp/127.0.0.1:{free_port()}"]}}  # fmt: skip
     config["actor_transport"] = {"connect": config["transport"]["listen"]}
-    path = Path(f"/tmp/l2e_bench_launch_{actors}.yaml")
+    path = Path(SCRATCH.name) / f"launch_{actors}.yaml"
     path.write_text(yaml.safe_dump(config))
-    out = subprocess.run([sys.executable, "-m", "l2e.cli", "launch", str(path), "--runs", "/tmp/l2e_bench_runs",
+    out = subprocess.run([sys.executable, "-m", "l2e.cli", "launch", str(path), "--runs", str(Path(SCRATCH.name) / "runs"),
                           "--run-id", f"a{actors}-{int(time.time())}", "--quiet", "--max-seconds", str(seconds)],
                          capture_output=True, text=True, timeout=seconds + 60)  # fmt: skip
     run_dir = Path(json.loads(out.stdout.splitlines()[0])["run_dir"])
@@ -140,6 +144,7 @@ def launch_steps_per_s(actors: int, seconds: float = 60.0) -> float:
 
 
 def main() -> None:
+    out_dir = parse_out(__doc__)
     payloads, encode_s = make_payloads(20)
     payload = payloads[0]
     start = time.perf_counter()
@@ -172,7 +177,7 @@ def main() -> None:
         steps, updates = launch_steps_per_s(actors)
         rows.append([f"l2e launch, {actors} actor(s): env steps/s", steps, "1/s"])
         rows.append([f"l2e launch, {actors} actor(s): SAC updates/s", updates, "1/s"])
-    report("transport_speed", ["measure", "value", "unit"], rows)
+    report("transport_speed", ["measure", "value", "unit"], rows, out_dir=out_dir)
 
 
 if __name__ == "__main__":
