@@ -16,7 +16,8 @@ SECRETS=$HOME/.l2e/slurm-$SLURM_JOB_ID
 mkdir -p runs "$SECRETS"
 openssl rand -hex 24 > "$SECRETS/password"
 echo "l2e:$(cat "$SECRETS/password")" > "$SECRETS/users"
-export L2E_RUN_SECRET=$(openssl rand -hex 32)
+L2E_RUN_SECRET=$(openssl rand -hex 32)
+export L2E_RUN_SECRET
 cat > "$CONFIG" <<YAML
 run_name: slurm-$SLURM_JOB_ID
 transport: {mode: client, connect: ["tcp/$LEARNER_HOST:7447"], user: l2e, password_file: $SECRETS/password, dictionary_file: $SECRETS/users}
@@ -26,6 +27,8 @@ srun --nodes=1 --ntasks=1 -w "$LEARNER_HOST" l2e router "$CONFIG" --listen tcp/0
 sleep 5
 srun --nodes=1 --ntasks=1 -w "$LEARNER_HOST" l2e learner "$CONFIG" --run-dir "runs/slurm-$SLURM_JOB_ID" &
 sleep 5
-# one actor per remaining task; SLURM_PROCID makes the ids distinct
+# one actor per remaining task; SLURM_PROCID makes the ids distinct (single quotes on purpose:
+# each task expands its own $SLURM_PROCID)
+# shellcheck disable=SC2016
 srun --ntasks=$((SLURM_NTASKS - 2)) bash -c 'l2e actor '"$CONFIG"' --id $SLURM_PROCID --run-dir /tmp/l2e-$SLURM_JOB_ID'
 wait
