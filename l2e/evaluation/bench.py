@@ -35,7 +35,8 @@ def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
     planner = _PLANNERS[planner_spec]
     planner.name = planner_spec
     # the config is part of the key: a process that ran one bench keeps its envs for the next
-    key = (home, planner.image_size_px, planner.path_in_image, planner.tour_in_state, config)
+    key = (home, planner.image_size_px, planner.path_in_image, planner.tour_in_state,
+           planner.reads_observation, config)  # fmt: skip
     if key not in _ENVS:
         _ENVS[key] = evaluation_env(home, config, planner)
     return run_episode(_ENVS[key], planner, seed)

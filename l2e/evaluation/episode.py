@@ -95,7 +95,8 @@ def run_episode(
 
 def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> ExplorationEnv:
     """An env for evaluation: the home's own budget, random start per seed, and the image size a
-    learned planner was trained on (and its path marks)."""
+    learned planner was trained on (and its path marks and tour columns); for a planner that reads
+    no observation (the rules), none is computed."""
     from dataclasses import replace
 
     config = replace(config or SimConfig(), home=home)
@@ -106,4 +107,6 @@ def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> 
         config = replace(config, state=replace(config.state, path_in_image=True))
     if getattr(planner, "tour_in_state", False):
         config = replace(config, state=replace(config.state, tour_features=True))
+    if planner is not None and not getattr(planner, "reads_observation", True):
+        config = replace(config, observe=False)
     return ExplorationEnv(config)

@@ -21,6 +21,7 @@ class PolicyPlanner(Planner):
     --temperatures` chooses it on the training home and records it in best.pt."""
 
     name = "l2e"
+    reads_observation = True
 
     def __init__(
         self,
@@ -112,6 +113,7 @@ class PolicyEnsemble(Planner):
     """
 
     name = "l2e"
+    reads_observation = True
 
     def __init__(self, members: list[PolicyPlanner], sampled: bool = True) -> None:
         if len(members) < 2:

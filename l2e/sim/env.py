@@ -65,6 +65,9 @@ class SimConfig:
     """subtracted from the reward when a decision leaves a goal that is still a viewpoint: the
     1 Hz decisions otherwise barely tell keeping a goal from switching, and a learned policy
     dithers between goals (docs/results_log.md). Evaluation reads explored_m2, never the reward"""
+    observe: bool = True
+    """compute the state (image and features) every step; False leaves it zero but for the action
+    mask: a planner that reads only the viewpoints (the rules) then runs an eighth faster"""
     coverage_every_step: bool = True
     """put `coverage` (of the explorable area, a ground-truth measure) in every step's info, as
     evaluation needs for its coverage-time metrics; the explorable area costs up to a few seconds
@@ -287,6 +290,8 @@ class ExplorationEnv(gym.Env):
         pose = self.world.robot.pose
         mask = np.zeros(k, dtype=np.int8)
         mask[: len(viewpoints)] = 1
+        if not self.config.observe:
+            return {**self._blank_observation(), "action_mask": mask}
         stride = max(1, round(PATH_SAMPLE_S / self.config.control_period_s))
         path_xy_m = np.array(self.trajectory[::stride])[:, :2]
         state = self.config.state
@@ -305,6 +310,10 @@ class ExplorationEnv(gym.Env):
             ),
             "action_mask": mask,
         }  # fmt: skip
+
+    def _blank_observation(self) -> dict:
+        spec = self.observation_space
+        return {key: np.zeros(space.shape, space.dtype) for key, space in spec.spaces.items()}
 
     def coverage(self) -> float:
         """The share of the explorable area (`explorable_m2`) that the map knows as free."""

@@ -23,3 +23,22 @@ def test_evaluation_renders_at_the_learned_planners_training_size():
         env.config.home == "furnished_home_1"
         and evaluation_env("empty_home_1").config.state.image_size_px == 224
     )
+
+
+def test_rules_are_evaluated_without_computing_a_state_they_never_read():
+    from dataclasses import replace as with_changes
+
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.planners import make_planner
+    from l2e.sim.env import SimConfig
+
+    config = SimConfig(time_budget_s=30.0)
+    for spec in ("nfig", "tour"):
+        blind = evaluation_env("furnished_home_1", config, make_planner(spec))
+        assert not blind.config.observe
+        observed = evaluation_env("furnished_home_1", with_changes(config, observe=True))
+        a, b = run_episode(blind, spec, 3), run_episode(observed, spec, 3)
+        assert a.area_curve == b.area_curve and a.explored_m2 == b.explored_m2  # the same episode
+        observation, _ = blind.reset(seed=3)
+        assert not observation["image"].any() and not observation["viewpoints"].any()
+        assert observation["action_mask"].sum() == len(blind.decision.viewpoints) > 0
