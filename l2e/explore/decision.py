@@ -35,7 +35,7 @@ def make_decision_state(
     if field is None:
         return DecisionState(None, [], [])
     reachable = np.isfinite(field.distance_m)
-    frontiers = find_frontiers(grid, field.source_ij, config, reachable)
+    frontiers = find_frontiers(grid, field.source_ij, config, reachable, navigable=field.navigable)
     blacklist = np.asarray(blacklist_xy_m, dtype=np.float64).reshape(-1, 2)
     viewpoints = []
     for frontier in frontiers:

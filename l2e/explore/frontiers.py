@@ -31,15 +31,17 @@ def find_frontiers(
     config: ViewpointConfig | None = None,
     reachable: np.ndarray | None = None,
     with_viewpoints: bool = True,
+    navigable: np.ndarray | None = None,
 ) -> list[Frontier]:
     """Frontiers reachable over known-free space from `robot_ij`, in discovery order.
 
     `reachable` marks cells the robot can drive to (finite navigation distance); by default every
-    navigable cell counts.
+    navigable cell counts. `navigable` is `grid.navigable()` when the caller has it already (the
+    decision's distance field does), computed here otherwise.
     """
     config = config or ViewpointConfig()
     c = grid.cell_size_m
-    navigable = grid.navigable()
+    navigable = grid.navigable() if navigable is None else navigable
     if reachable is None:
         reachable = navigable
     cells, starts, midpoints, viewpoints = _wavefront(
