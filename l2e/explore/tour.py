@@ -50,9 +50,9 @@ class TourConfig:
     gain_weight_m: float = NFIG_LAMBDA_M
     """metres of travel one metre of frontier is worth: NF+IG's lambda, as tuned for it"""
     switch_margin_m: float = 0.0
-    """metres of score a new goal must gain over the kept one. With the plain tour (detour weight
-    inf), 0.25, 0.5, 1 and 3 m each explored less than 0 on large training homes (not the
-    evaluation suite; docs/baselines.md)"""
+    """metres of score a new goal must gain over the kept one; 0, no hysteresis. A first sweep,
+    of the plain tour before the detour weight (with fast-tsp, 6 large training homes, 2 seeds),
+    found every margin of 0.25, 0.5, 1 and 3 m explored less than none; not measured again since"""
     coarse_cell_m: float = 0.2
     """cell size of the grid the viewpoint-to-viewpoint paths are measured on (4 map cells)"""
     solver_runs: int = 1
