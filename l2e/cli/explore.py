@@ -109,8 +109,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     seeds = _parse_seeds(args.seeds)
     config = _sim_config(args)
     earlier = load_results(args.include) if args.include else []  # a bad path fails before the run
-    results = run_bench(homes, planners, seeds, config, workers=args.workers)
-    results = [*included_episodes(earlier, results, args.include), *results]
+    if not planners:  # --planners "": the tables of the included episodes, nothing run
+        if not earlier:
+            raise ValueError(
+                "--planners is empty: name planners, or --include episodes to tabulate"
+            )
+        results = earlier
+    else:
+        results = run_bench(homes, planners, seeds, config, workers=args.workers)
+        results = [*included_episodes(earlier, results, args.include), *results]
     paths = write_outputs(results, Path(args.out))
     print(paths["table"].read_text())
     if args.lambdas:
@@ -184,5 +191,6 @@ def add_explore_commands(sub) -> None:
     add_config_args(bench, positional=False, help="run config YAML: its sim section sets the env")
     bench.add_argument("--out", default="runs/bench", help="output folder")
     bench.add_argument("--include", metavar="EPISODES_JSON",
-                       help="add the episodes of an earlier run (same seeds) to the table, e.g. the baselines")  # fmt: skip
+                       help="add the episodes of an earlier run (same seeds) to the table, e.g. the baselines; "
+                       "with --planners '' only tabulate them again")  # fmt: skip
     bench.set_defaults(func=cmd_bench)

@@ -202,7 +202,49 @@ def markdown_table(results: list[EpisodeResult]) -> str:
     lines.append(f"{len(seeds)} seeds per home and planner (same start poses for every planner); "
                  f"collisions over all {len(results)} episodes: {collisions}.")  # fmt: skip
     lines += ["", *coverage_table(results)]
+    if PAIRED_REFERENCE in planners and len(planners) > 1:
+        lines += ["", *paired_against(results, PAIRED_REFERENCE)]
     return "\n".join(lines) + "\n"
+
+
+PAIRED_REFERENCE = "nfig"
+"""the rule every other planner is compared with episode by episode (the strongest greedy one)"""
+
+
+def paired_against(results: list[EpisodeResult], reference: str) -> list[str]:
+    """Each planner against `reference` on the same (home, seed) episodes: the mean relative
+    difference of area and AUC with its 95 % Student-t interval, wins / ties / losses, and T90
+    where both got to 90 %."""
+    by = defaultdict(dict)
+    for r in results:
+        by[r.planner][(r.home, r.seed)] = r
+    lines = [f"Against {reference}, episode by episode (the same homes and start poses): mean "
+             "difference with its 95 % Student-t interval; T90 over the episodes where both got "
+             "to 90 %.", "",
+             "| planner | area | AUC | wins / ties / losses (area) | T90, both reached: median ratio (n) |",
+             "|---|---|---|---|---|"]  # fmt: skip
+    for planner, episodes in by.items():
+        if planner == reference:
+            continue
+        keys = sorted(set(episodes) & set(by[reference]))
+        if len(keys) < 2:
+            continue
+        cells = [planner]
+        for metric in ("explored_m2", "auc"):
+            d = np.array([getattr(episodes[k], metric) / getattr(by[reference][k], metric) - 1
+                          for k in keys]) * 100  # fmt: skip
+            cells.append(f"{d.mean():+.1f} ± {t_half_width(float(d.std(ddof=1)), len(d)):.1f} %")
+        area = np.array([episodes[k].explored_m2 - by[reference][k].explored_m2 for k in keys])
+        cells.append(
+            f"{(area > 1e-9).sum()} / {(np.abs(area) <= 1e-9).sum()} / {(area < -1e-9).sum()}"
+        )
+        both = [(episodes[k].t90_s, by[reference][k].t90_s) for k in keys
+                if episodes[k].t90_s is not None and by[reference][k].t90_s is not None]  # fmt: skip
+        cells.append(
+            f"{np.median([a / b for a, b in both]):.2f} ({len(both)})" if both else "- (0)"
+        )
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
 
 
 def median_time_s(times: list[float | None]) -> float | None:

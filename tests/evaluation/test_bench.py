@@ -132,3 +132,20 @@ def test_median_time_counts_an_episode_that_never_got_there_as_the_latest():
     assert median_time_s([10.0, 30.0, None]) == 30.0
     assert median_time_s([10.0, None]) is None  # half never did
     assert median_time_s([10.0, 20.0, 30.0, None]) == 25.0
+
+
+def test_each_planner_is_compared_with_nfig_episode_by_episode(tmp_path, capsys):
+    results = [_episode("h", "nfig", s, a) for s, a in enumerate([10.0, 20.0, 30.0])]
+    results += [_episode("h", "tour", s, a) for s, a in enumerate([11.0, 20.0, 33.0])]
+    for r in results:
+        r.area_curve = [(0.0, 0.0), (10.0, r.explored_m2)]
+    table = markdown_table(results)
+    # +10 %, 0 %, +10 %: mean +6.7 %, sample std 5.77, t(0.975, 2) = 4.303: half-width 14.3
+    assert "| tour | +6.7 ± 14.3 % |" in table and "| 2 / 1 / 0 |" in table
+    # the same episodes tabulated again from episodes.json, nothing run
+    write_outputs(results, tmp_path / "first")
+    assert main(["bench", "--planners", "", "--include", str(tmp_path / "first" / "episodes.json"),
+                 "--out", str(tmp_path / "again")]) == 0  # fmt: skip
+    assert (tmp_path / "again" / "table.md").read_text() == table
+    assert main(["bench", "--planners", "", "--out", str(tmp_path / "x")]) == 2
+    assert "--planners is empty" in capsys.readouterr().err
