@@ -45,8 +45,9 @@ class TourConfig:
 
     detour_weight: float = 0.25
     """metres of score one metre of extra tour costs (0: NF+IG; inf: the plain tour's first
-    viewpoint). 0.25 explored the most on training homes (`make tour-sweep`: 4.7 % above the
-    mean of the sweep's planners, NF+IG 0.2 % below, the plain tour 8.9 % below; docs/baselines.md)"""
+    viewpoint). On training homes (`make tour-sweep`: 12 homes, 2 seeds) 0.25 had the best AUC
+    against NF+IG, +4.7 +- 4.8 % (area +7.0 +- 8.0 %); the plain tour -11.3 +- 8.6 % (area
+    -5.2 +- 10.7 %): inside the noise but for the plain tour's AUC (docs/baselines.md)"""
     gain_weight_m: float = NFIG_LAMBDA_M
     """metres of travel one metre of frontier is worth: NF+IG's lambda, as tuned for it"""
     switch_margin_m: float = 0.0
