@@ -50,6 +50,10 @@ class TransportConfig:
     """a file holding the run secret that signs every message (l2e/common/signing.py); without
     one, L2E_RUN_SECRET"""
     lease_ms: int = 30_000
+    shared_memory: bool = True
+    """zenoh's shared memory for payloads over 3 KB between processes on one host (its default).
+    Processes in separate network namespaces of one machine still share it, so a bench that plays
+    separate hosts that way turns it off to put the bytes on the links"""
     """a link silent this long is closed; above zenoh's 10 s because a learner busy with a long
     update burst may hold its receive thread (the Block back-pressure) for seconds"""
 
@@ -117,6 +121,7 @@ def zenoh_config(config: TransportConfig) -> zenoh.Config:
         # peers learn about each other through the endpoints above (gossip), never by broadcast
         zconfig.insert_json5("scouting/gossip/enabled", "true")
     zconfig.insert_json5("transport/link/tx/lease", json.dumps(config.lease_ms))
+    zconfig.insert_json5("transport/shared_memory/enabled", json.dumps(config.shared_memory))
     if config.tls_root_ca:
         tls = {"root_ca_certificate": config.tls_root_ca}
         if config.tls_certificate:
