@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench docs clean baselines tour-sweep lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
+.PHONY: setup run test lint bench scaling docs clean baselines tour-sweep lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
 $(BIN)/l2e: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,12 @@ bench: setup
 	$(BIN)/python bench/transport_speed.py
 	$(BIN)/python bench/sim_speed.py
 	$(BIN)/python bench/decision_speed.py
+	$(BIN)/python bench/tour_solvers.py
+	$(BIN)/python bench/tour_why.py
+
+# docs/scaling.md: actors in network namespaces (needs root: sudo make scaling)
+scaling: setup
+	$(BIN)/python bench/scaling.py
 
 docs: setup
 	$(BIN)/l2e homes --render-all docs/
@@ -103,7 +109,7 @@ floorplans-heldout: setup
 
 # how much of each home there is to explore: the baselines with four times the budgets
 headroom: setup
-	$(BIN)/l2e bench --homes all --planners $(BASELINES) --seeds 3 --budget-scale 4 --out runs/headroom
+	$(BIN)/l2e bench --homes all --planners $(RULES) --seeds 3 --budget-scale 4 --out runs/headroom
 
 # Table II: the shipped config (deploy/$(RUN).yaml) without pretraining, without entropy, with the
 # paper's start (NF demonstrations, fresh heads, no critic warm-up), with fresh heads alone (NF+IG
