@@ -150,7 +150,41 @@ def write_outputs(results: list[EpisodeResult], out_dir: Path) -> dict[str, Path
         paths[f"plot_{home}"] = plot_area_curves(
             [r for r in results if r.home == home], out_dir / f"area_{home}.png"
         )
+    if any(r.coverage_curve for r in results):
+        paths["plot_coverage"] = plot_coverage_curves(results, out_dir / "coverage.png")
     return paths
+
+
+def plot_coverage_curves(results: list[EpisodeResult], path: Path) -> Path:
+    """Coverage of the explorable area against the share of the budget, mean over every home and
+    seed per planner, with the 90 and 99 % lines T90 and T99 cross: one plot for any number of
+    homes (the budgets differ, their shares do not)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=100)
+    share = np.linspace(0, 1, 200)
+    for planner in dict.fromkeys(r.planner for r in results):
+        runs = [r for r in results if r.planner == planner and r.coverage_curve]
+        curves = []
+        for r in runs:
+            t, c = np.array(r.coverage_curve).T
+            curves.append(np.interp(share * r.budget_s, t, c))  # held at the last after the end
+        if curves:
+            ax.plot(share, np.mean(curves, axis=0), label=planner)
+    for level in (0.9, 0.99):
+        ax.axhline(level, color="grey", linewidth=0.5, linestyle="--")
+    ax.set_xlabel("share of the budget")
+    ax.set_ylabel("coverage of the explorable area")
+    homes = len({r.home for r in results})
+    ax.set_title(f"coverage vs time, mean over {homes} homes and their seeds")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
 
 
 def area_stats(results: list[EpisodeResult]) -> dict[tuple[str, str], tuple[float, float, int]]:

@@ -118,6 +118,7 @@ def test_the_coverage_columns_come_from_each_episodes_curve(tmp_path):
     table = markdown_table(results)
     assert "| tour | " in table and "1 of 1" in table  # reached 90 %
     paths = write_outputs(results, tmp_path)
+    assert paths["plot_coverage"].stat().st_size > 0
     header = paths["csv"].read_text().splitlines()[0].split(",")
     assert {"t90_s", "t99_s", "auc", "path_length_m", "goal_switches", "explorable_m2"} <= set(
         header
