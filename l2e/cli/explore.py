@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 from l2e.cli.options import add_config_args, sim_config
@@ -27,6 +28,15 @@ def _sim_config(args) -> object:
 def cmd_explore(args: argparse.Namespace) -> int:
     from l2e.evaluation.episode import evaluation_env, run_episode
     from l2e.evaluation.planners import LEARNED, make_planner
+
+    # one torch thread for the policy's inference, as the actors and `l2e bench` use: a second
+    # one buys little on one state and collapses when anything else runs (an episode 17-37 s
+    # instead of 4 s, #27)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if args.planner.startswith("l2e"):
+        import torch
+
+        torch.set_num_threads(1)
 
     planner_spec = args.planner
     if planner_spec in LEARNED and args.checkpoint:
