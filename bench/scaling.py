@@ -81,8 +81,9 @@ def link_bytes(k: int) -> int:
     return int((stats / "rx_bytes").read_text()) + int((stats / "tx_bytes").read_text())
 
 
-def run_config(folder: Path, port: int, actors: int) -> tuple[Path, Path, dict]:
-    """Learner and router config (auth), and one per actor host (its own connect address)."""
+def run_config(folder: Path, port: int, actors: int) -> Path:
+    """Learner and router config (auth), and one per actor host (its own connect address) beside
+    it; returns the learner's."""
     password = secrets.token_hex(16)
     (folder / "password").write_text(password)
     (folder / "users").write_text(f"l2e:{password}\n")
@@ -106,13 +107,13 @@ def run_config(folder: Path, port: int, actors: int) -> tuple[Path, Path, dict]:
                                              "user": "l2e", "password_file": str(folder / "password"),
                                              "shared_memory": False}}  # fmt: skip
         (folder / f"actor-{k}.yaml").write_text(yaml.safe_dump(actor))
-    return learner, folder / "users", base
+    return learner
 
 
 def measure(actors: int, seconds: float, port: int) -> list:
     with tempfile.TemporaryDirectory(prefix="l2e_scaling_") as scratch:
         folder = Path(scratch)
-        learner_config, _, _ = run_config(folder, port, actors)
+        learner_config = run_config(folder, port, actors)
         env = {**os.environ, "L2E_RUN_SECRET": secrets.token_hex(32), "OMP_NUM_THREADS": "1"}
         run_dir = folder / "run"
         cli = [sys.executable, "-m", "l2e.cli"]

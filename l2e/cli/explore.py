@@ -143,6 +143,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def add_explore_commands(sub) -> None:
+    _add_explore(sub)
+    _add_bench(sub)
+
+
+def _add_explore(sub) -> None:
     explore = sub.add_parser(
         "explore", help="run one exploration episode and print explored area, coverage, collisions"
     )
@@ -169,11 +174,15 @@ def add_explore_commands(sub) -> None:
     explore.add_argument("--json", action="store_true", help="print one JSON line")
     explore.set_defaults(func=cmd_explore)
 
+
+def _add_bench(sub) -> None:
     bench = sub.add_parser(
         "bench",
         help="benchmark planners over homes and seeds (Table I)",
         description="Play every planner on every home and start seed, the same seeds for every "
-        "planner, and write OUT/episodes.json, episodes.csv, table.md and area plots. With a learned "
+        "planner, and write OUT/episodes.json, episodes.csv, table.md (area, coverage of the explorable "
+        "area, T90/T99, AUC, path, goal switches, each planner against NF+IG episode by episode), "
+        "area plots and coverage.png. With a learned "
         "planner (l2e...) the table gives its margin over the best baseline of each home, the mean "
         "over homes and the wins, its mean margin over each baseline, and with 20 or more homes "
         "(floor plans) a 95 % bootstrap interval of the mean margin.",

@@ -7,6 +7,7 @@ state.viewpoints[k].distance_m   # D(v), sorted ascending
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 
 import numpy as np
 
@@ -22,6 +23,9 @@ class DecisionState:
     frontiers: list[Frontier]
     viewpoints: list[Viewpoint]
     """at most K_max, ordered by (D, -I, i, j): stable and deterministic"""
+    derived: dict = dataclass_field(default_factory=dict, repr=False, compare=False)
+    """what is computed from this decision once for all who read it (the tour: the state's tour
+    columns and the tour planner both need it)"""
 
 
 def make_decision_state(

@@ -297,9 +297,12 @@ def viewpoint_features(
             hover_s[k] / 30.0,
             (v.ij[0] + 0.5) / side_cells,
             (v.ij[1] + 0.5) / side_cells,
-            tour[0][k] / 10.0 if tour is not None else 0.0,
-            tour[1][k] / 5.0 if tour is not None else 0.0,
+            0.0,  # the tour columns, below
+            0.0,
         )
+    if tour is not None:
+        n = min(len(viewpoints), max_viewpoints)
+        out[:n, TOUR_COLUMNS] = np.stack([tour[0][:n] / 10.0, tour[1][:n] / 5.0], axis=1)
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
 
 

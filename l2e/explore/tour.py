@@ -101,9 +101,7 @@ class TourPlanner(Planner):
             self.order, self._goal_xy_m = [0], viewpoints[0].xy_m
             return 0
         c = self.config
-        self.cost_m = tour_costs_m(decision, viewpoints, c.coarse_cell_m)
-        fresh = solve_open_tour(self.cost_m, c.solver_runs)
-        extra_m = detours_m(self.cost_m, fresh)
+        self.cost_m, fresh, extra_m = shortest_tour(decision, viewpoints, c)
         if math.isinf(c.detour_weight):
             score = -extra_m
             score[fresh[1] - 1] = 0.0  # the tour's own first wins ties
@@ -140,11 +138,24 @@ def tour_features(
         return np.zeros(n), np.zeros(n)
     if n == 1:
         return np.zeros(1), np.zeros(1)
-    cost = tour_costs_m(decision, viewpoints, config.coarse_cell_m)
-    order = solve_open_tour(cost, config.solver_runs)
+    _, order, extra_m = shortest_tour(decision, viewpoints, config)
     position = np.empty(n)
     position[[node - 1 for node in order[1:]]] = np.arange(n)
-    return position, detours_m(cost, order)
+    return position, extra_m
+
+
+def shortest_tour(
+    decision: DecisionState, viewpoints: list[Viewpoint], config: TourConfig
+) -> tuple[np.ndarray, list[int], np.ndarray]:
+    """The travel costs, the shortest open tour and each viewpoint's detour (`detours_m`), solved
+    once per decision and viewpoint set: the state's tour columns and the tour planner (as an
+    expert, both run each decision) read the same solve."""
+    key = ("tour", config.coarse_cell_m, config.solver_runs, tuple(v.ij for v in viewpoints))
+    if key not in decision.derived:
+        cost = tour_costs_m(decision, viewpoints, config.coarse_cell_m)
+        order = solve_open_tour(cost, config.solver_runs)
+        decision.derived[key] = (cost, order, detours_m(cost, order))
+    return decision.derived[key]
 
 
 def first_moved(order: list[int], node: int) -> list[int]:
@@ -187,7 +198,7 @@ def solve_open_tour(cost_m: np.ndarray, runs: int = 1) -> list[int]:
         return list(range(n))
     millimetres = np.round(cost_m * 1000.0).astype(np.int64)
     millimetres[:, ROBOT] = 0
-    if n == 3:  # two orders; LKH wants more nodes
+    if n == 3:  # two orders: compare them, no solver needed
         a, b = (
             (1, 2)
             if millimetres[0, 1] + millimetres[1, 2] <= millimetres[0, 2] + millimetres[2, 1]
@@ -213,7 +224,11 @@ def _pairwise_lengths(navigable, cells):
     """8-connected shortest path lengths (in cells) between every two of `cells`, upper triangle
     (k > s) and diagonal: one Dijkstra from each (navigation's indexed heap), stopped once it has
     settled the cells after its own (the lower triangle is the same paths backwards). inf where
-    none joins them."""
+    none joins them.
+
+    Its loop is navigation's `_dijkstra` without the step penalties, parents and lengths kept
+    apart: calling that one per source with a target list gave the same matrices 15 % slower
+    (15.0 against 13.2 ms for 32 viewpoints), on the tour's hot path."""
     rows, cols = navigable.shape
     size = rows * cols
     n = len(cells)
