@@ -61,6 +61,8 @@ def instances(count: int, seed: int = 0) -> list[np.ndarray]:
             for i, j in picks[1:]
             if np.isfinite(field.distance_to(i, j))
         ]
+        if n == 0:  # the first call loads numba's compiled code: not a decision's cost
+            tour_costs_m(DecisionState(field, [], viewpoints), viewpoints, 0.2)
         start = time.perf_counter()
         cost = tour_costs_m(DecisionState(field, [], viewpoints), viewpoints, 0.2)
         out.append((cost, time.perf_counter() - start))
@@ -81,6 +83,20 @@ def elkai_float_solver(runs: int):
 def elkai_solver(runs: int):
     """The tour planner's own `solve_open_tour`: LKH-3 on whole millimetres."""
     return lambda cost: solve_open_tour(cost, runs)
+
+
+def elkai_atsp_solver(runs: int):
+    """The planner's earlier form: LKH-3 on whole millimetres as an asymmetric problem, every
+    return to the robot free (LKH doubles an asymmetric problem's nodes)."""
+
+    def solve(cost):
+        millimetres = np.round(cost * 1000.0).astype(np.int64)
+        millimetres[:, ROBOT] = 0
+        tour = elkai.DistanceMatrix(millimetres.tolist()).solve_tsp(runs)[:-1]
+        k = tour.index(ROBOT)
+        return tour[k:] + tour[:k]
+
+    return solve
 
 
 def fast_tsp_solver(budget_s: float):
@@ -146,6 +162,7 @@ def main() -> None:
     cases = instances(args.instances)
     solvers = {
         "elkai (LKH-3) on float metres, 1 run": elkai_float_solver(1),
+        "elkai (LKH-3) on integer mm, asymmetric form, 1 run": elkai_atsp_solver(1),
         "elkai (LKH-3) on integer mm, 1 run (picked)": elkai_solver(1),
         "elkai (LKH-3) on integer mm, 10 runs": elkai_solver(10),
         "fast-tsp, 1 ms": fast_tsp_solver(0.001),
@@ -176,6 +193,9 @@ def main() -> None:
         rows.append([name, float(ratio.mean()), float(ratio.max()), float(np.mean(ratio <= 1 + 1e-9)),
                      float(np.median(times[name]) * 1e3), float(np.max(times[name]) * 1e3)])  # fmt: skip
     costs_ms = [t * 1e3 for _, t in cases]
+    # a worst-case decision per instance: its cost matrix plus the picked solver's solve
+    picked = times["elkai (LKH-3) on integer mm, 1 run (picked)"]
+    k32_ms = np.array(costs_ms) + np.array(picked) * 1e3
     select_ms, counts = episode_decisions(args.episodes)
     select_ms, counts = np.array(select_ms), np.array(counts)
     many = select_ms[counts >= 24]
@@ -187,8 +207,9 @@ def main() -> None:
         "viewpoints_median": float(np.median(counts)),
         "viewpoints_max": int(counts.max()),
         "select_ms_median_k_ge_24": float(np.median(many)) if len(many) else None,
-        "k32_worst_case_ms_median": float(np.median(costs_ms))
-        + float(np.median(times["elkai (LKH-3) on integer mm, 1 run (picked)"]) * 1e3),
+        "k32_worst_case_ms_median": float(np.median(k32_ms)),
+        "k32_worst_case_ms_p95": float(np.percentile(k32_ms, 95)),
+        "k32_worst_case_ms_max": float(np.max(k32_ms)),
     }  # fmt: skip
     report(
         "tour_solvers",

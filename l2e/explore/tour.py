@@ -30,7 +30,6 @@ import numba
 import numpy as np
 
 from l2e.explore.decision import DecisionState
-from l2e.explore.navigation import _sift_down, _sift_up
 from l2e.explore.planners import BASELINES, NFIG_LAMBDA_M, Planner, nfig_scores
 from l2e.explore.state import current_goal_index
 from l2e.explore.viewpoints import Viewpoint
@@ -188,26 +187,38 @@ def tour_length_m(cost_m: np.ndarray, order: list[int]) -> float:
 
 
 def solve_open_tour(cost_m: np.ndarray, runs: int = 1) -> list[int]:
-    """The shortest open path from the robot (node `ROBOT`) through every node: LKH-3 (elkai) on
-    the asymmetric matrix whose every return to the robot is free, so that its best closed tour is
-    the best open path. LKH is seeded, so the same map gives the same tour on any machine and
-    under any load (a solver with a time budget would not); lengths go in as whole millimetres,
-    as LKH wants integers (elkai's float path rounds coarser and found tours 1.5 % longer)."""
+    """The shortest open path from the robot (node `ROBOT`) through every node of the symmetric
+    `cost_m`: LKH-3 (elkai) on a symmetric TSP with one more node, joined to the robot for nothing
+    and to every viewpoint for more than any open path, so that its best closed tour is the best
+    open path with that node between its two ends. (The asymmetric form, every return to the robot
+    free, is the same optimum, but LKH doubles an asymmetric problem's nodes: it took twice the
+    time, 8.7 against 4.1 ms at K = 32, and 20 ms on the hardest instance; bench/tour_solvers.py.)
+    LKH is seeded, so the same map gives the same tour on any machine and under any load (a solver
+    with a time budget would not); lengths go in as whole millimetres, as LKH wants integers
+    (elkai's float path rounds coarser and found tours 1.5 % longer)."""
     n = len(cost_m)
     if n <= 2:
         return list(range(n))
     millimetres = np.round(cost_m * 1000.0).astype(np.int64)
-    millimetres[:, ROBOT] = 0
     if n == 3:  # two orders: compare them, no solver needed
-        a, b = (
-            (1, 2)
-            if millimetres[0, 1] + millimetres[1, 2] <= millimetres[0, 2] + millimetres[2, 1]
-            else (2, 1)
-        )
+        a, b = (1, 2) if millimetres[0, 1] <= millimetres[0, 2] else (2, 1)
         return [ROBOT, a, b]
-    tour = elkai.DistanceMatrix(millimetres.tolist()).solve_tsp(runs)[:-1]
-    k = tour.index(ROBOT)
-    return tour[k:] + tour[:k]
+    end = n  # the extra node
+    # longer than the path through the nodes in index order, so longer than the shortest path
+    beyond_any_path = int(sum(millimetres[k, k + 1] for k in range(n - 1))) + 1
+    closed = np.full((n + 1, n + 1), beyond_any_path, dtype=np.int64)
+    closed[:n, :n] = millimetres
+    closed[end, end] = 0
+    closed[end, ROBOT] = closed[ROBOT, end] = 0
+    tour = elkai.DistanceMatrix(closed.tolist()).solve_tsp(runs)[:-1]
+    k = tour.index(end)
+    path = tour[k + 1 :] + tour[:k]
+    if path[0] != ROBOT:
+        path.reverse()
+    if path[0] != ROBOT:  # never seen: LKH left the robot off the extra node; start there anyway
+        k = path.index(ROBOT)
+        path = path[k:] + path[:k]
+    return path
 
 
 def _coarsen(navigable: np.ndarray, factor: int) -> np.ndarray:
@@ -222,63 +233,91 @@ def _coarsen(navigable: np.ndarray, factor: int) -> np.ndarray:
 @numba.njit(cache=True)
 def _pairwise_lengths(navigable, cells):
     """8-connected shortest path lengths (in cells) between every two of `cells`, upper triangle
-    (k > s) and diagonal: one Dijkstra from each (navigation's indexed heap), stopped once it has
-    settled the cells after its own (the lower triangle is the same paths backwards). inf where
-    none joins them.
+    (k > s) and diagonal: one Dijkstra from each, stopped once it has settled the cells after its
+    own (the lower triangle is the same paths backwards). inf where none joins them.
 
-    Its loop is navigation's `_dijkstra` without the step penalties, parents and lengths kept
-    apart: calling that one per source with a target list gave the same matrices 15 % slower
-    (15.0 against 13.2 ms for 32 viewpoints), on the tour's hot path."""
+    Every step costs 1 or sqrt(2), so the Dijkstra needs no heap: a FIFO queue per step length
+    receives its costs in order (they are a settled cost plus a constant, and settled costs only
+    grow), and the smaller of the two heads is the next to settle. That is O(1) per cell instead
+    of a heap's O(log n), and gives the heap's distances to the bit (3.6x faster at K = 32 in the
+    large homes, 13.6 -> 3.8 ms). The grid is padded with a closed border so that neighbours need
+    no bounds checks, and only the cells a pass touched are reset for the next."""
     rows, cols = navigable.shape
-    size = rows * cols
+    padded_cols = cols + 2
+    size = (rows + 2) * padded_cols
+    open_cell = np.zeros(size, dtype=np.bool_)
+    for i in range(rows):
+        for j in range(cols):
+            open_cell[(i + 1) * padded_cols + j + 1] = navigable[i, j]
     n = len(cells)
     out = np.full((n, n), np.inf)
+    flat = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        flat[k] = (cells[k, 0] + 1) * padded_cols + cells[k, 1] + 1
+    straight = (-padded_cols, -1, 1, padded_cols)
+    diagonal = (-padded_cols - 1, -padded_cols + 1, padded_cols - 1, padded_cols + 1)
     wanted = np.zeros(size, dtype=np.int64)  # how many of the cells still to settle are here
-    di = (-1, -1, -1, 0, 0, 1, 1, 1)
-    dj = (-1, 0, 1, -1, 1, -1, 0, 1)
-    cost = np.empty(size)
-    heap = np.empty(size, dtype=np.int64)
-    where = np.empty(size, dtype=np.int64)
+    cost = np.full(size, np.inf)
+    settled = np.zeros(size, dtype=np.bool_)
+    touched = np.empty(size, dtype=np.int64)
+    # each cell enters a queue at most once per improvement: at most 4 times per queue
+    straight_cell = np.empty(4 * size + 1, dtype=np.int64)
+    straight_cost = np.empty(4 * size + 1)
+    diagonal_cell = np.empty(4 * size + 1, dtype=np.int64)
+    diagonal_cost = np.empty(4 * size + 1)
     for s in range(n):
-        wanted[:] = 0
         left = 0
         for k in range(s + 1, n):
-            wanted[cells[k, 0] * cols + cells[k, 1]] += 1
+            wanted[flat[k]] += 1
             left += 1
-        cost[:] = np.inf
-        where[:] = -1
-        source = cells[s, 0] * cols + cells[s, 1]
+        source = flat[s]
         cost[source] = 0.0
-        heap[0] = source
-        where[source] = 0
-        count = 1
-        while count > 0 and left > 0:
-            index = heap[0]
-            where[index] = -2  # settled
+        touched[0] = source
+        n_touched = 1
+        straight_cell[0], straight_cost[0] = source, 0.0
+        s_head, s_tail, d_head, d_tail = 0, 1, 0, 0
+        while left > 0:
+            if s_head < s_tail and (
+                d_head >= d_tail or straight_cost[s_head] <= diagonal_cost[d_head]
+            ):
+                index, here = straight_cell[s_head], straight_cost[s_head]
+                s_head += 1
+            elif d_head < d_tail:
+                index, here = diagonal_cell[d_head], diagonal_cost[d_head]
+                d_head += 1
+            else:
+                break
+            if settled[index] or here > cost[index]:
+                continue  # an entry an improvement outdated
+            settled[index] = True
             left -= wanted[index]
-            count -= 1
-            if count > 0:
-                heap[0] = heap[count]
-                where[heap[0]] = 0
-                _sift_down(heap, where, cost, 0, count)
-            i, j = index // cols, index % cols
-            for m in range(8):
-                a, b = i + di[m], j + dj[m]
-                if a < 0 or b < 0 or a >= rows or b >= cols or not navigable[a, b]:
-                    continue
-                neighbour = a * cols + b
-                if where[neighbour] == -2:
-                    continue
-                step = 1.4142135623730951 if di[m] != 0 and dj[m] != 0 else 1.0
-                if cost[index] + step < cost[neighbour]:
-                    cost[neighbour] = cost[index] + step
-                    if where[neighbour] == -1:
-                        heap[count] = neighbour
-                        where[neighbour] = count
-                        count += 1
-                    _sift_up(heap, where, cost, where[neighbour])
+            step_cost = here + 1.0
+            for offset in straight:
+                neighbour = index + offset
+                if open_cell[neighbour] and not settled[neighbour] and step_cost < cost[neighbour]:
+                    if cost[neighbour] == np.inf:
+                        touched[n_touched] = neighbour
+                        n_touched += 1
+                    cost[neighbour] = step_cost
+                    straight_cell[s_tail], straight_cost[s_tail] = neighbour, step_cost
+                    s_tail += 1
+            step_cost = here + 1.4142135623730951
+            for offset in diagonal:
+                neighbour = index + offset
+                if open_cell[neighbour] and not settled[neighbour] and step_cost < cost[neighbour]:
+                    if cost[neighbour] == np.inf:
+                        touched[n_touched] = neighbour
+                        n_touched += 1
+                    cost[neighbour] = step_cost
+                    diagonal_cell[d_tail], diagonal_cost[d_tail] = neighbour, step_cost
+                    d_tail += 1
         for k in range(s, n):
-            out[s, k] = cost[cells[k, 0] * cols + cells[k, 1]]
+            out[s, k] = cost[flat[k]]
+        for k in range(s + 1, n):
+            wanted[flat[k]] = 0
+        for t in range(n_touched):
+            cost[touched[t]] = np.inf
+            settled[touched[t]] = False
     return out
 
 

@@ -17,6 +17,7 @@ RECORDED = [
     ("nfig", "furnished_home_1", 0, 96.66000000000003, 300),
     ("nfig", "empty_home_2", 3, 231.98000000000005, 300),
     ("nf", "furnished_home_2", 2, 90.33500000000002, 250),
+    ("tour", "furnished_home_2", 1, 80.03750000000001, 250),
 ]
 
 

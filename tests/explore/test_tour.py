@@ -13,6 +13,7 @@ from l2e.explore.decision import make_decision_state
 from l2e.explore.planners import NearestFrontier, NearestFrontierInformationGain
 from l2e.explore.tour import (
     ROBOT,
+    _pairwise_lengths,
     TourConfig,
     TourPlanner,
     solve_open_tour,
@@ -68,6 +69,47 @@ def test_the_open_tour_is_the_shortest_of_all_orders(n):
             tour_length_m(cost, [ROBOT, *rest]) for rest in itertools.permutations(range(1, n))
         )
         assert tour_length_m(cost, order) == pytest.approx(best, rel=1e-3)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_pairwise_lengths_equal_an_independent_dijkstra(seed):
+    """The two-queue Dijkstra against scipy's on the same 8-connected graph: random walls, some
+    cells cut off (inf), every pair of the upper triangle."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rng = np.random.default_rng(seed)
+    navigable = rng.random((23, 31)) > 0.3
+    navigable[:, 20] = False  # a closed wall: the cells right of it are cut off from the left
+    rows, cols = navigable.shape
+    edges = []
+    for di, dj in [(0, 1), (1, 0), (1, 1), (1, -1)]:
+        for i, j in np.argwhere(navigable):
+            a, b = i + di, j + dj
+            if 0 <= a < rows and 0 <= b < cols and navigable[a, b]:
+                edges.append((i * cols + j, a * cols + b, math.hypot(di, dj)))
+    u, v, w = map(np.array, zip(*edges, strict=True))
+    graph = coo_matrix((w, (u, v)), shape=(rows * cols,) * 2)
+    free = np.argwhere(navigable)
+    left, right = free[free[:, 1] < 20], free[free[:, 1] > 20]
+    cells = np.concatenate([left[rng.choice(len(left), 8, replace=False)],
+                            right[rng.choice(len(right), 4, replace=False)]])  # fmt: skip
+    reference = dijkstra(graph, directed=False, indices=cells[:, 0] * cols + cells[:, 1])
+    reference = reference[:, cells[:, 0] * cols + cells[:, 1]]
+    ours = _pairwise_lengths(navigable, cells.astype(np.int64))
+    upper = np.triu(np.ones((12, 12), dtype=bool))
+    assert np.isinf(reference[upper]).any()
+    np.testing.assert_allclose(ours[upper], reference[upper], rtol=1e-12)
+
+
+def test_an_open_tour_on_a_symmetric_matrix_starts_at_the_robot_whatever_the_ends():
+    # the robot in the middle of a line of points: the shortest open path goes to one end first
+    # and then back past the robot to the other; the extra node must not let it start elsewhere
+    xs = np.array([0.0, -1.0, -2.0, 3.0, 4.0, 5.0, -3.5])
+    cost = np.abs(xs[:, None] - xs[None])
+    order = solve_open_tour(cost)
+    assert order[0] == ROBOT and sorted(order) == list(range(len(xs)))
+    assert tour_length_m(cost, order) == pytest.approx(3.5 + 8.5)  # left end, then right end
 
 
 def test_costs_are_path_lengths_around_the_wall():
