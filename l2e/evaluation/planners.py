@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import difflib
 
-from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
 from l2e.explore.planners import NearestFrontierInformationGain, Planner
 from l2e.explore.tour import RULES, TourConfig, TourPlanner
 
@@ -41,6 +40,9 @@ def make_planner(spec: str) -> Planner:
     if at and name != "l2e":
         raise ValueError(f"planner '{spec}': only the sampled policy has a temperature (l2e@T)")
     if name in LEARNED:
+        # torch comes in only here: a rule's episode starts without its 1.7 s of imports
+        from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
+
         sampled, temperature = name == "l2e", _temperature(spec, temperature)
         paths = argument.split("+") if argument else [None]
         if "" in paths:

@@ -1,4 +1,5 @@
-"""A field-of-view range sensor: one pymunk segment_query_first per beam, the robot excluded."""
+"""A field-of-view range sensor: the beams cast against the world's static shapes (walls and
+furniture, never the robot) in one numba call, with pymunk's answers (l2e.sim.raycast)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+
+from l2e.sim.raycast import cast_rays, static_obstacles
 
 
 @dataclass(frozen=True)
@@ -44,8 +47,6 @@ SENSOR_PROFILES = {
     "lidar": SensorConfig(fov_rad=2 * math.pi, max_range_m=6.0, beam_count=180, rate_hz=10.0),
 }
 
-_QUERY_FILTER = pymunk.ShapeFilter(group=1)  # the robot's own shape is in group 1
-
 
 class Rangefinder:
     """Casts the configured beams from a pose.
@@ -60,19 +61,12 @@ class Rangefinder:
 
     def scan(self, space: pymunk.Space, pose: tuple[float, float, float]):
         x, y, heading = pose
-        max_range = self.config.max_range_m
-        ranges = np.full(len(self._angles), float(max_range))
-        hit = np.zeros(len(self._angles), dtype=bool)
-        query = space.segment_query_first
-        for k, angle in enumerate(self._angles + heading):
-            end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))
-            info = query((x, y), end, 0.0, _QUERY_FILTER)
-            if info is not None:
-                ranges[k] = info.alpha * max_range
-                hit[k] = True
+        ranges, hit = cast_rays(
+            static_obstacles(space), x, y, self._angles + heading, self.config.max_range_m
+        )
         if self.config.noise_std_m > 0:
             noisy = ranges + self._rng.normal(0.0, self.config.noise_std_m, len(ranges))
-            ranges = np.where(hit, np.clip(noisy, 0.0, max_range), ranges)
+            ranges = np.where(hit, np.clip(noisy, 0.0, self.config.max_range_m), ranges)
         return ranges, hit
 
 
