@@ -1,76 +1,144 @@
-"""Per-decision time (frontiers + viewpoints + distance field + selection) and NF episode speed.
+"""Per-decision time and episode speed: what an actor spends per env step.
 
-    python bench/decision_speed.py
-Targets on one core: <= 5 ms median per decision on the furnished homes; a 300 s NF episode in
-<= 3 s of wall time (real-time factor >= 100).
+    python bench/decision_speed.py [--out bench/results]
+
+Table 1, per built-in home, NF, 3 seeds: a decision's time (frontiers, viewpoints, distance field,
+NF's choice) and the episode's wall time in process. Table 2, furnished_home_1 seed 0 (300 s of
+sim), NF and the shipped L2E policy: the episode in process with the sensor as it was (one pymunk
+query per beam from Python, patched back in) and as it is (l2e.sim.raycast), in alternating runs,
+best of two; then end to end, `l2e explore` as a user runs it (interpreter start, imports, numba's
+cached code, the explorable area, the episode), best of three. One core, one torch thread.
 """
 
 from __future__ import annotations
 
+import contextlib
+import math
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import pymunk  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from common import parse_out, report  # noqa: E402
 
-from l2e.evaluation.episode import run_episode  # noqa: E402
+from l2e.evaluation.episode import evaluation_env, run_episode  # noqa: E402
 from l2e.evaluation.planners import make_planner  # noqa: E402
-from l2e.explore.decision import make_decision_state  # noqa: E402
-from l2e.explore.state import StateConfig  # noqa: E402
-from l2e.sim import env as env_module  # noqa: E402
-from l2e.sim.env import ExplorationEnv, SimConfig  # noqa: E402
+from l2e.explore import explorer as explorer_module  # noqa: E402
+from l2e.sim import rangefinder as rangefinder_module  # noqa: E402
 from l2e.sim.homes import BUILTIN_HOMES  # noqa: E402
 
 SEEDS = range(3)
+ROBOT_GROUP = pymunk.ShapeFilter(group=1)
+L2E_BIN = Path(sys.executable).with_name("l2e")
+
+
+def decision_table() -> list[list]:
+    decision_ms: list[float] = []
+    timed = explorer_module.make_decision_state
+
+    def timed_decision(*args, **kwargs):
+        start = time.perf_counter()
+        state = timed(*args, **kwargs)
+        decision_ms.append((time.perf_counter() - start) * 1e3)
+        return state
+
+    explorer_module.make_decision_state = timed_decision
+    try:
+        rows = []
+        run_episode(evaluation_env("empty_home_1", planner=make_planner("nf")), "nf", 0)  # compile
+        for home in BUILTIN_HOMES:
+            planner = make_planner("nf")
+            env = evaluation_env(home, planner=planner)
+            env.reset(seed=0)  # the explorable area, computed once per home, is not an episode's
+            decision_ms.clear()
+            sim_s, wall_s = 0.0, 0.0
+            for seed in SEEDS:
+                result = run_episode(env, planner, seed)
+                sim_s += result.sim_time_s
+                wall_s += result.wall_s
+            times = np.array(decision_ms)
+            rows.append([home, float(np.median(times)), float(np.percentile(times, 95)),
+                         sim_s / len(SEEDS), wall_s / len(SEEDS), sim_s / wall_s])  # fmt: skip
+            print(rows[-1], flush=True)
+        return rows
+    finally:
+        explorer_module.make_decision_state = timed
+
+
+def _pymunk_scan(self, space, pose):
+    """The sensor until l2e.sim.raycast: one segment_query_first per beam from Python."""
+    x, y, heading = pose
+    max_range = self.config.max_range_m
+    ranges, hit = np.full(len(self._angles), max_range), np.zeros(len(self._angles), dtype=bool)
+    for k, angle in enumerate(self._angles + heading):
+        end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))
+        info = space.segment_query_first((x, y), end, 0.0, ROBOT_GROUP)
+        if info is not None:
+            ranges[k], hit[k] = info.alpha * max_range, True
+    return ranges, hit
+
+
+@contextlib.contextmanager
+def pymunk_sensor():
+    saved = rangefinder_module.Rangefinder.scan
+    rangefinder_module.Rangefinder.scan = _pymunk_scan
+    try:
+        yield
+    finally:
+        rangefinder_module.Rangefinder.scan = saved
+
+
+def episode_table() -> list[list]:
+    rows = []
+    for spec in ("nf", "l2e"):
+        planner = make_planner(spec)
+        env = evaluation_env("furnished_home_1", planner=planner)
+        run_episode(env, planner, 0)  # compiles, loads, computes the explorable area
+        walls: dict[str, list[float]] = {"pymunk sensor (before)": [], "numba sensor (now)": []}
+        areas = set()
+        for _ in range(2):
+            for variant in walls:
+                with pymunk_sensor() if variant.startswith("pymunk") else contextlib.nullcontext():
+                    result = run_episode(env, planner, 0)
+                walls[variant].append(result.wall_s)
+                areas.add(round(result.explored_m2, 9))
+        assert len(areas) == 1, f"{spec}: the two sensors gave different episodes {areas}"
+        end_to_end = []
+        for _ in range(3):
+            start = time.perf_counter()
+            subprocess.run([str(L2E_BIN), "explore", "--planner", spec, "--home", "furnished_home_1"],
+                           check=True, capture_output=True)  # fmt: skip
+            end_to_end.append(time.perf_counter() - start)
+        for variant, values in walls.items():
+            rows.append(
+                [spec, f"in process, {variant}", min(values), result.sim_time_s / min(values)]
+            )
+        rows.append([spec, "end to end (l2e explore)", min(end_to_end),
+                     result.sim_time_s / min(end_to_end)])  # fmt: skip
+        print(rows[-3:], flush=True)
+    return rows
 
 
 def main() -> None:
     out_dir = parse_out(__doc__)
-    decision_ms: list[float] = []
-    planner = make_planner("nf")
+    import torch
 
-    def timed_decision(*args, **kwargs):
-        start = time.perf_counter()
-        state = make_decision_state(*args, **kwargs)
-        if state.viewpoints:
-            planner.select(state.viewpoints)
-        decision_ms.append((time.perf_counter() - start) * 1e3)
-        return state
-
-    env_module.make_decision_state = timed_decision
-    rows = []
-    warm = ExplorationEnv(SimConfig(home="empty_home_1", state=StateConfig(image_size_px=128)))
-    run_episode(warm, "nf", 0)  # compile
-    for home in BUILTIN_HOMES:
-        env = ExplorationEnv(SimConfig(home=home, state=StateConfig(image_size_px=128)))
-        decision_ms.clear()
-        sim_s, wall_s = 0.0, 0.0
-        for seed in SEEDS:
-            result = run_episode(env, "nf", seed)
-            sim_s += result.sim_time_s
-            wall_s += result.wall_s
-        times = np.array(decision_ms)
-        rows.append([home, float(np.median(times)), float(np.percentile(times, 95)), sim_s / len(SEEDS),
-                     wall_s / len(SEEDS), sim_s / wall_s])  # fmt: skip
-    report(
-        "decision_speed",
-        [
-            "home",
-            "decision median ms",
-            "decision p95 ms",
-            "NF episode sim s",
-            "NF episode wall s",
-            "real-time factor",
-        ],  # fmt: skip
-        rows,
-        {
-            "note": "episode wall time includes physics, 10 Hz scans, mapping and a 128 px state image"
-        },
-        out_dir=out_dir,
-    )
+    torch.set_num_threads(1)
+    decisions = decision_table()
+    report("decision_speed",
+           ["home", "decision median ms", "decision p95 ms", "NF episode sim s", "NF episode wall s",
+            "real-time factor"],
+           decisions, {"note": "NF, in process, the explorable area computed before the episodes"},
+           out_dir=out_dir)  # fmt: skip
+    report("episode_speed", ["planner", "how", "wall s", "real-time factor"], episode_table(),
+           {"home": "furnished_home_1", "seed": 0, "sim_s": 300}, out_dir=out_dir)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -40,10 +40,12 @@ def sim_config(args: argparse.Namespace):
     """The `sim:` section of the run config, for `l2e explore` and `l2e bench`. With neither a
     file nor `--set`, SimConfig's own defaults (224 px images: evaluation renders at a learned
     planner's training size anyway)."""
-    from l2e.common.config import load_config
-    from l2e.runs.run_config import RunConfig
     from l2e.sim.env import SimConfig
 
     if args.config is None and not args.sets:
         return SimConfig()
+    # the run config's modules bring torch and zenoh (2.4 s): only for a file or --set
+    from l2e.common.config import load_config
+    from l2e.runs.run_config import RunConfig
+
     return load_config(RunConfig(sim=SimConfig()), args.config, tuple(args.sets)).sim

@@ -57,7 +57,7 @@ def find_frontiers(
     )
     frontiers = []
     for k in range(len(midpoints)):
-        members = [(int(i), int(j)) for i, j in cells[starts[k] : starts[k + 1]]]
+        members = [tuple(cell) for cell in cells[starts[k] : starts[k + 1]].tolist()]
         vi, vj = viewpoints[k]
         frontiers.append(
             Frontier(

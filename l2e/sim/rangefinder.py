@@ -57,7 +57,13 @@ class Rangefinder:
     def __init__(self, config: SensorConfig, seed: int = 0) -> None:
         self.config = config
         self._angles = config.beam_angles_rad()
+        self._angles.flags.writeable = False
         self._rng = np.random.default_rng(seed)
+
+    @property
+    def beam_angles_rad(self) -> np.ndarray:
+        """the beams' directions relative to the heading (computed once; read-only)"""
+        return self._angles
 
     def scan(self, space: pymunk.Space, pose: tuple[float, float, float]):
         x, y, heading = pose

@@ -40,6 +40,6 @@ class SimulatedRobot:
         pose = self.world.robot.pose
         ranges, hit = self.sensor.scan(self.world.space, pose)
         config = self.sensor.config
-        self.grid.update(pose, ranges, hit, config.beam_angles_rad(), config.max_range_m)
+        self.grid.update(pose, ranges, hit, self.sensor.beam_angles_rad, config.max_range_m)
         self.grid.mark_free_disk(pose[0], pose[1], self.world.robot.config.radius_m)
         self.grid.mark_traversed(pose[0], pose[1])
