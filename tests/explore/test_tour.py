@@ -13,9 +13,9 @@ from l2e.explore.decision import make_decision_state
 from l2e.explore.planners import NearestFrontier, NearestFrontierInformationGain
 from l2e.explore.tour import (
     ROBOT,
-    _pairwise_lengths,
     TourConfig,
     TourPlanner,
+    _pairwise_lengths,
     solve_open_tour,
     tour_costs_m,
     tour_features,
