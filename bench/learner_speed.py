@@ -8,7 +8,9 @@ training size of deploy/train_mix_plans.yaml; K_max = 32 with 12 valid viewpoint
 - `before`: the palette looked up by advanced indexing and the scoring nets' first layer on whole
   [world, viewpoint] rows, as until this change (re-created here by patching the model);
 - `now`: the embedding lookup and the split first layer (the same numbers; tests/common/test_model.py);
-- `now + compile`: `learner.compile: true` (its compile time is reported apart).
+- `now + compile`: `learner.compile: true` (its compile time is reported apart);
+- `now, attention head`: `model.scoring: attention` (2 layers, 64-wide tokens, 4 heads), the
+  viewpoints attending to each other before they are scored (#26's lever), without compile.
 Each rate is the best of three timed blocks (the machine is shared: the best is the least disturbed).
 """
 
@@ -112,8 +114,9 @@ def main() -> None:
     data = random_batch(1024, rng, args.image)
     rows = []
     for threads in [int(t) for t in args.threads.split(",")]:
-        for variant in ("before", "now", "now + compile"):
-            config = LearnerConfig(model=ModelConfig(), threads=threads, replay_capacity=1024,
+        for variant in ("before", "now", "now + compile", "now, attention head"):
+            model = ModelConfig(scoring="attention" if "attention" in variant else "mlp")
+            config = LearnerConfig(model=model, threads=threads, replay_capacity=1024,
                                    compile=variant.endswith("compile"))  # fmt: skip
             config = replace(config, sac=replace(config.sac, batch_size=args.batch))
             with before() if variant == "before" else contextlib.nullcontext():
@@ -124,7 +127,7 @@ def main() -> None:
                 learner.sac_step()  # compiles, when it does
                 first_s = time.perf_counter() - start
                 sac = rate(learner.sac_step, args.repeats)
-                actor = Actor(ModelConfig())
+                actor = Actor(model)
                 observation = {k: v[0] for k, v in random_batch(1, rng, args.image).obs.items()}
                 inference_ms = 1e3 / rate(lambda a=actor, o=observation: a.act(o, greedy=True), 50)
             rows.append([variant, threads, sac, 1e3 / sac, first_s, inference_ms])

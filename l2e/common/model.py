@@ -53,7 +53,30 @@ class ModelConfig:
     them): each viewpoint's place on the shortest tour and the cost of going there first, which
     a network scoring one viewpoint at a time cannot work out"""
 
+    scoring: str = "mlp"
+    """`mlp`: each viewpoint scored on its own features and the world vector (the paper's scoring
+    net); `attention`: the viewpoints first attend to each other (a small transformer encoder over
+    the viewpoint tokens, ARiADNE-style), so a score can depend on the other viewpoints: where they
+    are, how many lie beyond this one"""
+    token_dim: int = 64
+    """`attention` only: the width of a viewpoint token"""
+    attention_layers: int = 2
+    attention_heads: int = 4
+
     def __post_init__(self) -> None:
+        if self.scoring not in ("mlp", "attention"):
+            raise ValueError(f"unknown scoring '{self.scoring}' (mlp or attention)")
+        if self.scoring == "attention":
+            if self.token_dim < 1 or self.attention_layers < 1 or self.attention_heads < 1:
+                raise ValueError(
+                    "token_dim, attention_layers and attention_heads must be at least 1, got "
+                    f"{self.token_dim}, {self.attention_layers}, {self.attention_heads}"
+                )
+            if self.token_dim % self.attention_heads:
+                raise ValueError(
+                    f"token_dim ({self.token_dim}) must be a multiple of attention_heads "
+                    f"({self.attention_heads})"
+                )
         if self.encoder not in ("small_cnn", "efficientnet_b0"):
             raise ValueError(f"unknown encoder '{self.encoder}' (small_cnn or efficientnet_b0)")
         if not 1 <= self.viewpoint_features <= POSITION_COLUMNS.start:
@@ -212,6 +235,62 @@ class ScoringHead(nn.Module):
         return scores
 
 
+class AttentionScoringHead(nn.Module):
+    """Scores that see every viewpoint at once: each valid viewpoint becomes a token (its features
+    through a small MLP, plus the world vector's projection), the tokens attend to each other
+    through a pre-norm transformer encoder, and an MLP scores each token. Padded slots are never
+    attended to, so they change nothing; self-attention without positional encodings is
+    permutation-equivariant, so the scores still permute with the viewpoints (the paper's
+    order-invariant scoring) and any K works."""
+
+    def __init__(
+        self,
+        world_dim: int,
+        hidden_dim: int,
+        viewpoint_features: int,
+        local_dim: int = 0,
+        tour_features: bool = False,
+        token_dim: int = 64,
+        layers: int = 2,
+        heads: int = 4,
+    ) -> None:
+        super().__init__()
+        self.viewpoint_features = viewpoint_features
+        self.tour_features = tour_features
+        tour_dim = TOUR_COLUMNS.stop - TOUR_COLUMNS.start if tour_features else 0
+        self.embed = nn.Sequential(
+            nn.Linear(viewpoint_features + tour_dim + local_dim, token_dim),
+            nn.ReLU(),
+            nn.Linear(token_dim, token_dim),
+        )
+        self.world = nn.Linear(world_dim, token_dim)
+        layer = nn.TransformerEncoderLayer(
+            token_dim, heads, dim_feedforward=2 * token_dim, dropout=0.0, batch_first=True,
+            norm_first=True,
+        )  # fmt: skip
+        self.attention = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.score = nn.Sequential(
+            nn.Linear(token_dim + world_dim, hidden_dim), nn.ReLU(), nn.Linear(hidden_dim, 1)
+        )
+
+    def forward(self, world: WorldFeatures, viewpoints_BKF, mask_BK) -> torch.Tensor:
+        """Scores (B, K); masked entries are 0."""
+        parts = [viewpoints_BKF[..., : self.viewpoint_features]]
+        if self.tour_features:
+            parts.append(viewpoints_BKF[..., TOUR_COLUMNS])
+        if world.local is not None:
+            parts.append(world.local)
+        tokens = self.embed(torch.cat(parts, dim=2)) + self.world(world.vector).unsqueeze(1)
+        # a state without any valid viewpoint (a terminal next state) attends to its first slot,
+        # so that no softmax runs over nothing; its scores are masked below all the same
+        ignored = ~mask_BK
+        ignored[:, 0] &= mask_BK.any(dim=1)
+        tokens = self.attention(tokens, src_key_padding_mask=ignored)
+        context = world.vector.unsqueeze(1).expand(-1, tokens.shape[1], -1)
+        scores = self.score(torch.cat([tokens, context], dim=2)).squeeze(2)
+        return scores.masked_fill(~mask_BK, 0.0)
+
+
 class L2EModel(nn.Module):
     """Encoder, policy head and twin Q heads.
 
@@ -247,8 +326,14 @@ class L2EModel(nn.Module):
             self.policy = self._head().to(device)
         self.qf1, self.qf2 = self._head().to(device), self._head().to(device)
 
-    def _head(self) -> ScoringHead:
+    def _head(self) -> nn.Module:
         config = self.config
+        if config.scoring == "attention":
+            return AttentionScoringHead(
+                self.encoder.out_dim, config.hidden_dim, config.viewpoint_features,
+                config.local_dim, config.tour_features, config.token_dim,
+                config.attention_layers, config.attention_heads,
+            )  # fmt: skip
         return ScoringHead(
             self.encoder.out_dim, config.hidden_dim, config.viewpoint_features, config.local_dim,
             config.tour_features,

@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -6,15 +8,19 @@ from l2e.common.model import L2EModel, ModelConfig, masked_policy
 from l2e.explore.state import POSITION_COLUMNS
 from tests.conftest import TINY, _obs
 
+TINY_ATTENTION = replace(TINY, scoring="attention", token_dim=8, attention_heads=2)
+BOTH = pytest.mark.parametrize("config", [TINY, TINY_ATTENTION], ids=["mlp", "attention"])
+
 
 def _scores(model, obs):
     world = model.world(obs)
     return model.policy_logits(world, obs), *model.q_values(world, obs)
 
 
-def test_permuting_viewpoints_permutes_scores():
+@BOTH
+def test_permuting_viewpoints_permutes_scores(config):
     torch.manual_seed(0)
-    model = L2EModel(TINY)
+    model = L2EModel(config)
     obs = _obs(1, 6, [6])
     permutation = torch.tensor([3, 0, 5, 1, 4, 2])
     shuffled = dict(obs, viewpoints=obs["viewpoints"][:, permutation])
@@ -22,8 +28,9 @@ def test_permuting_viewpoints_permutes_scores():
         torch.testing.assert_close(original[:, permutation], permuted)
 
 
-def test_padded_viewpoints_get_no_probability_and_no_nan():
-    model = L2EModel(TINY)
+@BOTH
+def test_padded_viewpoints_get_no_probability_and_no_nan(config):
+    model = L2EModel(config)
     obs = _obs(3, 8, [3, 8, 0])  # the last state has no valid viewpoint at all
     logits, q1, q2 = _scores(model, obs)
     probs, log_probs = masked_policy(logits)
@@ -37,13 +44,35 @@ def test_padded_viewpoints_get_no_probability_and_no_nan():
     torch.testing.assert_close(masked_policy(_scores(model, noisy)[0])[0], probs)
 
 
+@BOTH
 @pytest.mark.parametrize("k", [1, 2, 7, 32])
-def test_any_number_of_viewpoints(k):
-    model = L2EModel(TINY)
+def test_any_number_of_viewpoints(k, config):
+    model = L2EModel(config)
     obs = _obs(2, k, [k, max(1, k // 2)])
     logits, q1, _ = _scores(model, obs)
     assert logits.shape == q1.shape == (2, k)
     assert np.allclose(masked_policy(logits)[0].sum(dim=1).detach().numpy(), 1.0)
+
+
+@pytest.mark.parametrize("config, sees_others", [(TINY, False), (TINY_ATTENTION, True)])
+def test_only_the_attention_head_scores_a_viewpoint_by_the_others(config, sees_others):
+    torch.manual_seed(0)
+    model = L2EModel(config)
+    obs = _obs(1, 4, [4])
+    moved = obs["viewpoints"].clone()
+    moved[0, 2] += 1.0  # another viewpoint changes; viewpoint 0 stays as it is
+    before = model.q_values(model.world(obs), obs)[0][0, 0]
+    after = model.q_values(model.world(obs), dict(obs, viewpoints=moved))[0][0, 0]
+    assert bool((before - after).abs() > 1e-6) == sees_others
+
+
+def test_attention_settings_are_checked():
+    with pytest.raises(ValueError, match="unknown scoring 'transformer'"):
+        ModelConfig(scoring="transformer")
+    with pytest.raises(ValueError, match="multiple of attention_heads"):
+        ModelConfig(scoring="attention", token_dim=10, attention_heads=4)
+    with pytest.raises(ValueError, match="at least 1"):
+        ModelConfig(scoring="attention", attention_layers=0)
 
 
 def test_reset_heads_keeps_the_encoder():

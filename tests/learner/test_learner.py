@@ -3,6 +3,7 @@
 from dataclasses import replace
 
 import numpy as np
+import pytest
 import torch
 
 from l2e.learner.learner import Learner, LearnerConfig, to_tensors
@@ -10,9 +11,11 @@ from l2e.learner.sac import SACConfig
 from tests.conftest import TINY, _bandit_batch
 
 
-def test_sac_learns_a_decision_with_a_known_best_viewpoint():
+@pytest.mark.parametrize("scoring", ["mlp", "attention"])
+def test_sac_learns_a_decision_with_a_known_best_viewpoint(scoring):
     k = 4
-    config = LearnerConfig(model=replace(TINY, hidden_dim=64), pretrain=False, replay_capacity=4000, threads=1,
+    model = replace(TINY, hidden_dim=64, scoring=scoring, token_dim=16, attention_heads=2)
+    config = LearnerConfig(model=model, pretrain=False, replay_capacity=4000, threads=1,
                            sac=SACConfig(batch_size=64, reward_scale=1.0, critic_lr=1e-3, actor_lr=1e-3))  # fmt: skip
     learner = Learner(config, 32, k)
     rng = np.random.default_rng(0)
