@@ -269,8 +269,10 @@ class AttentionScoringHead(nn.Module):
             norm_first=True,
         )  # fmt: skip
         self.attention = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        # the world is in every token already: the score reads the token alone (an MLP over
+        # [token, world] rows of hidden_dim made the head 2.7x slower than the MLP head)
         self.score = nn.Sequential(
-            nn.Linear(token_dim + world_dim, hidden_dim), nn.ReLU(), nn.Linear(hidden_dim, 1)
+            nn.Linear(token_dim, token_dim), nn.ReLU(), nn.Linear(token_dim, 1)
         )
 
     def forward(self, world: WorldFeatures, viewpoints_BKF, mask_BK) -> torch.Tensor:
@@ -286,8 +288,7 @@ class AttentionScoringHead(nn.Module):
         ignored = ~mask_BK
         ignored[:, 0] &= mask_BK.any(dim=1)
         tokens = self.attention(tokens, src_key_padding_mask=ignored)
-        context = world.vector.unsqueeze(1).expand(-1, tokens.shape[1], -1)
-        scores = self.score(torch.cat([tokens, context], dim=2)).squeeze(2)
+        scores = self.score(tokens).squeeze(2)
         return scores.masked_fill(~mask_BK, 0.0)
 
 
