@@ -68,7 +68,7 @@ def _before_head(self, world, viewpoints_BKF, mask_BK):
     batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
     parts = [
         world.vector[batch_index],
-        viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features],
+        viewpoints_BKF[batch_index, slot_index, : self.inputs.viewpoint_features],
     ]
     if world.local is not None:
         parts.append(world.local[batch_index, slot_index])

@@ -189,6 +189,26 @@ class WorldEncoder(nn.Module):
         return WorldFeatures(torch.cat([image, self.robot(robot_BF)], dim=1), local)
 
 
+class ViewpointInputs:
+    """What a scoring head reads of each viewpoint: its leading `viewpoint_features` columns, the
+    tour columns when asked, then the encoder's local features when it gives them; for rows
+    (N, F) or slots (B, K, F) alike."""
+
+    def __init__(self, viewpoint_features: int, tour_features: bool, local_dim: int) -> None:
+        self.viewpoint_features = viewpoint_features
+        self.tour_features = tour_features
+        tour_dim = TOUR_COLUMNS.stop - TOUR_COLUMNS.start if tour_features else 0
+        self.dim = viewpoint_features + tour_dim + local_dim
+
+    def __call__(self, viewpoints: torch.Tensor, local: torch.Tensor | None) -> torch.Tensor:
+        parts = [viewpoints[..., : self.viewpoint_features]]
+        if self.tour_features:
+            parts.append(viewpoints[..., TOUR_COLUMNS])
+        if local is not None:
+            parts.append(local)
+        return torch.cat(parts, dim=-1)
+
+
 class ScoringHead(nn.Module):
     """One score per viewpoint from [world feature, viewpoint feature (, local feature)], 2 hidden
     ReLU layers."""
@@ -202,11 +222,9 @@ class ScoringHead(nn.Module):
         tour_features: bool = False,
     ) -> None:
         super().__init__()
-        self.viewpoint_features = viewpoint_features
-        self.tour_features = tour_features
-        tour_dim = TOUR_COLUMNS.stop - TOUR_COLUMNS.start if tour_features else 0
+        self.inputs = ViewpointInputs(viewpoint_features, tour_features, local_dim)
         self.net = nn.Sequential(
-            nn.Linear(world_dim + viewpoint_features + tour_dim + local_dim, hidden_dim),
+            nn.Linear(world_dim + self.inputs.dim, hidden_dim),
             nn.ReLU(),
             nn.Linear(hidden_dim, hidden_dim),
             nn.ReLU(),
@@ -217,18 +235,15 @@ class ScoringHead(nn.Module):
         """Scores (B, K); masked entries are 0 and never computed."""
         b, k, _ = viewpoints_BKF.shape
         batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
-        parts = [viewpoints_BKF[batch_index, slot_index, : self.viewpoint_features]]
-        if self.tour_features:
-            parts.append(viewpoints_BKF[batch_index, slot_index, TOUR_COLUMNS])
-        if world.local is not None:
-            parts.append(world.local[batch_index, slot_index])
+        local = None if world.local is None else world.local[batch_index, slot_index]
+        rows = self.inputs(viewpoints_BKF[batch_index, slot_index], local)
         # The first layer on [world, viewpoint] rows is split in two: the world's part once per
         # state, then added to each of its viewpoints' rows, not once per viewpoint (the same
         # sums, about 10x fewer multiply-adds in this layer at 12 valid viewpoints per state)
         first = self.net[0]
         world_dim = world.vector.shape[1]
         per_state = F.linear(world.vector, first.weight[:, :world_dim], first.bias)
-        per_row = F.linear(torch.cat(parts, dim=1), first.weight[:, world_dim:])
+        per_row = F.linear(rows, first.weight[:, world_dim:])
         hidden = self.net[1:](per_state[batch_index] + per_row)
         scores = world.vector.new_zeros(b, k)
         scores[batch_index, slot_index] = hidden.squeeze(1)
@@ -246,7 +261,6 @@ class AttentionScoringHead(nn.Module):
     def __init__(
         self,
         world_dim: int,
-        hidden_dim: int,
         viewpoint_features: int,
         local_dim: int = 0,
         tour_features: bool = False,
@@ -255,11 +269,9 @@ class AttentionScoringHead(nn.Module):
         heads: int = 4,
     ) -> None:
         super().__init__()
-        self.viewpoint_features = viewpoint_features
-        self.tour_features = tour_features
-        tour_dim = TOUR_COLUMNS.stop - TOUR_COLUMNS.start if tour_features else 0
+        self.inputs = ViewpointInputs(viewpoint_features, tour_features, local_dim)
         self.embed = nn.Sequential(
-            nn.Linear(viewpoint_features + tour_dim + local_dim, token_dim),
+            nn.Linear(self.inputs.dim, token_dim),
             nn.ReLU(),
             nn.Linear(token_dim, token_dim),
         )
@@ -277,12 +289,8 @@ class AttentionScoringHead(nn.Module):
 
     def forward(self, world: WorldFeatures, viewpoints_BKF, mask_BK) -> torch.Tensor:
         """Scores (B, K); masked entries are 0."""
-        parts = [viewpoints_BKF[..., : self.viewpoint_features]]
-        if self.tour_features:
-            parts.append(viewpoints_BKF[..., TOUR_COLUMNS])
-        if world.local is not None:
-            parts.append(world.local)
-        tokens = self.embed(torch.cat(parts, dim=2)) + self.world(world.vector).unsqueeze(1)
+        tokens = self.embed(self.inputs(viewpoints_BKF, world.local))
+        tokens = tokens + self.world(world.vector).unsqueeze(1)
         # a state without any valid viewpoint (a terminal next state) attends to its first slot,
         # so that no softmax runs over nothing; its scores are masked below all the same
         ignored = ~mask_BK
@@ -331,9 +339,9 @@ class L2EModel(nn.Module):
         config = self.config
         if config.scoring == "attention":
             return AttentionScoringHead(
-                self.encoder.out_dim, config.hidden_dim, config.viewpoint_features,
-                config.local_dim, config.tour_features, config.token_dim,
-                config.attention_layers, config.attention_heads,
+                self.encoder.out_dim, config.viewpoint_features, config.local_dim,
+                config.tour_features, config.token_dim, config.attention_layers,
+                config.attention_heads,
             )  # fmt: skip
         return ScoringHead(
             self.encoder.out_dim, config.hidden_dim, config.viewpoint_features, config.local_dim,

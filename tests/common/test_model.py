@@ -188,7 +188,7 @@ def test_the_split_first_layer_scores_as_the_plain_one_on_whole_rows():
     from l2e.explore.state import TOUR_COLUMNS
 
     head = model.qf1
-    rows = torch.cat([world.vector[b], obs["viewpoints"][b, s, : head.viewpoint_features],
+    rows = torch.cat([world.vector[b], obs["viewpoints"][b, s, : head.inputs.viewpoint_features],
                       obs["viewpoints"][b, s, TOUR_COLUMNS]], dim=1)  # fmt: skip
     plain = head.net(rows).squeeze(1)
     torch.testing.assert_close(head(world, obs["viewpoints"], mask)[b, s], plain)
