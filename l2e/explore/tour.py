@@ -205,7 +205,7 @@ def solve_open_tour(cost_m: np.ndarray, runs: int = 1) -> list[int]:
         return [ROBOT, a, b]
     end = n  # the extra node
     # longer than the path through the nodes in index order, so longer than the shortest path
-    beyond_any_path = int(sum(millimetres[k, k + 1] for k in range(n - 1))) + 1
+    beyond_any_path = int(np.trace(millimetres, offset=1)) + 1
     closed = np.full((n + 1, n + 1), beyond_any_path, dtype=np.int64)
     closed[:n, :n] = millimetres
     closed[end, end] = 0
@@ -291,26 +291,22 @@ def _pairwise_lengths(navigable, cells):
                 continue  # an entry an improvement outdated
             settled[index] = True
             left -= wanted[index]
-            step_cost = here + 1.0
-            for offset in straight:
-                neighbour = index + offset
-                if open_cell[neighbour] and not settled[neighbour] and step_cost < cost[neighbour]:
-                    if cost[neighbour] == np.inf:
-                        touched[n_touched] = neighbour
-                        n_touched += 1
-                    cost[neighbour] = step_cost
-                    straight_cell[s_tail], straight_cost[s_tail] = neighbour, step_cost
-                    s_tail += 1
-            step_cost = here + 1.4142135623730951
-            for offset in diagonal:
-                neighbour = index + offset
-                if open_cell[neighbour] and not settled[neighbour] and step_cost < cost[neighbour]:
-                    if cost[neighbour] == np.inf:
-                        touched[n_touched] = neighbour
-                        n_touched += 1
-                    cost[neighbour] = step_cost
-                    diagonal_cell[d_tail], diagonal_cost[d_tail] = neighbour, step_cost
-                    d_tail += 1
+            n_touched, s_tail = _relax(
+                index,
+                straight,
+                here + 1.0,
+                open_cell,
+                settled,
+                cost,
+                touched,
+                n_touched,
+                straight_cell,
+                straight_cost,
+                s_tail,
+            )
+            n_touched, d_tail = _relax(index, diagonal, here + 1.4142135623730951, open_cell,
+                                       settled, cost, touched, n_touched, diagonal_cell,
+                                       diagonal_cost, d_tail)  # fmt: skip
         for k in range(s, n):
             out[s, k] = cost[flat[k]]
         for k in range(s + 1, n):
@@ -319,6 +315,23 @@ def _pairwise_lengths(navigable, cells):
             cost[touched[t]] = np.inf
             settled[touched[t]] = False
     return out
+
+
+@numba.njit(cache=True, inline="always")
+def _relax(index, offsets, step_cost, open_cell, settled, cost, touched, n_touched, queue_cell,
+           queue_cost, tail):  # fmt: skip
+    """`_pairwise_lengths`' step to the neighbours at `offsets`, all of one step cost: the cheaper
+    ones get it and join the queue of that cost. Returns the new touched count and queue tail."""
+    for offset in offsets:
+        neighbour = index + offset
+        if open_cell[neighbour] and not settled[neighbour] and step_cost < cost[neighbour]:
+            if cost[neighbour] == np.inf:
+                touched[n_touched] = neighbour
+                n_touched += 1
+            cost[neighbour] = step_cost
+            queue_cell[tail], queue_cost[tail] = neighbour, step_cost
+            tail += 1
+    return n_touched, tail
 
 
 RULES = {**BASELINES, "tour": TourPlanner}
