@@ -13,7 +13,6 @@ cached code, the explorable area, the episode), best of three. One core, one tor
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import subprocess
 import sys
@@ -23,7 +22,6 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-import pymunk  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from common import parse_out, report  # noqa: E402
@@ -33,9 +31,9 @@ from l2e.evaluation.planners import make_planner  # noqa: E402
 from l2e.explore import explorer as explorer_module  # noqa: E402
 from l2e.sim import rangefinder as rangefinder_module  # noqa: E402
 from l2e.sim.homes import BUILTIN_HOMES  # noqa: E402
+from l2e.sim.raycast import query_rays  # noqa: E402
 
 SEEDS = range(3)
-ROBOT_GROUP = pymunk.ShapeFilter(group=1)
 L2E_BIN = Path(sys.executable).with_name("l2e")
 
 
@@ -75,14 +73,7 @@ def decision_table() -> list[list]:
 def _pymunk_scan(self, space, pose):
     """The sensor until l2e.sim.raycast: one segment_query_first per beam from Python."""
     x, y, heading = pose
-    max_range = self.config.max_range_m
-    ranges, hit = np.full(len(self._angles), max_range), np.zeros(len(self._angles), dtype=bool)
-    for k, angle in enumerate(self._angles + heading):
-        end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))
-        info = space.segment_query_first((x, y), end, 0.0, ROBOT_GROUP)
-        if info is not None:
-            ranges[k], hit[k] = info.alpha * max_range, True
-    return ranges, hit
+    return query_rays(space, x, y, self.beam_angles_rad + heading, self.config.max_range_m)
 
 
 @contextlib.contextmanager

@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pymunk
 
 sys.path.insert(0, str(Path(__file__).parent))
 from common import parse_out, report  # noqa: E402
@@ -25,22 +24,9 @@ from common import parse_out, report  # noqa: E402
 from l2e.explore.grid import OccupancyGrid  # noqa: E402
 from l2e.sim.homes import make_home  # noqa: E402
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder, SensorConfig  # noqa: E402
+from l2e.sim.raycast import query_rays  # noqa: E402
 from l2e.sim.robot import RobotConfig  # noqa: E402
 from l2e.sim.world import HomeWorld  # noqa: E402
-
-ROBOT_GROUP = pymunk.ShapeFilter(group=1)  # the robot's own shape is in group 1
-
-
-def _pymunk_scan(space, pose, angles, max_range):
-    """The sensor as it was: one pymunk query per beam from Python."""
-    x, y, heading = pose
-    ranges, hit = np.full(len(angles), max_range), np.zeros(len(angles), dtype=bool)
-    for k, angle in enumerate(angles + heading):
-        end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))
-        info = space.segment_query_first((x, y), end, 0.0, ROBOT_GROUP)
-        if info is not None:
-            ranges[k], hit[k] = info.alpha * max_range, True
-    return ranges, hit
 
 
 def scan_update_times_ms(config: SensorConfig, repeats: int = 2000) -> dict[str, np.ndarray]:
@@ -53,7 +39,9 @@ def scan_update_times_ms(config: SensorConfig, repeats: int = 2000) -> dict[str,
     poses = [(plan.start_poses[0][0] + rng.uniform(-1, 1), 3.0 + rng.uniform(-1, 1),
               rng.uniform(-3, 3)) for _ in range(repeats)]  # fmt: skip
     scanners = {
-        "pymunk": lambda pose: _pymunk_scan(world.space, pose, angles, config.max_range_m),
+        "pymunk": lambda pose: query_rays(
+            world.space, pose[0], pose[1], angles + pose[2], config.max_range_m
+        ),  # fmt: skip
         "numba": lambda pose: sensor.scan(world.space, pose),
     }
     times = {f"{name} {part}": [] for name in scanners for part in ("scan", "scan + update")}

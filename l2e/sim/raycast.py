@@ -13,6 +13,7 @@ compares both on random poses), not on a raster, so the map does not change with
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 
@@ -91,6 +92,24 @@ def cast_rays(
     hit = np.zeros(len(angles), dtype=np.bool_)
     _cast(obstacles.capsules, obstacles.edges, obstacles.polygon_edges, obstacles.bounds,
           float(x_m), float(y_m), angles, float(max_range_m), ranges, hit)  # fmt: skip
+    return ranges, hit
+
+
+ROBOT_GROUP = pymunk.ShapeFilter(group=1)
+"""the robot's own shape is in group 1, which a query with this filter skips"""
+
+
+def query_rays(space: pymunk.Space, x_m: float, y_m: float, angles_rad, max_range_m: float):
+    """The same answer as `cast_rays` from pymunk itself, one `segment_query_first` per beam from
+    Python (the sensor until the numba caster; 10x slower): the reference the tests and the
+    benches hold it to."""
+    ranges = np.full(len(angles_rad), float(max_range_m))
+    hit = np.zeros(len(angles_rad), dtype=bool)
+    for k, angle in enumerate(angles_rad):
+        end = (x_m + max_range_m * math.cos(angle), y_m + max_range_m * math.sin(angle))
+        info = space.segment_query_first((x_m, y_m), end, 0.0, ROBOT_GROUP)
+        if info is not None:
+            ranges[k], hit[k] = info.alpha * max_range_m, True
     return ranges, hit
 
 

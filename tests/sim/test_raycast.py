@@ -9,22 +9,9 @@ import pytest
 
 from l2e.sim.home_source import resolve_home
 from l2e.sim.raster import drivable_component, rasterize
-from l2e.sim.raycast import cast_rays, static_obstacles
+from l2e.sim.raycast import cast_rays, query_rays, static_obstacles
 from l2e.sim.robot import RobotConfig
 from l2e.sim.world import HomeWorld
-
-ROBOT_GROUP = pymunk.ShapeFilter(group=1)
-
-
-def _pymunk_scan(space, x, y, angles, max_range):
-    """One segment_query_first per beam: the reference the ray caster must equal."""
-    ranges, hit = np.full(len(angles), max_range), np.zeros(len(angles), dtype=bool)
-    for k, angle in enumerate(angles):
-        end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))
-        info = space.segment_query_first((x, y), end, 0.0, ROBOT_GROUP)
-        if info is not None:
-            ranges[k], hit[k] = info.alpha * max_range, True
-    return ranges, hit
 
 
 @pytest.mark.parametrize("home", ["furnished_home_1", "large:0", "generated:7"])
@@ -42,7 +29,7 @@ def test_every_beam_equals_pymunks_query_in_a_home(home):
         x = raster.origin_xy_m[0] + (j + rng.random()) * raster.cell_size_m
         y = raster.origin_xy_m[1] + (i + rng.random()) * raster.cell_size_m
         beams = angles + rng.uniform(-math.pi, math.pi)
-        reference = _pymunk_scan(world.space, x, y, beams, 6.0)
+        reference = query_rays(world.space, x, y, beams, 6.0)
         ranges, hit = cast_rays(obstacles, x, y, beams, 6.0)
         np.testing.assert_array_equal(hit, reference[1])
         np.testing.assert_allclose(ranges, reference[0], rtol=0, atol=1e-9)
@@ -79,7 +66,7 @@ def test_chipmunk_lets_a_grazing_beam_through_a_walls_end_and_so_does_the_caster
     # line passes between the shifted ends) and meets it on the far side: the sensor every
     # recorded episode used, kept as it is
     space = _space_with(CASES["wall end inside the beam"])
-    reference = _pymunk_scan(space, 0.0, 0.0, np.array([GRAZING_RAD]), 6.0)
+    reference = query_rays(space, 0.0, 0.0, np.array([GRAZING_RAD]), 6.0)
     ranges, hit = cast_rays(static_obstacles(space), 0.0, 0.0, np.array([GRAZING_RAD]), 6.0)
     assert reference[0][0] > 5.0 and hit[0] and ranges[0] == pytest.approx(reference[0][0])
 
@@ -88,7 +75,7 @@ def test_chipmunk_lets_a_grazing_beam_through_a_walls_end_and_so_does_the_caster
 def test_corner_cases_equal_pymunk(case):
     space = _space_with(CASES[case])
     angles = np.append(np.linspace(-math.pi, math.pi, 721), GRAZING_RAD)
-    reference = _pymunk_scan(space, 0.0, 0.0, angles, 4.0)
+    reference = query_rays(space, 0.0, 0.0, angles, 4.0)
     ranges, hit = cast_rays(static_obstacles(space), 0.0, 0.0, angles, 4.0)
     np.testing.assert_array_equal(hit, reference[1])
     np.testing.assert_allclose(ranges, reference[0], rtol=0, atol=1e-9)
