@@ -253,20 +253,7 @@ def viewpoint_features(
     x, y, heading = pose
     c = grid.cell_size_m
     cos_h, sin_h = math.cos(heading), math.sin(heading)
-    distances = np.array([v.distance_m for v in viewpoints])
-    sizes = np.array([v.frontier_size for v in viewpoints])
-    nfig_m = nfig_scores(viewpoints, NFIG_LAMBDA_M)
-    nearest, largest, nfig_pick = np.argmin(distances), np.argmax(sizes), np.argmax(nfig_m)
-    unknown_m2, wide_unknown_m2 = _unknown_near(
-        grid, [v.midpoint_ij for v in viewpoints], (window_m, 2 * window_m)
-    )
-    from_goal = _distances_from(viewpoints, current_goal_xy_m)
-    current = _nearest_within(from_goal, CURRENT_GOAL_RADIUS_M)
-    from_goal = np.zeros(len(viewpoints)) if from_goal is None else from_goal
-    xy = np.array([v.xy_m for v in viewpoints])
-    isolation_m, neighbours = _isolation(xy)
-    two_step_m = distances + isolation_m
-    hover_s = _time_near(xy, path_xy_m, path_period_s)
+    m = _across_viewpoints(grid, viewpoints, window_m, current_goal_xy_m, path_xy_m, path_period_s)
     side_cells = max(grid.shape)  # render_image fits the longer side of the map into the image
     for k, v in enumerate(viewpoints[:max_viewpoints]):
         dx, dy = v.xy_m[0] - x, v.xy_m[1] - y
@@ -276,25 +263,25 @@ def viewpoint_features(
             forward / 5.0,
             left / 5.0,
             v.distance_m / 10.0,
-            (v.distance_m - distances.min()) / 5.0,
+            (v.distance_m - m.distances.min()) / 5.0,
             v.frontier_size * c / 5.0,
-            v.frontier_size / sizes.max(),
-            float(k == nearest),
-            float(k == largest),
+            v.frontier_size / m.sizes.max(),
+            float(k == m.nearest),
+            float(k == m.largest),
             math.cos(bearing),
             math.sin(bearing),
             math.hypot(dx, dy) / 10.0,
-            unknown_m2[k] / window_m**2,
-            float(k == current),
-            from_goal[k] / 5.0,
-            nfig_m[k] / 10.0,
-            (nfig_m[k] - nfig_m[nfig_pick]) / 5.0,
-            float(k == nfig_pick),
-            isolation_m[k] / 5.0,
-            neighbours[k] / 5.0,
-            wide_unknown_m2[k] / (2 * window_m) ** 2,
-            (two_step_m[k] - two_step_m.min()) / 5.0,
-            hover_s[k] / 30.0,
+            m.unknown_m2[k] / window_m**2,
+            float(k == m.current),
+            m.from_goal[k] / 5.0,
+            m.nfig_m[k] / 10.0,
+            (m.nfig_m[k] - m.nfig_m[m.nfig_pick]) / 5.0,
+            float(k == m.nfig_pick),
+            m.isolation_m[k] / 5.0,
+            m.neighbours[k] / 5.0,
+            m.wide_unknown_m2[k] / (2 * window_m) ** 2,
+            (m.two_step_m[k] - m.two_step_m.min()) / 5.0,
+            m.hover_s[k] / 30.0,
             (v.ij[0] + 0.5) / side_cells,
             (v.ij[1] + 0.5) / side_cells,
             0.0,  # the tour columns, below
@@ -304,6 +291,46 @@ def viewpoint_features(
         n = min(len(viewpoints), max_viewpoints)
         out[:n, TOUR_COLUMNS] = np.stack([tour[0][:n] / 10.0, tour[1][:n] / 5.0], axis=1)
     return out.clip(-FEATURE_LIMIT, FEATURE_LIMIT)
+
+
+@dataclass(frozen=True)
+class _AcrossViewpoints:
+    """What a viewpoint's row compares it with: measures over all of a decision's viewpoints."""
+
+    distances: np.ndarray
+    sizes: np.ndarray
+    nfig_m: np.ndarray
+    nearest: int
+    largest: int
+    nfig_pick: int
+    unknown_m2: np.ndarray
+    wide_unknown_m2: np.ndarray
+    current: int
+    """the viewpoint at the kept goal, -1 when none is"""
+    from_goal: np.ndarray
+    isolation_m: np.ndarray
+    neighbours: np.ndarray
+    two_step_m: np.ndarray
+    hover_s: np.ndarray
+
+
+def _across_viewpoints(grid, viewpoints, window_m, current_goal_xy_m, path_xy_m, path_period_s):
+    distances = np.array([v.distance_m for v in viewpoints])
+    sizes = np.array([v.frontier_size for v in viewpoints])
+    nfig_m = nfig_scores(viewpoints, NFIG_LAMBDA_M)
+    unknown_m2, wide_unknown_m2 = _unknown_near(
+        grid, [v.midpoint_ij for v in viewpoints], (window_m, 2 * window_m)
+    )
+    from_goal = _distances_from(viewpoints, current_goal_xy_m)
+    current = _nearest_within(from_goal, CURRENT_GOAL_RADIUS_M)
+    xy = np.array([v.xy_m for v in viewpoints])
+    isolation_m, neighbours = _isolation(xy)
+    return _AcrossViewpoints(
+        distances, sizes, nfig_m, np.argmin(distances), np.argmax(sizes), np.argmax(nfig_m),
+        unknown_m2, wide_unknown_m2, current,
+        np.zeros(len(viewpoints)) if from_goal is None else from_goal,
+        isolation_m, neighbours, distances + isolation_m, _time_near(xy, path_xy_m, path_period_s),
+    )  # fmt: skip
 
 
 def _isolation(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
