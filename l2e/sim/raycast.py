@@ -21,6 +21,8 @@ import numba
 import numpy as np
 import pymunk
 
+from l2e.sim.robot import ROBOT_FILTER
+
 
 @dataclass(frozen=True)
 class StaticObstacles:
@@ -50,8 +52,8 @@ def static_obstacles(space: pymunk.Space) -> StaticObstacles:
 
 
 def _read_static_shapes(space: pymunk.Space) -> StaticObstacles:
-    capsules, edges, starts, bounds = [], [], [0], []
-    polygon_bounds = []
+    capsules, edges, starts = [], [], [0]
+    capsule_bounds, polygon_bounds = [], []  # capsules first, as `_cast` numbers the shapes
     for shape in space.shapes:
         if shape.body.body_type != pymunk.Body.STATIC:
             continue
@@ -59,7 +61,7 @@ def _read_static_shapes(space: pymunk.Space) -> StaticObstacles:
             (ax, ay), (bx, by), r = shape.a, shape.b, shape.radius
             capsules.append((ax, ay, bx, by, r))
             half = 0.5 * np.hypot(bx - ax, by - ay)
-            bounds.append((0.5 * (ax + bx), 0.5 * (ay + by), half + r))
+            capsule_bounds.append((0.5 * (ax + bx), 0.5 * (ay + by), half + r))
         elif isinstance(shape, pymunk.Poly):
             if shape.radius != 0:
                 raise ValueError("polygons with a radius are not supported by the ray caster")
@@ -78,7 +80,7 @@ def _read_static_shapes(space: pymunk.Space) -> StaticObstacles:
         np.array(capsules, dtype=np.float64).reshape(-1, 5),
         np.array(edges, dtype=np.float64).reshape(-1, 4),
         np.array(starts, dtype=np.int64),
-        np.array(bounds + polygon_bounds, dtype=np.float64).reshape(-1, 3),
+        np.array(capsule_bounds + polygon_bounds, dtype=np.float64).reshape(-1, 3),
     )
 
 
@@ -95,10 +97,6 @@ def cast_rays(
     return ranges, hit
 
 
-ROBOT_GROUP = pymunk.ShapeFilter(group=1)
-"""the robot's own shape is in group 1, which a query with this filter skips"""
-
-
 def query_rays(space: pymunk.Space, x_m: float, y_m: float, angles_rad, max_range_m: float):
     """The same answer as `cast_rays` from pymunk itself, one `segment_query_first` per beam from
     Python (the sensor until the numba caster; 10x slower): the reference the tests and the
@@ -107,7 +105,7 @@ def query_rays(space: pymunk.Space, x_m: float, y_m: float, angles_rad, max_rang
     hit = np.zeros(len(angles_rad), dtype=bool)
     for k, angle in enumerate(angles_rad):
         end = (x_m + max_range_m * math.cos(angle), y_m + max_range_m * math.sin(angle))
-        info = space.segment_query_first((x_m, y_m), end, 0.0, ROBOT_GROUP)
+        info = space.segment_query_first((x_m, y_m), end, 0.0, ROBOT_FILTER)
         if info is not None:
             ranges[k], hit[k] = info.alpha * max_range_m, True
     return ranges, hit

@@ -9,6 +9,8 @@ import pymunk
 
 ROBOT_COLLISION_TYPE = 1
 OBSTACLE_COLLISION_TYPE = 2
+ROBOT_FILTER = pymunk.ShapeFilter(group=1)
+"""the robot's shape filter: a query made with it skips the robot (shapes of one group never meet)"""
 
 
 @dataclass(frozen=True)
@@ -44,7 +46,7 @@ class Robot:
         self.shape = pymunk.Circle(self.body, config.radius_m)
         self.shape.collision_type = ROBOT_COLLISION_TYPE
         self.shape.friction = 0.0
-        self.shape.filter = pymunk.ShapeFilter(group=1)  # the rangefinder skips group 1
+        self.shape.filter = ROBOT_FILTER
         self.v_mps = 0.0
         self.w_radps = 0.0
         self.set_pose(pose)
