@@ -27,7 +27,8 @@ from common import add_out, report  # noqa: E402
 from l2e.common import scene_msgs  # noqa: E402
 from l2e.common.mcaplog import McapLog  # noqa: E402
 from l2e.evaluation.planners import make_planner  # noqa: E402
-from l2e.sim.env import PATH_SAMPLE_S, ExplorationEnv, SimConfig  # noqa: E402
+from l2e.explore.observation import PATH_SAMPLE_S  # noqa: E402
+from l2e.sim.env import ExplorationEnv, SimConfig  # noqa: E402
 
 VIEWER = Path(__file__).parents[1] / "tests/viewer"
 

@@ -34,8 +34,8 @@ from l2e.common.messages import (
 )
 from l2e.common.signing import run_key
 from l2e.common.transport import Keys, close_session, open_session
+from l2e.explore.observation import PATH_SAMPLE_S
 from l2e.runs.run_config import RunConfig
-from l2e.sim.env import PATH_SAMPLE_S
 
 
 def step_logger(log: McapLog, runner: EnvRunner, every: int, version_of):

@@ -13,16 +13,8 @@ from l2e.explore.decision import DecisionState
 from l2e.explore.explorer import Explorer, ExplorerConfig
 from l2e.explore.grid import FREE, OccupancyGrid
 from l2e.explore.navigation import NavigationConfig
-from l2e.explore.state import (
-    ObservationSpec,
-    StateConfig,
-    current_goal_index,
-    render_image,
-    robot_features,
-    to_rgb,
-    viewpoint_features,
-)
-from l2e.explore.tour import tour_features
+from l2e.explore.observation import EpisodeClock, observe
+from l2e.explore.state import ObservationSpec, StateConfig, current_goal_index, to_rgb
 from l2e.explore.viewpoints import ViewpointConfig
 from l2e.sim.floorplan import FloorPlan
 from l2e.sim.home_source import draw_home, resolve_home
@@ -38,8 +30,6 @@ RENDER_MIN_PX = 256
 EXPLORABLE_CACHE_SIZE = 256
 """homes whose explorable area a process keeps (a 400 m2 home's mask is 0.2 MB)"""
 _EXPLORABLE: dict[tuple, np.ndarray] = {}
-PATH_SAMPLE_S = 0.5
-"""the robot's past path reaches the viewpoint features (time spent near each) at this spacing"""
 
 
 @dataclass(frozen=True)
@@ -285,31 +275,19 @@ class ExplorationEnv(gym.Env):
         return self._plan_cache[home]
 
     def _observation(self) -> dict:
-        k = self.config.viewpoints.max_viewpoints
-        viewpoints = self.decision.viewpoints
-        pose = self.world.robot.pose
-        mask = np.zeros(k, dtype=np.int8)
-        mask[: len(viewpoints)] = 1
         if not self.config.observe:
+            k = self.config.viewpoints.max_viewpoints
+            mask = np.zeros(k, dtype=np.int8)
+            mask[: len(self.decision.viewpoints)] = 1
             return {**self._blank_observation(), "action_mask": mask}
-        stride = max(1, round(PATH_SAMPLE_S / self.config.control_period_s))
-        path_xy_m = np.array(self.trajectory[::stride])[:, :2]
-        state = self.config.state
-        return {
-            "image": render_image(
-                self.grid, pose[:2], viewpoints, state.image_size_px, self.config.robot.radius_m,
-                path_xy_m if state.path_in_image else None,
-            )[None],
-            "robot": robot_features(
-                self.grid, pose, self.world.time_s, self.budget_s, len(viewpoints), k
-            ),
-            "viewpoints": viewpoint_features(
-                self.grid, pose, viewpoints, k, state.unknown_window_m, self.explorer.goal_xy_m,
-                path_xy_m, stride * self.config.control_period_s,
-                tour_features(self.decision, viewpoints) if state.tour_features else None,
-            ),
-            "action_mask": mask,
-        }  # fmt: skip
+        clock = EpisodeClock(
+            self.world.time_s, self.budget_s, self.trajectory, self.config.control_period_s,
+            self.explorer.goal_xy_m,
+        )  # fmt: skip
+        return observe(
+            self.grid, self.world.robot.pose, self.decision, clock, self.config.state,
+            self.config.robot.radius_m, self.config.viewpoints.max_viewpoints,
+        )  # fmt: skip
 
     def _blank_observation(self) -> dict:
         spec = self.observation_space
