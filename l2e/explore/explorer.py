@@ -110,6 +110,8 @@ class Explorer:
         self.goal: Goal | None = None
         self.viewpoint: Viewpoint | None = None
         """the last chosen viewpoint"""
+        self._target: tuple[tuple[int, int], float] | None = None
+        """the cell being driven to and the heading to face there (replanning keeps them)"""
         self.recovering = False
         """planning with `navigation.recovery_margin_m` (a narrow doorway)"""
         self.decision: DecisionState = DecisionState(None, [], [])
@@ -127,6 +129,38 @@ class Explorer:
         self._drive(self.config.decision_period_s)
         self._check_progress(explored_before)
         self.decide(spin_if_empty=False)
+
+    def drive_to(self, xy_m: tuple[float, float], heading_rad: float, seconds: float) -> bool:
+        """Nav2's part, for a robot whose goals come from elsewhere (`l2e serve` over ROS 2): plan
+        from the robot to the cell at `xy_m` on the current map (with the usual margin, else the
+        recovery margin), follow the path for `seconds` (replanning and guarding as `go_to` does)
+        and face `heading_rad` there. A goal where the robot stands turns it on the spot. False,
+        standing still for `seconds`, when the goal cannot be reached."""
+        config, navigation = self.config, self.config.navigation
+        x, y, _ = self.robot.pose
+        goal_ij = self.grid.xy_to_ij(*xy_m)
+        path = None
+        for margin_m in (navigation.inflation_margin_m, navigation.recovery_margin_m):
+            self.grid.inflation_radius_m = config.robot_radius_m + margin_m
+            field = compute_distance_field(self.grid, (x, y), navigation.proximity_weight)
+            path = extract_path(field, goal_ij) if field is not None else None
+            if path is not None:
+                break
+        if path is not None:
+            self._target = (goal_ij, heading_rad)
+            self._set_path(path, heading_rad)
+            self._drive(seconds)
+        elif math.dist((x, y), xy_m) <= navigation.goal_tolerance_m:
+            # a turn on the spot where no path starts (the robot stands inside the margin)
+            self.follower.set_path(np.array([xy_m]), heading_rad)
+            self._drive(seconds, check_path=False)
+        else:
+            self.follower.set_path(np.zeros((0, 2)))
+            self.robot.drive(0.0, 0.0)
+            self._drive_open_loop(seconds)
+            return False
+        self.robot.drive(0.0, 0.0)
+        return True
 
     @property
     def goal_xy_m(self) -> tuple[float, float] | None:
@@ -162,7 +196,7 @@ class Explorer:
         self.robot.drive(0.0, 0.0)
 
     # --- driving ---------------------------------------------------------------------------
-    def _drive(self, seconds: float) -> None:
+    def _drive(self, seconds: float, check_path: bool = True) -> None:
         config = self.config
         end = min(self.robot.time_s + seconds, self.deadline_s)
         while self.robot.time_s < end - TIME_EPSILON_S:
@@ -177,7 +211,7 @@ class Explorer:
             self.robot.drive(v, w)
             self.robot.advance(config.control_period_s)
             self.trajectory.append(self.robot.pose)
-            if self._path_ahead_blocked():
+            if check_path and self._path_ahead_blocked():
                 self._replan()
 
     def _drive_open_loop(self, seconds: float) -> None:
@@ -215,7 +249,8 @@ class Explorer:
     def _follow(self, viewpoint: Viewpoint) -> None:
         path = extract_path(self.decision.field, viewpoint.ij)
         assert path is not None, "viewpoints are reachable by construction"
-        self._set_path(path, viewpoint)
+        self._target = (viewpoint.ij, viewpoint.heading_to_frontier_rad)
+        self._set_path(path, viewpoint.heading_to_frontier_rad)
         self.viewpoint = viewpoint
         new_goal = (
             self.goal is None
@@ -225,27 +260,27 @@ class Explorer:
             self.goal = Goal(viewpoint.xy_m, viewpoint.distance_m, self.robot.time_s)
 
     def _replan(self) -> None:
-        """Plan again to the same viewpoint on the updated map; stop if it cannot be reached."""
-        viewpoint = self.viewpoint
+        """Plan again to the same target on the updated map; stop if it cannot be reached."""
+        target_ij, heading_rad = self._target
         field = compute_distance_field(
             self.grid, self.robot.pose[:2], self.config.navigation.proximity_weight
         )
         path = (
-            extract_path(field, viewpoint.ij)
-            if field is not None and self.grid.navigable()[viewpoint.ij]
+            extract_path(field, target_ij)
+            if field is not None and self.grid.navigable()[target_ij]
             else None
         )
         if path is None:
             self.follower.set_path(np.zeros((0, 2)))
             self.robot.drive(0.0, 0.0)
             return
-        self._set_path(path, viewpoint)
+        self._set_path(path, heading_rad)
 
-    def _set_path(self, path_ij, viewpoint: Viewpoint) -> None:
+    def _set_path(self, path_ij, heading_rad: float) -> None:
         self.path_xy_m = np.array([self.grid.ij_to_xy(i, j) for i, j in path_ij])
         grid, (x, y, _) = self.grid, self.robot.pose
         inside_margin = bool(grid.blocked_at(np.array([grid.xy_to_ij(x, y)]))[0])
-        self.follower.set_path(self.path_xy_m, viewpoint.heading_to_frontier_rad, inside_margin)
+        self.follower.set_path(self.path_xy_m, heading_rad, inside_margin)
 
     def _check_progress(self, explored_before: float) -> None:
         """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""

@@ -150,6 +150,18 @@ class ExplorationEnv(gym.Env):
 
     # --- episode ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self.begin(seed=seed, options=options)
+        self.explorer.start()
+        self.action_space.valid_count = len(self.decision.viewpoints)
+        self._last_observation = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return self._last_observation, self._info()
+
+    def begin(self, *, seed: int | None = None, options: dict | None = None) -> None:
+        """Set up an episode as `reset` does (the same home, start and budget for a seed) up to
+        the first scan, without the explorer's first decision: for a robot whose goals come from
+        elsewhere (`l2e sim-robot`, which `l2e serve` drives over ROS 2)."""
         super().reset(seed=seed)
         options = options or {}
         home = draw_home(options.get("home", self.config.home), self.np_random)
@@ -173,12 +185,6 @@ class ExplorationEnv(gym.Env):
         self.explorer = Explorer(self.grid, simulated, self._explorer_config(), self.budget_s)
         self.goal_switches = 0
         simulated.sense()
-        self.explorer.start()
-        self.action_space.valid_count = len(self.decision.viewpoints)
-        self._last_observation = self._observation()
-        if self.render_mode == "human":
-            self.render()
-        return self._last_observation, self._info()
 
     def step(self, action):
         assert self.explorer is not None, "call reset() first"
