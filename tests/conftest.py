@@ -201,6 +201,26 @@ def viewer_decode(path) -> dict:
     return json.loads(out.stdout)
 
 
+def foxglove_cdr(request: dict) -> dict:
+    """ROS 2 CDR read and written by Foxglove's libraries (tests/viewer/ros_cdr.mjs under node):
+    {"decoded": [...], "encoded": [hex, ...]} for a request of {"decode": [{"type", "hex"}],
+    "encode": [{"type", "message"}]}; skips without node, as `viewer_decode` does."""
+    import json
+    import shutil
+    import subprocess
+
+    if shutil.which("node") is None:
+        pytest.skip("node is not installed: the independent CDR check needs it")
+    if not (VIEWER / "node_modules" / "@foxglove" / "rosmsg2-serialization").is_dir():
+        raise AssertionError(
+            "tests/viewer lacks its node packages: run `make setup` (npm ci --prefix tests/viewer)"
+        )
+    out = subprocess.run(["node", str(VIEWER / "ros_cdr.mjs")], input=json.dumps(request),
+                         capture_output=True, text=True, timeout=60, cwd=VIEWER)  # fmt: skip
+    assert out.returncode == 0 and out.stdout, out.stderr
+    return json.loads(out.stdout)
+
+
 def status_feed(session, config: RunConfig):
     """Subscribe `session` to the run's learner status, opened with the run key as launch does:
     (subscriber, statuses), the list growing with each status; undeclare the subscriber after."""

@@ -1,7 +1,7 @@
 """The `l2e` command: argparse only, each subcommand turning its flags into a config and one call.
 
 homes and config here; explore and bench in `explore.py`; train, export and pick-epoch in `train.py`;
-actor, learner, launch, router and inspect in `distributed.py`."""
+actor, learner, launch, router and inspect in `distributed.py`; serve and sim-robot in `robot.py`."""
 
 from __future__ import annotations
 
@@ -116,10 +116,14 @@ def make_parser() -> argparse.ArgumentParser:
     from l2e.cli.distributed import add_distributed_commands
 
     add_distributed_commands(sub)
+
+    from l2e.cli.robot import add_robot_commands
+
+    add_robot_commands(sub)
     return parser
 
 
-SIMULATING = {"explore", "bench", "train", "launch", "actor", "pick-epoch"}
+SIMULATING = {"explore", "bench", "train", "launch", "actor", "pick-epoch", "serve", "sim-robot"}
 
 
 def announce_compile(command: str) -> None:

@@ -55,6 +55,8 @@ TRAJECTORY_PERIOD_S = 0.1
 """the robot's past path is kept at this spacing (the simulator's control period), for the
 learned planners' path features"""
 MAX_TF_DEPTH = 16
+PROGRESS_EVERY = 30
+"""decisions between progress lines on the log"""
 SIM_TIME_GRACE_S = 0.5
 """with use_sim_time, how long (wall) a tick waits for the map and pose of its instant (a map that
 updates less often than the decisions, as slam_toolbox's does, is used as it is after that)"""
@@ -314,6 +316,12 @@ class Serve:
             self.result.decisions += 1
             self.result.explored_m2 = grid.explored_m2
             self._publish(decision, now_s)
+            if self.result.decisions % PROGRESS_EVERY == 1:
+                log.info(
+                    "t %.0f s: decision %d, %.1f m2 known, %d viewpoints, %s",
+                    now_s - self._start_s, self.result.decisions, grid.explored_m2,
+                    len(decision.state.viewpoints), decision.reason or "exploring",
+                )  # fmt: skip
             if decision.done:
                 self.result.reason = decision.reason
                 log.info("%s", decision.reason)

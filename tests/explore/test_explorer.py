@@ -84,3 +84,29 @@ def test_drives_stop_at_the_deadline():
         if explorer.decision.viewpoints:
             explorer.go_to(0)
     assert math.isclose(world.time_s, 2.5)
+
+
+def test_drive_to_plans_to_a_goal_given_from_elsewhere_and_drives_there():
+    explorer, world = _explorer(start=(1.0, 1.5, 0.0))
+    goal = (2.0, 1.5)
+    start_distance = math.dist(world.robot.pose[:2], goal)
+    for _ in range(8):
+        assert explorer.drive_to(goal, math.pi / 2, seconds=1.0)
+    assert math.isclose(world.time_s, 8.0)
+    assert math.dist(world.robot.pose[:2], goal) < min(0.15, start_distance)
+    assert abs(math.remainder(world.robot.pose[2] - math.pi / 2, math.tau)) < 0.3
+
+
+def test_drive_to_a_goal_where_the_robot_stands_turns_it_on_the_spot():
+    explorer, world = _explorer(start=(1.0, 1.5, 0.0))
+    x, y, _ = world.robot.pose
+    explorer.drive_to((x, y), 1.0, seconds=2.0)
+    assert math.dist(world.robot.pose[:2], (x, y)) < 0.02
+    assert abs(math.remainder(world.robot.pose[2] - 1.0, math.tau)) < 0.2
+
+
+def test_drive_to_an_unreachable_goal_stands_still_and_says_so():
+    explorer, world = _explorer(start=(1.0, 1.5, 0.0))
+    before = world.robot.pose
+    assert not explorer.drive_to((5.0, 1.5), 0.0, seconds=1.0)  # the unseen room
+    assert math.isclose(world.time_s, 1.0) and world.robot.pose == before

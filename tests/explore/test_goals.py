@@ -1,0 +1,131 @@
+"""GoalExplorer: the decisions of a robot that drives itself, on maps the simulator's sensor made
+(a real pymunk world) and on hand-drawn ones."""
+
+import math
+
+import numpy as np
+import pytest
+
+from l2e.explore.goals import LOOK_AROUND_RAD, GoalExplorer, GoalExplorerConfig
+from l2e.explore.grid import FREE, OCCUPIED, OccupancyGrid
+from l2e.explore.planners import NearestFrontier, Planner
+from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
+from l2e.sim.robot import RobotConfig
+from l2e.sim.simulated_robot import SimulatedRobot
+from l2e.sim.world import HomeWorld
+from tests.conftest import two_room_plan
+
+ROBOT = RobotConfig()
+CONFIG = GoalExplorerConfig(robot_radius_m=ROBOT.radius_m, stuck_timeout_s=4.0, look_around_s=3.0)
+
+
+def _sensed(start) -> tuple[OccupancyGrid, tuple]:
+    plan = two_room_plan()
+    world = HomeWorld(plan, ROBOT, start)
+    grid = OccupancyGrid(plan.bounds_m(), 0.05, inflation_radius_m=ROBOT.radius_m + 0.08,
+                         traversed_radius_m=ROBOT.radius_m + 0.05)  # fmt: skip
+    SimulatedRobot(world, Rangefinder(SENSOR_PROFILES["narrow"]), grid).sense()
+    return grid, world.robot.pose
+
+
+class Farthest(Planner):
+    name = "farthest"
+
+    def select(self, viewpoints, observation=None, decision=None):
+        return int(np.argmax([v.distance_m for v in viewpoints]))
+
+
+def test_the_goal_is_the_planners_viewpoint_facing_its_frontier():
+    grid, pose = _sensed((1.0, 1.5, 0.0))  # facing the door: viewpoints at once
+    decision = GoalExplorer(CONFIG, NearestFrontier()).decide(grid, pose, 0.0)
+    nearest = min(decision.state.viewpoints, key=lambda v: v.distance_m)
+    assert decision.goal == (*nearest.xy_m, nearest.heading_to_frontier_rad)
+    assert decision.index == decision.state.viewpoints.index(nearest) and not decision.done
+    if len(decision.state.viewpoints) > 1:
+        other = GoalExplorer(CONFIG, Farthest()).decide(grid, pose, 0.0)
+        assert other.goal[:2] != decision.goal[:2]
+
+
+def test_a_goal_with_no_progress_is_blacklisted_after_the_stuck_timeout():
+    grid, pose = _sensed((1.0, 1.5, 0.0))
+    explorer = GoalExplorer(CONFIG, NearestFrontier())
+    first = explorer.decide(grid, pose, 0.0).goal
+    for t in (1.0, 2.0, 3.0):  # the same map and pose: no new area, no approach
+        assert explorer.decide(grid, pose, t).goal == first and explorer.blacklist == []
+    later = explorer.decide(grid, pose, 4.0)
+    # blacklisted at 4 s; the next decision picks another viewpoint, or (if that was the only
+    # one) clears the blacklist and tries it again rather than stopping with frontiers left
+    assert explorer.blacklist == [first[:2]] or (later.goal == first and explorer.blacklist == [])
+    assert not later.done
+
+
+def test_progress_restarts_the_stuck_clock():
+    grid, pose = _sensed((1.0, 1.5, 0.0))
+    explorer = GoalExplorer(CONFIG, NearestFrontier())
+    goal = explorer.decide(grid, pose, 0.0).goal
+    nearer = (pose[0] + 0.6 * (goal[0] - pose[0]), pose[1] + 0.6 * (goal[1] - pose[1]), pose[2])
+    explorer.decide(grid, nearer, 3.0)
+    assert explorer.goal.progress_s == 3.0
+    explorer.decide(grid, nearer, 6.0)  # 3 s without progress since: not yet stuck
+    assert explorer.blacklist == []
+
+
+def test_with_no_viewpoint_it_turns_on_the_spot_then_gives_up():
+    grid, pose = _sensed((0.4, 0.4, 1.25 * math.pi))  # in a corner, facing it
+    explorer = GoalExplorer(CONFIG, NearestFrontier())
+    decision = explorer.decide(grid, pose, 10.0)
+    assert decision.state.viewpoints == [] and decision.reason == "look around"
+    assert decision.goal == pytest.approx((pose[0], pose[1], pose[2] + LOOK_AROUND_RAD))
+    assert not explorer.decide(grid, pose, 13.0).done  # 3 s of looking: the limit
+    ended = explorer.decide(grid, pose, 13.5)
+    assert ended.done and ended.goal is None and ended.reason.startswith("no reachable viewpoint")
+
+
+def test_a_map_with_no_frontier_left_is_done():
+    grid = OccupancyGrid((0, 0, 2, 2), 0.05)
+    cells = np.full(grid.shape, FREE, dtype=np.int8)
+    cells[[0, -1], :] = OCCUPIED
+    cells[:, [0, -1]] = OCCUPIED
+    grid.set_cells(cells)
+    explorer = GoalExplorer(CONFIG, NearestFrontier())
+    decision = explorer.decide(grid, (1.0, 1.0, 0.0), 0.0)
+    assert decision.done and decision.goal is None
+    assert decision.reason == "exploration complete: no frontier left"
+
+
+class Reader(Planner):
+    name = "reader"
+    reads_observation = True
+
+    def __init__(self):
+        self.seen = []
+
+    def select(self, viewpoints, observation=None, decision=None):
+        self.seen.append(observation)
+        return 0
+
+
+def test_only_planners_that_read_the_state_get_it_built():
+    grid, pose = _sensed((1.0, 1.5, 0.0))
+    built = []
+
+    def observe(grid, pose, state, goal_xy_m):
+        built.append(goal_xy_m)
+        return {"marker": len(built)}
+
+    reader = Reader()
+    explorer = GoalExplorer(CONFIG, reader, observe)
+    explorer.decide(grid, pose, 0.0)
+    first_goal = explorer.goal_xy_m
+    explorer.decide(grid, pose, 1.0)
+    assert reader.seen == [{"marker": 1}, {"marker": 2}]
+    assert built == [None, first_goal]  # the goal being driven to, once there is one
+    GoalExplorer(CONFIG, NearestFrontier(), observe).decide(grid, pose, 0.0)
+    assert len(built) == 2
+
+
+def test_invalid_configs_are_refused():
+    with pytest.raises(ValueError):
+        GoalExplorerConfig(robot_radius_m=0.0)
+    with pytest.raises(ValueError):
+        GoalExplorerConfig(robot_radius_m=0.2, stuck_timeout_s=-1)
