@@ -115,7 +115,9 @@ headroom: setup
 # paper's start (NF demonstrations, fresh heads, no critic warm-up), with fresh heads alone (NF+IG
 # still demonstrates) and without the critic warm-up alone, each trained and selected the
 # same way, against the full run (trained first if runs/$(RUN)/best.pt is missing); all sampled as
-# trained (T 1) on Table I's seeds and on the held-out floor plans. The previous round's ablation of
+# trained (T 1) on Table I's seeds and on the held-out floor plans. An ablation whose best.pt
+# exists is not trained again, and one with a checkpoint resumes from it, so a make table2 cut
+# short goes on where it stopped. The previous round's ablation of
 # the paper's algorithm: make table2 RUN=train_mix_switch ABLATIONS="train_mix_no_pretrain train_mix_no_entropy"
 ABLATIONS ?= $(RUN)_no_pretrain $(RUN)_no_entropy $(RUN)_paper_start $(RUN)_fresh_heads $(RUN)_no_warmup
 comma := ,
@@ -126,7 +128,9 @@ table2: setup
 	test -f runs/$(RUN)/best.pt || $(MAKE) train RUN=$(RUN)
 	for c in $(foreach a,$(ABLATIONS),$(call config,$(a))); do \
 	  a=$$(basename $$c .yaml); \
-	  $(BIN)/l2e launch $$c --run-id $$a --quiet && \
+	  test -f runs/$$a/best.pt && { echo "runs/$$a/best.pt: trained already"; continue; }; \
+	  r=$$(test -f runs/$$a/checkpoint.pt && echo --resume); \
+	  $(BIN)/l2e launch $$c --run-id $$a --quiet $$r && \
 	  $(BIN)/l2e pick-epoch runs/$$a $(PICK) || exit 1; \
 	done
 	$(MAKE) table2-eval
