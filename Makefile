@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench scaling docs clean baselines tour-sweep lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
+.PHONY: setup run test lint bench mutation scaling docs clean baselines tour-sweep lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
 $(BIN)/l2e: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,13 @@ bench: setup
 	$(BIN)/python bench/decision_speed.py
 	$(BIN)/python bench/tour_solvers.py
 	$(BIN)/python bench/tour_why.py
+
+# docs/testing.md: cosmic-ray's mutation score per core module (hours on 2 cores; resumable, so a
+# cut run goes on where it stopped): make mutation [MUTATION_MODULES="l2e/explore/planners.py"]
+MUTATION_MODULES ?=
+mutation: setup
+	$(BIN)/pip install -q -c constraints.txt -e '.[dev,mutation]'
+	$(BIN)/python tools/mutation.py $(MUTATION_MODULES)
 
 # docs/scaling.md: actors in network namespaces (needs root: sudo make scaling)
 scaling: setup

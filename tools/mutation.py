@@ -1,0 +1,174 @@
+"""`make mutation`: a mutation score for each core module, with cosmic-ray, against the module's own
+unit tests (tests/ mirrors l2e/ file by file).
+
+    python tools/mutation.py [l2e/explore/planners.py ...] [--out runs/mutation] [--timeout 120]
+
+Every mutant is applied in a git worktree of HEAD under OUT/tree, never in this checkout. The
+sessions are SQLite files (OUT/<module>.sqlite) that `cosmic-ray exec` resumes where it stopped,
+so a run cut short by the end of a sitting goes on with the next `make mutation`; a new commit
+starts fresh sessions. The operators are cosmic-ray's core set less those that only make noise
+here: the bit, shift, power and modulo replacements of arithmetic operators, the random variable
+inserters, and removing a decorator (dropping numba's `@njit` changes the speed, not the result).
+
+It prints, per module, the mutants, how many the tests killed (a failing test, an error on import,
+or a timeout) and how many survived, and writes OUT/report.json and OUT/survivors.txt (each
+surviving mutant's line and operator, to kill with a test or argue equivalent in docs/testing.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CORE = (
+    "l2e/learner/sac.py", "l2e/learner/bc.py", "l2e/learner/replay.py", "l2e/common/messages.py",
+    "l2e/actors/actor.py", "l2e/explore/planners.py", "l2e/explore/frontiers.py",
+    "l2e/explore/viewpoints.py", "l2e/explore/navigation.py",
+)  # fmt: skip
+EXCLUDED_OPERATORS = (
+    r"core/ReplaceBinaryOperator_.*_(Pow|RShift|LShift|BitOr|BitAnd|BitXor|Mod|FloorDiv)$",
+    r"core/ReplaceBinaryOperator_(Pow|RShift|LShift|BitOr|BitAnd|BitXor|Mod)_.*",
+    r"core/VariableInserter", r"core/VariableReplacer", r"core/RemoveDecorator",
+)  # fmt: skip
+BIN = Path(sys.executable).parent
+
+
+def tests_of(module: str) -> str:
+    path = Path(module)
+    return str(Path("tests") / path.parent.name / f"test_{path.name}")
+
+
+def config_text(module: str, timeout_s: float) -> str:
+    command = f"{sys.executable} -m pytest -x -q -p no:cacheprovider --no-header {tests_of(module)}"
+    excluded = ", ".join(json.dumps(p) for p in EXCLUDED_OPERATORS)
+    return (
+        "[cosmic-ray]\n"
+        f'module-path = "{module}"\n'
+        f"timeout = {timeout_s}\n"
+        "excluded-modules = []\n"
+        f"test-command = {json.dumps(command)}\n\n"
+        '[cosmic-ray.distributor]\nname = "local"\n\n'
+        f"[cosmic-ray.filters.operators-filter]\nexclude-operators = [{excluded}]\n"
+    )
+
+
+def head() -> str:
+    return subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                          check=True).stdout.strip()  # fmt: skip
+
+
+def worktree(out: Path) -> Path:
+    """OUT/tree at HEAD; sessions of another commit are dropped."""
+    tree, stamp = out / "tree", out / "commit"
+    commit = head()
+    if tree.is_dir() and stamp.is_file() and stamp.read_text() == commit:
+        subprocess.run(
+            ["git", "checkout", "-q", "--", "."], cwd=tree, check=True
+        )  # undo a cut-off mutant
+        return tree
+    if tree.is_dir():
+        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, check=True)
+    for session in out.glob("*.sqlite"):
+        session.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    subprocess.run(
+        ["git", "worktree", "add", "-q", "--detach", str(tree), commit], cwd=ROOT, check=True
+    )
+    stamp.write_text(commit)
+    return tree
+
+
+def run_module(module: str, out: Path, tree: Path, timeout_s: float) -> dict:
+    name = module.replace("/", ".").removesuffix(".py")
+    config, session = out / f"{name}.toml", out / f"{name}.sqlite"
+    config.write_text(config_text(module, timeout_s))
+    if not session.is_file():
+        subprocess.run([BIN / "cosmic-ray", "init", config, session], cwd=tree, check=True)
+        subprocess.run([BIN / "cr-filter-operators", session, config], cwd=tree, check=True)
+        subprocess.run([BIN / "cr-filter-pragma", session], cwd=tree, check=True)
+    subprocess.run([BIN / "cosmic-ray", "exec", config, session], cwd=tree, check=True)
+    subprocess.run(["git", "checkout", "-q", "--", "."], cwd=tree, check=True)
+    return summarize(module, session)
+
+
+def summarize(module: str, session: Path) -> dict:
+    dump = subprocess.run(
+        [BIN / "cosmic-ray", "dump", session], capture_output=True, text=True, check=True
+    )
+    killed = survived = timeout = skipped = pending = 0
+    survivors = []
+    for line in dump.stdout.splitlines():
+        item, result = json.loads(line)
+        if result is None:
+            pending += 1
+            continue
+        worker, test = result.get("worker_outcome"), result.get("test_outcome")
+        if worker == "skipped":
+            skipped += 1
+        elif worker == "timeout":
+            timeout += 1
+        elif test in ("killed", "incompetent"):
+            killed += 1
+        elif test == "survived":
+            survived += 1
+            for mutation in item["mutations"]:
+                survivors.append(f"{mutation['module_path']}:{mutation['start_pos'][0]} "
+                                 f"{mutation['operator_name']} #{mutation['occurrence']}")  # fmt: skip
+        else:
+            killed += 1  # an abnormal end of the tests is a detection too
+    done = killed + timeout + survived
+    return {
+        "module": module, "mutants": done + pending, "done": done, "killed": killed,
+        "timeout": timeout, "survived": survived, "skipped": skipped,
+        "score_percent": round(100.0 * (killed + timeout) / done, 1) if done else None,
+        "survivors": survivors,
+    }  # fmt: skip
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("modules", nargs="*", default=list(CORE))
+    parser.add_argument("--out", default=str(ROOT / "runs" / "mutation"))
+    parser.add_argument("--timeout", type=float, default=120.0, help="s per mutant's test run")
+    parser.add_argument(
+        "--report", action="store_true", help="only summarize the sessions there are"
+    )
+    args = parser.parse_args()
+    out = Path(args.out).resolve()
+    unknown = [
+        m for m in args.modules if not (ROOT / m).is_file() or not (ROOT / tests_of(m)).is_file()
+    ]
+    if unknown:
+        print(f"mutation: no module or no test file for {unknown[0]}", file=sys.stderr)
+        return 2
+    rows = []
+    tree = None if args.report else worktree(out)
+    for module in args.modules:
+        name = module.replace("/", ".").removesuffix(".py")
+        if args.report:
+            if (out / f"{name}.sqlite").is_file():
+                rows.append(summarize(module, out / f"{name}.sqlite"))
+            continue
+        rows.append(run_module(module, out, tree, args.timeout))
+    print(f"{'module':32} {'mutants':>8} {'killed':>7} {'timeout':>8} {'survived':>9} {'score':>7}")
+    for row in rows:
+        score = "-" if row["score_percent"] is None else f"{row['score_percent']:.1f} %"
+        pending = (
+            "" if row["done"] == row["mutants"] else f"  ({row['mutants'] - row['done']} to run)"
+        )
+        print(f"{row['module']:32} {row['mutants']:>8} {row['killed']:>7} {row['timeout']:>8} "
+              f"{row['survived']:>9} {score:>7}{pending}")  # fmt: skip
+    (out / "report.json").write_text(json.dumps({"commit": (out / "commit").read_text() if (out / "commit").is_file() else None,
+                                                 "modules": rows}, indent=2))  # fmt: skip
+    (out / "survivors.txt").write_text(
+        "\n".join(s for row in rows for s in row["survivors"]) + "\n"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
