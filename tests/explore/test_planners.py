@@ -51,3 +51,25 @@ def test_random_sample_is_seeded():
     planner.reset(3)
     assert [planner.select(VIEWPOINTS) for _ in range(20)] == first
     assert len(set(first)) == 3
+
+
+@pytest.mark.parametrize("lambda_m", [0.0, 0.5])
+def test_nfig_takes_any_weight_from_zero_up_and_at_zero_is_nf(lambda_m):
+    planner = NearestFrontierInformationGain(lambda_m)
+    assert planner.lambda_m == lambda_m
+    if lambda_m == 0.0:
+        assert planner.select(VIEWPOINTS) == NearestFrontier().select(VIEWPOINTS)
+
+
+@pytest.mark.parametrize(
+    "rule", [NearestFrontier, InformationGain, NearestFrontierInformationGain, RandomSample]
+)
+def test_the_rules_read_neither_the_state_image_nor_its_features(rule):
+    # so evaluation skips computing them for a rule (l2e.evaluation.episode.evaluation_env)
+    planner = rule()
+    assert (planner.reads_observation, planner.path_in_image, planner.tour_in_state) == (
+        False,
+        False,
+        False,
+    )
+    assert planner.image_size_px is None
