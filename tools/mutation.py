@@ -5,8 +5,8 @@ unit tests (tests/ mirrors l2e/ file by file).
 
 Every mutant is applied in a git worktree of HEAD under OUT/tree, never in this checkout. The
 sessions are SQLite files (OUT/<module>.sqlite) that `cosmic-ray exec` resumes where it stopped,
-so a run cut short by the end of a sitting goes on with the next `make mutation`; a new commit
-starts fresh sessions. The operators are cosmic-ray's core set less those that only make noise
+so a run cut short by the end of a sitting goes on with the next `make mutation`; a module's session
+starts again when the module, its test file or tests/conftest.py changes. The operators are cosmic-ray's core set less those that only make noise
 here: the bit, shift, power and modulo replacements of arithmetic operators, the random variable
 inserters, and removing a decorator (dropping numba's `@njit` changes the speed, not the result).
 
@@ -18,6 +18,7 @@ surviving mutant's line and operator, to kill with a test or argue equivalent in
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import subprocess
 import sys
@@ -62,30 +63,40 @@ def head() -> str:
 
 
 def worktree(out: Path) -> Path:
-    """OUT/tree at HEAD; sessions of another commit are dropped."""
-    tree, stamp = out / "tree", out / "commit"
+    """OUT/tree, checked out at HEAD (a mutant a cut-off run left behind is undone first)."""
+    tree = out / "tree"
     commit = head()
-    if tree.is_dir() and stamp.is_file() and stamp.read_text() == commit:
-        subprocess.run(
-            ["git", "checkout", "-q", "--", "."], cwd=tree, check=True
-        )  # undo a cut-off mutant
-        return tree
-    if tree.is_dir():
-        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, check=True)
-    for session in out.glob("*.sqlite"):
-        session.unlink()
     out.mkdir(parents=True, exist_ok=True)
-    subprocess.run(
-        ["git", "worktree", "add", "-q", "--detach", str(tree), commit], cwd=ROOT, check=True
-    )
-    stamp.write_text(commit)
+    if tree.is_dir():
+        subprocess.run(["git", "checkout", "-q", "--", "."], cwd=tree, check=True)
+        subprocess.run(["git", "checkout", "-q", "--detach", commit], cwd=tree, check=True)
+    else:
+        subprocess.run(
+            ["git", "worktree", "add", "-q", "--detach", str(tree), commit], cwd=ROOT, check=True
+        )
+    (out / "commit").write_text(commit)
     return tree
+
+
+def fingerprint(module: str, tree: Path) -> str:
+    """What a session's results depend on: the module, its tests and the shared fixtures. A session
+    whose fingerprint changed starts again; the others resume across commits."""
+    digest = hashlib.sha256()
+    for path in (module, tests_of(module), "tests/conftest.py"):
+        digest.update((tree / path).read_bytes())
+    return digest.hexdigest()
 
 
 def run_module(module: str, out: Path, tree: Path, timeout_s: float) -> dict:
     name = module.replace("/", ".").removesuffix(".py")
     config, session = out / f"{name}.toml", out / f"{name}.sqlite"
     config.write_text(config_text(module, timeout_s))
+    stamp = out / f"{name}.fingerprint"
+    if session.is_file() and (
+        not stamp.is_file() or stamp.read_text() != fingerprint(module, tree)
+    ):
+        session.unlink()  # the module or its tests changed since: its results no longer hold
+    stamp.write_text(fingerprint(module, tree))
     if not session.is_file():
         subprocess.run([BIN / "cosmic-ray", "init", config, session], cwd=tree, check=True)
         subprocess.run([BIN / "cr-filter-operators", session, config], cwd=tree, check=True)
