@@ -5,7 +5,7 @@ part, so this one only decides: at each tick it takes the latest map and pose, b
 that brought no progress (explore_lite's progress timeout), asks the planner for the next
 viewpoint and says where to go. When frontiers remain but no viewpoint is reachable, it plans with
 the recovery margin as `Explorer` does, and otherwise asks the robot to turn on the spot (the
-narrow sensor's look around); with no frontier left, exploration is done.
+narrow sensor's look around), in `Explorer`'s order; with no frontier left, exploration is done.
 
     explorer = GoalExplorer(GoalExplorerConfig(robot_radius_m=0.2), planner)
     decision = explorer.decide(grid, pose, time_s)
@@ -35,8 +35,8 @@ class GoalExplorerConfig:
     stuck_timeout_s: float = 4.0
     """a goal that brings no new area and no approach for this long is blacklisted"""
     look_around_s: float = 8.0
-    """how long to turn on the spot looking for a viewpoint before giving up (a full turn of the
-    default robot at 1 rad/s is 6.3 s)"""
+    """how long to turn on the spot looking for a viewpoint before the recovery margin and giving
+    up: a full turn (`Explorer`'s limit; 7.9 s for the default robot at 0.8 rad/s)"""
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     viewpoints: ViewpointConfig = field(default_factory=ViewpointConfig)
 
@@ -81,14 +81,32 @@ class GoalExplorer:
     def decide(
         self, grid: OccupancyGrid, pose: tuple[float, float, float], time_s: float
     ) -> GoalDecision:
+        """`Explorer.decide`'s order, spread over decisions: the usual margin (the narrow one while
+        recovering); no viewpoint: look around (even with no frontier at the very start) until a
+        full turn's time has passed; then the recovery margin; then the blacklisted goals again;
+        then done."""
+        first = self._explored_m2 is None
         self._check_progress(grid, pose, time_s)
-        state = self._decision(grid, pose)
+        state = self._update(grid, pose)
+        if not state.viewpoints and (state.frontiers or first) and self._may_look(time_s):
+            x, y, heading = pose
+            return GoalDecision((x, y, heading + LOOK_AROUND_RAD), state, reason="look around")
+        if not state.viewpoints and state.frontiers and not self.recovering:
+            state = self._recover(grid, pose, state)
         if not state.viewpoints and state.frontiers and self.blacklist:
             # every goal left was blacklisted: try them again rather than stop with frontiers left
             self.blacklist.clear()
-            state = self._decision(grid, pose)
+            state = self._update(grid, pose)
+            if not state.viewpoints and not self.recovering:
+                state = self._recover(grid, pose, state)
         if not state.viewpoints:
-            return self._look_around_or_stop(state, pose, time_s)
+            if state.field is None:
+                reason = "the robot stands on no navigable cell of the map"
+            elif state.frontiers:
+                reason = f"no reachable viewpoint ({len(state.frontiers)} frontiers left)"
+            else:
+                reason = "exploration complete: no frontier left"
+            return GoalDecision(None, state, done=True, reason=reason)
         self._looking_since_s = None
         observation = (
             self._observe(grid, pose, state, self.goal_xy_m)
@@ -109,20 +127,11 @@ class GoalExplorer:
     def goal_xy_m(self) -> tuple[float, float] | None:
         return self.viewpoint.xy_m if self.viewpoint is not None else None
 
-    def _look_around_or_stop(self, state, pose, time_s) -> GoalDecision:
+    def _may_look(self, time_s: float) -> bool:
+        """Look around for `look_around_s` from the first decision without a viewpoint."""
         if self._looking_since_s is None:
             self._looking_since_s = time_s
-        if state.field is not None and not state.frontiers and self._explored_m2:
-            return GoalDecision(
-                None, state, done=True, reason="exploration complete: no frontier left"
-            )
-        if time_s - self._looking_since_s > self.config.look_around_s:
-            reason = "no reachable viewpoint after looking around"
-            if state.frontiers:
-                reason += f" ({len(state.frontiers)} frontiers left)"
-            return GoalDecision(None, state, done=True, reason=reason)
-        x, y, heading = pose
-        return GoalDecision((x, y, heading + LOOK_AROUND_RAD), state, reason="look around")
+        return time_s - self._looking_since_s < self.config.look_around_s - 1e-9
 
     def _check_progress(self, grid: OccupancyGrid, pose, time_s: float) -> None:
         """explore_lite's rule, as `Explorer` applies it: blacklist a goal that brought no new area
@@ -139,17 +148,26 @@ class GoalExplorer:
             self.blacklist.append(goal.xy_m)
             self.goal = None
 
-    def _decision(self, grid: OccupancyGrid, pose) -> DecisionState:
-        """The usual margin; the recovery margin when that leaves frontiers but no viewpoint."""
+    def _update(self, grid: OccupancyGrid, pose) -> DecisionState:
+        """The usual margin; while recovering and that finds no viewpoint, the recovery margin."""
+        state = self._with_margin(grid, pose, self.config.navigation.inflation_margin_m)
+        if state.viewpoints:
+            self.recovering = False
+        elif self.recovering:
+            state = self._recover(grid, pose, state)
+        return state
+
+    def _recover(self, grid: OccupancyGrid, pose, state: DecisionState) -> DecisionState:
+        """Frontiers remain but no viewpoint is reachable with the usual margin: plan with
+        `navigation.recovery_margin_m` until the usual one finds viewpoints again."""
         navigation = self.config.navigation
-        state = self._with_margin(grid, pose, navigation.inflation_margin_m)
-        self.recovering = False
-        if not state.viewpoints and state.frontiers:
-            narrow = self._with_margin(grid, pose, navigation.recovery_margin_m)
-            if narrow.viewpoints:
-                self.recovering = True
-                return narrow
-            grid.inflation_radius_m = self.config.robot_radius_m + navigation.inflation_margin_m
+        if navigation.recovery_margin_m >= navigation.inflation_margin_m:
+            return state
+        narrow = self._with_margin(grid, pose, navigation.recovery_margin_m)
+        self.recovering = bool(narrow.viewpoints)
+        if self.recovering:
+            return narrow
+        grid.inflation_radius_m = self.config.robot_radius_m + navigation.inflation_margin_m
         return state
 
     def _with_margin(self, grid: OccupancyGrid, pose, margin_m: float) -> DecisionState:

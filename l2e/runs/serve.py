@@ -103,6 +103,9 @@ class ServeConfig:
     budget_s: float = 600.0
     """the episode length a learned planner's time features count down from"""
     robot_radius_m: float = RobotConfig().radius_m
+    max_angular_speed_radps: float = RobotConfig().max_angular_speed_radps
+    """with no viewpoint in sight, the robot is turned on the spot for a full turn at this rate
+    before the explorer tries the recovery margin and gives up"""
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     viewpoints: ViewpointConfig = field(default_factory=ViewpointConfig)
     transport: TransportConfig = field(default_factory=default_transport)
@@ -157,6 +160,7 @@ class Serve:
         self.explorer = GoalExplorer(
             GoalExplorerConfig(
                 robot_radius_m=config.robot_radius_m, stuck_timeout_s=config.stuck_timeout_s,
+                look_around_s=2 * math.pi / config.max_angular_speed_radps,
                 navigation=config.navigation, viewpoints=config.viewpoints,
             ),
             self.planner, observe=self._observe,

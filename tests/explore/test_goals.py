@@ -2,13 +2,15 @@
 (a real pymunk world) and on hand-drawn ones."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from l2e.explore.goals import LOOK_AROUND_RAD, GoalExplorer, GoalExplorerConfig
-from l2e.explore.grid import FREE, OCCUPIED, OccupancyGrid
+from l2e.explore.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from l2e.explore.planners import NearestFrontier, Planner
+from l2e.explore.viewpoints import ViewpointConfig
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
@@ -70,15 +72,38 @@ def test_progress_restarts_the_stuck_clock():
     assert explorer.blacklist == []
 
 
-def test_with_no_viewpoint_it_turns_on_the_spot_then_gives_up():
-    grid, pose = _sensed((0.4, 0.4, 1.25 * math.pi))  # in a corner, facing it
+def _frontiers_without_viewpoints():
+    """A free box in unknown space, and viewpoint rules that no cell meets: frontiers, no viewpoint."""
+    grid = OccupancyGrid((0, 0, 4, 4), 0.05, inflation_radius_m=0.25)
+    cells = np.full(grid.shape, UNKNOWN, dtype=np.int8)
+    cells[28:52, 28:52] = FREE
+    grid.set_cells(cells)
+    config = replace(
+        CONFIG, viewpoints=ViewpointConfig(min_frontier_distance_m=2.0, max_search_radius_m=0.5)
+    )
+    return grid, config
+
+
+def test_with_no_viewpoint_it_turns_on_the_spot_for_a_while_then_gives_up():
+    grid, config = _frontiers_without_viewpoints()
+    pose = (2.0, 2.0, 0.5)
+    explorer = GoalExplorer(config, NearestFrontier())
+    for t in (10.0, 11.0, 12.0):  # look_around_s = 3 s from the first such decision
+        decision = explorer.decide(grid, pose, t)
+        assert decision.state.frontiers and not decision.state.viewpoints
+        assert decision.reason == "look around" and not decision.done
+        assert decision.goal == pytest.approx((2.0, 2.0, 0.5 + LOOK_AROUND_RAD))
+    ended = explorer.decide(grid, pose, 13.0)
+    assert ended.done and ended.goal is None
+    assert ended.reason == "no reachable viewpoint (1 frontiers left)"
+
+
+def test_at_the_start_it_looks_around_even_with_no_frontier_in_view():
+    grid, pose = _sensed((0.4, 0.4, 1.25 * math.pi))  # in a corner, facing it: nothing to plan on
     explorer = GoalExplorer(CONFIG, NearestFrontier())
-    decision = explorer.decide(grid, pose, 10.0)
-    assert decision.state.viewpoints == [] and decision.reason == "look around"
-    assert decision.goal == pytest.approx((pose[0], pose[1], pose[2] + LOOK_AROUND_RAD))
-    assert not explorer.decide(grid, pose, 13.0).done  # 3 s of looking: the limit
-    ended = explorer.decide(grid, pose, 13.5)
-    assert ended.done and ended.goal is None and ended.reason.startswith("no reachable viewpoint")
+    first = explorer.decide(grid, pose, 0.0)
+    assert first.reason == "look around" and not first.state.frontiers
+    assert explorer.decide(grid, pose, 1.0).done  # later, with still nothing, it stops
 
 
 def test_a_map_with_no_frontier_left_is_done():
@@ -88,7 +113,9 @@ def test_a_map_with_no_frontier_left_is_done():
     cells[:, [0, -1]] = OCCUPIED
     grid.set_cells(cells)
     explorer = GoalExplorer(CONFIG, NearestFrontier())
-    decision = explorer.decide(grid, (1.0, 1.0, 0.0), 0.0)
+    # the first decision looks around whatever the map (Explorer.start does), the next one ends
+    assert explorer.decide(grid, (1.0, 1.0, 0.0), 0.0).reason == "look around"
+    decision = explorer.decide(grid, (1.0, 1.0, 0.0), 1.0)
     assert decision.done and decision.goal is None
     assert decision.reason == "exploration complete: no frontier left"
 
