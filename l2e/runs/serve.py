@@ -172,6 +172,8 @@ class Serve:
         self.inputs = _Inputs()
         self._start_s: float | None = None
         self._now_s = 0.0
+        """the decision's time, and the robot's path up to it (for `_observe`)"""
+        self._trajectory: list[tuple[float, float, float]] = []
         self._last_goal: tuple[float, float, float] | None = None
         self.result = ServeResult()
         self.session = None
