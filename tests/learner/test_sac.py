@@ -183,3 +183,85 @@ def test_polyak_update_moves_the_target_by_tau():
     polyak_update(model, target, tau=0.25)
     for old, new, online in zip(before, target.parameters(), model.parameters(), strict=True):
         torch.testing.assert_close(new, 0.75 * old + 0.25 * online)
+
+
+def test_alphas_gradient_is_alpha_times_the_entropy_gap_averaged():
+    config = SACConfig(target_entropy_scale=0.5)
+    model, target, batch = _setup(done=[0.0, 0.0, 0.0, 0.0])
+    log_alpha = torch.tensor(math.log(0.1), requires_grad=True)
+    _, _, alpha_loss, _ = sac_losses(model, target, log_alpha, batch, config)
+    alpha_loss.backward()
+    obs = batch["obs"]
+    with torch.no_grad():
+        probs, log_pi = masked_policy(model.policy_logits(model.world(obs), obs))
+        entropy = -(probs * log_pi).sum(dim=1)
+        gap = entropy - 0.5 * torch.log(torch.tensor([5.0, 3.0, 2.0, 4.0]))
+    assert log_alpha.grad.item() == pytest.approx(0.1 * gap.mean().item(), rel=1e-5)
+
+
+def test_a_state_with_one_viewpoint_asks_for_no_entropy_and_the_critic_metric_is_the_mean_mse():
+    model, target, batch = _setup(done=[0.0, 0.0, 0.0, 0.0])
+    batch["obs"] = _obs([1, 1, 1, 1], seed=1)
+    batch["action"] = torch.zeros(4, dtype=torch.long)
+    qf_loss, _, _, metrics = sac_losses(model, target, torch.tensor(-2.0), batch, SACConfig())
+    assert metrics["losses/target_entropy"] == 0.0  # kappa log 1: nothing to choose
+    assert metrics["losses/entropy"] == pytest.approx(0.0, abs=1e-6)
+    assert metrics["losses/qf_loss"] == pytest.approx(qf_loss.item() / 2)  # per critic
+    q1, _ = _q_taken(model, batch)
+    assert metrics["losses/qf1_values"] == pytest.approx(q1.mean().item(), rel=1e-5)
+
+
+def test_the_config_is_immutable():
+    with pytest.raises(AttributeError):
+        SACConfig().gamma = 0.5
+
+
+RANGES = {  # each field's accepted range, both ends included
+    "batch_size": (1, 1 << 16), "reward_scale": (0.0, 1e6), "tau": (1e-6, 1.0), "critic_lr": (1e-9, 1.0),
+    "actor_lr": (1e-9, 1.0), "alpha_lr": (1e-9, 1.0), "initial_alpha": (1e-9, 1e3),
+    "target_entropy_scale": (0.0, 1.0), "n_step": (1, 1000), "critic_warmup_updates": (0, 10**9),
+    "gamma": (1e-9, 1.0),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("field", sorted(RANGES))
+def test_each_field_takes_its_range_ends_and_refuses_what_lies_beyond(field):
+    low, high = RANGES[field]
+    below = low - 1 if isinstance(low, int) else (low / 2 if low > 0 else -1e-12)
+    above = high + 1 if isinstance(high, int) else high * 1.000001
+    if field == "gamma":
+        below = 0.0  # gamma's range is (0, 1]
+    SACConfig(**{field: low})
+    if field not in ("critic_warmup_updates",):
+        SACConfig(**{field: high})
+    with pytest.raises(ValueError, match=field):
+        SACConfig(**{field: below})
+    if field != "critic_warmup_updates":  # no upper bound
+        with pytest.raises(ValueError, match=field):
+            SACConfig(**{field: above})
+
+
+def test_the_shipped_yaml_with_todays_defaults_is_the_shipped_policys_sac_config():
+    """`make train` (deploy/train_mix_plans.yaml over the defaults) trains the shipped policy's SAC."""
+    from dataclasses import asdict
+
+    from l2e.runs.run_config import load_run_config
+
+    shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
+    assert (
+        asdict(load_run_config("deploy/train_mix_plans.yaml", ()).learner.sac)
+        == shipped["learner"]["sac"]
+    )
+    defaults = asdict(SACConfig())
+    assert (
+        defaults["batch_size"],
+        defaults["reward_scale"],
+        defaults["critic_warmup_updates"],
+    ) == (128, 0.5, 0)
+
+
+def test_polyak_refuses_a_target_with_parameters_the_model_lacks():
+    model, target, _ = _setup(done=[0.0])
+    target.extra = torch.nn.Linear(2, 2)  # registered last: every other parameter pairs up
+    with pytest.raises(ValueError):
+        polyak_update(model, target, tau=0.5)
