@@ -1,6 +1,7 @@
 """The Actor: weights it loads are the weights it acts with."""
 
 import numpy as np
+import pytest
 import torch
 
 from l2e.actors.actor import Actor
@@ -49,3 +50,27 @@ def test_the_tour_planner_demonstrates_through_the_env():
         observation, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             break
+
+
+def test_greedy_and_temperature_zero_take_the_argmax_and_sampling_follows_the_seed():
+    obs = {k: v.numpy()[0] for k, v in _obs(1, 6, [5], seed=7).items()}  # one state
+    actor = Actor(TINY, seed=0)
+    best = int(np.argmax(actor.probabilities(obs)))
+    assert actor.act(obs, greedy=True) == best and actor.act(obs, temperature=0) == best
+    draws = [Actor(TINY, seed=s) for s in (4, 4, 5)]
+    for actor_ in draws:  # the same network: every Actor(TINY) starts from torch's seed
+        actor_.model.load_state_dict(actor.model.state_dict())
+    sequences = [[a.act(obs) for _ in range(30)] for a in draws]
+    assert sequences[0] == sequences[1] != sequences[2]
+    assert set(sequences[0]) <= set(range(5)) and len(set(sequences[0])) > 1
+
+
+def test_the_nf_expert_picks_the_nearest_slot_without_the_env_and_the_others_need_it():
+    from l2e.actors.actor import ExpertActor
+
+    obs = {k: v.numpy()[0] for k, v in _obs(1, 6, [4], seed=1).items()}
+    nf = ExpertActor("nf")
+    assert nf.act(obs) == 0 and nf.version == 0
+    nf.load(None)  # the expert ignores weights
+    with pytest.raises(ValueError, match="needs the env"):
+        ExpertActor("nfig").act(obs)

@@ -4,6 +4,7 @@ on held-out episodes that share no state with the training demonstrations."""
 import functools
 from dataclasses import replace
 
+import pytest
 import torch
 
 from l2e.actors.actor import ExpertActor
@@ -85,3 +86,78 @@ def test_the_bc_loss_is_the_cross_entropy_of_the_experts_choice():
         argmax_agrees = (logits.argmax(dim=1) == action).float().mean()
     assert abs(loss.item() - expected.item()) < 1e-5
     assert float(agreement) == float(argmax_agrees)
+
+
+BC_RANGES = {"demo_episodes": (1, 1 << 20), "updates": (0, 1 << 30), "batch_size": (1, 1 << 16),
+             "lr": (1e-9, 1.0), "holdout_fraction": (0.0, 0.9)}  # fmt: skip
+
+
+def test_each_bc_field_takes_its_range_ends_and_refuses_what_lies_beyond():
+    for field, (low, high) in BC_RANGES.items():
+        BCConfig(**{field: low})
+        BCConfig(**{field: high})
+        below = low - 1 if isinstance(low, int) else (low / 2 if low > 0 else -1e-12)
+        above = high + 1 if isinstance(high, int) else high * 1.000001
+        for value in (below, above):
+            with pytest.raises(ValueError, match=field):
+                BCConfig(**{field: value})
+
+
+def test_every_rule_but_random_may_demonstrate():
+    from l2e.learner.bc import EXPERTS
+
+    assert set(EXPERTS) == {"nf", "ig", "nfig", "tour"}
+    for expert in EXPERTS:
+        assert BCConfig(expert=expert).expert == expert
+    with pytest.raises(ValueError, match="'rs'"):
+        BCConfig(expert="rs")
+    with pytest.raises(AttributeError):
+        BCConfig().expert = "ig"  # configs are immutable
+
+
+def test_the_held_out_episodes_are_the_last_fifth_and_at_least_one():
+    cases = {(1, 0.2): 1, (2, 0.2): 1, (5, 0.2): 4, (8, 0.2): 6, (10, 0.0): 9, (10, 0.5): 5}
+    for (episodes, fraction), first in cases.items():
+        assert (
+            BCConfig(demo_episodes=episodes, holdout_fraction=fraction).first_holdout_episode()
+            == first
+        )
+
+
+def test_agreement_counts_argmax_matches_whatever_the_chunking():
+    from l2e.common.model import L2EModel
+    from l2e.learner.bc import bc_agreement
+    from tests.conftest import _obs
+
+    torch.manual_seed(0)
+    model = L2EModel(TINY)
+    obs = _obs(7, 6, [6, 3, 1, 4, 2, 6, 5], seed=4)
+    with torch.no_grad():
+        argmax = model.policy_logits(model.world(obs), obs).argmax(dim=1)
+    expert = argmax.clone()
+    expert[:2] = (argmax[:2] + 1) % torch.tensor([6, 3])  # the expert disagrees in two states
+    assert int((expert == argmax).sum()) == 5
+    expected = 5 / 7
+    for chunk in (1, 2, 3, 256):
+        assert bc_agreement(model, obs, expert, chunk=chunk) == expected
+    _, agreement = bc_loss(model, obs, expert)
+    assert agreement.item() == pytest.approx(expected)
+
+
+def test_the_shipped_yaml_with_todays_defaults_is_the_shipped_policys_bc_config():
+    from dataclasses import asdict
+
+    from l2e.runs.run_config import load_run_config
+
+    shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
+    assert (
+        asdict(load_run_config("deploy/train_mix_plans.yaml", ()).learner.bc)
+        == shipped["learner"]["bc"]
+    )
+    defaults = BCConfig()
+    assert (
+        defaults.demo_episodes,
+        defaults.expert,
+        defaults.keep_policy_head,
+        defaults.updates,
+    ) == (8, "nf", False, 1500)
