@@ -53,3 +53,91 @@ def test_the_replay_saves_and_loads_back_what_it_holds(tmp_path):
     assert smaller.reward.tolist() == [9.0, 10.0, 11.0, 12.0]  # the newest that fit
     with pytest.raises(ValueError, match="image is uint8"):
         ReplayBuffer(capacity=10, image_size_px=16, max_viewpoints=4).load(tmp_path / "replay.npz")
+
+
+def _buffer(capacity: int):
+    from l2e.learner.replay import ReplayBuffer
+
+    return ReplayBuffer(capacity=capacity, image_size_px=8, max_viewpoints=4)
+
+
+def _fill(buffer, count: int, start: int = 0):
+    template = {k: v[0] for k, v in buffer.obs.items()}
+    for n in range(start, start + count):
+        obs = {k: np.full_like(v, n % 5) for k, v in template.items()}
+        buffer.add(obs, n % 4, float(n), obs, n % 7 == 6, horizon=1 + n % 3)
+
+
+def test_a_replay_holds_at_least_one_transition():
+    with pytest.raises(ValueError, match="at least 1, got 0"):
+        _buffer(0)
+    one = _buffer(1)
+    _fill(one, 3)
+    assert len(one) == 1 and one.reward.tolist() == [2.0]
+
+
+def test_the_ring_keeps_the_newest_and_samples_only_what_it_holds():
+    buffer = _buffer(6)
+    _fill(buffer, 4)
+    assert len(buffer) == 4
+    rng = np.random.default_rng(0)
+    drawn = buffer.sample(200, rng)
+    assert set(drawn.reward.tolist()) == {0.0, 1.0, 2.0, 3.0}  # never the empty slots
+    _fill(buffer, 5, start=4)  # 9 in all: 0, 1, 2 overwritten
+    assert len(buffer) == 6 and sorted(buffer.reward.tolist()) == [3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
+    drawn = buffer.sample(300, rng)
+    assert set(drawn.reward.tolist()) == {3.0, 4.0, 5.0, 6.0, 7.0, 8.0}
+    for k, reward in enumerate(drawn.reward):  # every column of a row comes from one transition
+        n = int(reward)
+        assert drawn.action[k] == n % 4 and drawn.done[k] == float(n % 7 == 6)
+        assert drawn.horizon[k] == 1 + n % 3 and int(drawn.obs["image"][k].max()) == n % 5
+    with pytest.raises(AssertionError):
+        _buffer(3).sample(1, rng)
+
+
+def test_nbytes_counts_every_array():
+    buffer = _buffer(5)
+    per_state = sum(v[0].nbytes for v in buffer.obs.values())
+    assert buffer.nbytes == 5 * (2 * per_state + 8 + 4 + 4 + 4)
+
+
+def test_a_loaded_replay_goes_on_filling_after_what_it_loaded(tmp_path):
+    buffer = _buffer(10)
+    _fill(buffer, 4)
+    buffer.save(tmp_path / "replay.npz")
+    again = _buffer(6)
+    assert again.load(tmp_path / "replay.npz") == 4
+    _fill(again, 3, start=100)
+    assert (
+        again.reward.tolist() == [102.0, 1.0, 2.0, 3.0, 100.0, 101.0] and len(again) == 6
+    )  # wrapped
+    assert again.horizon.tolist()[:4] == [1.0, 2.0, 3.0, 1.0]
+
+
+def test_a_saved_replay_that_lies_about_its_size_is_refused(tmp_path):
+    buffer = _buffer(4)
+    _fill(buffer, 3)
+    path = buffer.save(tmp_path / "replay.npz")
+    with np.load(path) as saved:
+        arrays = dict(saved)
+    arrays["size"] = np.array(5)
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(ValueError, match="action"):
+        _buffer(4).load(tmp_path / "bad.npz")
+
+
+def test_a_batch_goes_in_row_by_row_as_one_step_transitions():
+    from l2e.common.spec import Batch
+
+    source = _buffer(5)
+    _fill(source, 5)
+    batch = Batch(
+        obs={k: v.copy() for k, v in source.obs.items()}, action=source.action.copy(),
+        reward=source.reward.copy(), next_obs={k: v.copy() for k, v in source.next_obs.items()},
+        done=source.done.copy(),
+    )  # fmt: skip
+    target = _buffer(5)
+    target.add_batch(batch)
+    assert target.reward.tolist() == source.reward.tolist()
+    assert target.done.tolist() == source.done.tolist()
+    assert target.horizon.tolist() == [1.0] * 5  # one step each without a window
