@@ -157,14 +157,14 @@ def main() -> int:
         print(f"mutation: no module or no test file for {unknown[0]}", file=sys.stderr)
         return 2
     rows = []
-    tree = None if args.report else worktree(out)
     for module in args.modules:
         name = module.replace("/", ".").removesuffix(".py")
         if args.report:
             if (out / f"{name}.sqlite").is_file():
                 rows.append(summarize(module, out / f"{name}.sqlite"))
             continue
-        rows.append(run_module(module, out, tree, args.timeout))
+        # HEAD again before each module: tests committed while earlier modules ran are used
+        rows.append(run_module(module, out, worktree(out), args.timeout))
     print(f"{'module':32} {'mutants':>8} {'killed':>7} {'timeout':>8} {'survived':>9} {'score':>7}")
     for row in rows:
         score = "-" if row["score_percent"] is None else f"{row['score_percent']:.1f} %"
