@@ -50,8 +50,6 @@ class SACConfig:
                      target_entropy_scale=(0, 1), n_step=(1, 1000))  # fmt: skip
         if not 0 < self.gamma <= 1:
             raise ValueError(f"sac.gamma must be in (0, 1], got {self.gamma}")
-        if self.n_step < 1:
-            raise ValueError(f"sac.n_step must be at least 1, got {self.n_step}")
         if self.critic_warmup_updates < 0:
             raise ValueError(
                 f"sac.critic_warmup_updates must be 0 or more, got {self.critic_warmup_updates}"

@@ -38,7 +38,7 @@ def test_nfig_measures_the_frontier_in_metres_of_the_grid_it_was_found_on():
     np.testing.assert_allclose(nfig_scores(coarse, 2.0), [1.0, 1.0])  # 2 m and 4 m of frontier
 
 
-@pytest.mark.parametrize("lambda_m", [-5.0, float("nan"), float("inf")])
+@pytest.mark.parametrize("lambda_m", [-5.0, -0.5, float("nan"), float("inf")])
 def test_nfig_refuses_a_weight_that_is_not_a_number_from_zero_up(lambda_m):
     with pytest.raises(ValueError, match="lambda must be a number >= 0"):
         NearestFrontierInformationGain(lambda_m)

@@ -236,6 +236,9 @@ def test_each_field_takes_its_range_ends_and_refuses_what_lies_beyond(field):
         SACConfig(**{field: high})
     with pytest.raises(ValueError, match=field):
         SACConfig(**{field: below})
+    if field == "gamma":
+        with pytest.raises(ValueError, match=field):
+            SACConfig(gamma=-0.5)
     if field != "critic_warmup_updates":  # no upper bound
         with pytest.raises(ValueError, match=field):
             SACConfig(**{field: above})
