@@ -155,12 +155,17 @@ class Explorer:
             self.follower.set_path(np.array([xy_m]), heading_rad)
             self._drive(seconds, check_path=False)
         else:
-            self.follower.set_path(np.zeros((0, 2)))
-            self.robot.drive(0.0, 0.0)
-            self._drive_open_loop(seconds)
+            self.stand(seconds)
             return False
         self.robot.drive(0.0, 0.0)
         return True
+
+    def stand(self, seconds: float) -> None:
+        """Stand still for `seconds` (bounded by the deadline), sensing as usual: a robot with no
+        goal yet."""
+        self.follower.set_path(np.zeros((0, 2)))
+        self.robot.drive(0.0, 0.0)
+        self._drive_open_loop(seconds)
 
     @property
     def goal_xy_m(self) -> tuple[float, float] | None:

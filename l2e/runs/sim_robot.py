@@ -130,8 +130,7 @@ class SimRobot:
                 goal = self._goal
             seconds = min(period_s, env.budget_s - now_s)
             if goal is None:
-                env.explorer.robot.drive(0.0, 0.0)
-                env.explorer._drive_open_loop(seconds)
+                env.explorer.stand(seconds)
             else:
                 env.explorer.drive_to(goal[:2], goal[2], seconds)
             self._publish_state()
