@@ -44,17 +44,25 @@ SAMPLE_MISS_HEARTBEAT_S = 0.5
 log = logging.getLogger(__name__)
 
 
-class Publisher:
-    def __init__(self, node: RosNode, topic: str, ros_type: str, qos: QoS, entity_id: int) -> None:
+class _Endpoint:
+    """A publisher's or subscription's names: the topic's key expression and the graph token."""
+
+    def __init__(
+        self, node: RosNode, topic: str, ros_type: str, qos: QoS, entity_id: int, kind: str
+    ) -> None:
         self.topic, self.ros_type, self.qos = topic, ros_type, qos
         self._messages = node.messages
         type_hash = node.messages.type_hash(ros_type)
         self.keyexpr = topic_keyexpr(node.identity.domain_id, topic, ros_type, type_hash)
         self.token = endpoint_token(
-            node.identity, node.zid, node.node_id, entity_id, PUBLISHER, topic, ros_type,
-            type_hash, qos,
-        )  # fmt: skip
+            node.identity, node.zid, node.node_id, entity_id, kind, topic, ros_type, type_hash, qos
+        )
         self.gid = gid(self.token)
+
+
+class Publisher(_Endpoint):
+    def __init__(self, node: RosNode, topic: str, ros_type: str, qos: QoS, entity_id: int) -> None:
+        super().__init__(node, topic, ros_type, qos, entity_id, PUBLISHER)
         self._sequence = itertools.count(1)
         self._lock = threading.Lock()
         options = {}
@@ -86,7 +94,7 @@ class Publisher:
         self._publisher.undeclare()
 
 
-class Subscription:
+class Subscription(_Endpoint):
     def __init__(
         self,
         node: RosNode,
@@ -96,14 +104,8 @@ class Subscription:
         entity_id: int,
         callback: Callable[[object, Attachment], None],
     ) -> None:
-        self.topic, self.ros_type, self.qos = topic, ros_type, qos
-        self._messages, self._callback = node.messages, callback
-        type_hash = node.messages.type_hash(ros_type)
-        self.keyexpr = topic_keyexpr(node.identity.domain_id, topic, ros_type, type_hash)
-        self.token = endpoint_token(
-            node.identity, node.zid, node.node_id, entity_id, SUBSCRIPTION, topic, ros_type,
-            type_hash, qos,
-        )  # fmt: skip
+        super().__init__(node, topic, ros_type, qos, entity_id, SUBSCRIPTION)
+        self._callback = callback
         self.received = 0
         self.rejected = 0
         options = {}
