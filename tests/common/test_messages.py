@@ -269,3 +269,84 @@ def test_any_message_at_all_is_rejected_or_valid(value):
             decode(payload)
         except MessageError:
             pass
+
+
+# --- the limits of one packed array and of a weights message, at their edges ----------------
+def _packed(array, **fields):
+    from l2e.common.messages import pack_array
+
+    return {**pack_array(array), **fields}
+
+
+def test_a_packed_array_may_have_four_axes_not_five():
+    from l2e.common.messages import unpack_array
+
+    assert unpack_array(_packed(np.zeros((1, 2, 1, 2), np.float32))).shape == (1, 2, 1, 2)
+    with pytest.raises(MessageError, match="bad shape"):
+        unpack_array(_packed(np.zeros((1, 1, 1, 1, 2), np.float32)))
+
+
+@pytest.mark.parametrize("shape", [[-1], [True], [1 << 24], [2.0], "2"])
+def test_a_shape_of_anything_but_small_counts_is_refused(shape):
+    from l2e.common.messages import unpack_array
+
+    with pytest.raises(MessageError, match="bad shape"):
+        unpack_array(_packed(np.zeros(2, np.uint8), shape=shape))
+
+
+def test_an_empty_axis_and_the_largest_axis_are_allowed():
+    from l2e.common.messages import unpack_array
+
+    assert unpack_array(_packed(np.zeros((0, 3), np.uint8))).shape == (0, 3)
+    big = (1 << 24) - 1
+    assert unpack_array(_packed(np.zeros(big, np.uint8))).shape == (big,)
+
+
+def test_the_byte_budget_admits_exactly_its_size():
+    from l2e.common.messages import unpack_array
+
+    packed = _packed(np.zeros(10, np.float32))  # 40 bytes
+    assert unpack_array(packed, max_bytes=40).size == 10
+    with pytest.raises(MessageError, match="over the 39 allowed"):
+        unpack_array(packed, max_bytes=39)
+
+
+def test_compressed_data_must_inflate_to_the_shape_exactly():
+    from l2e.common.messages import pack_array, unpack_array
+
+    exact = pack_array(np.arange(10, dtype=np.uint8), compress=True)
+    assert unpack_array(exact).tolist() == list(range(10))
+    with pytest.raises(MessageError, match="inflates beyond"):  # inflation stops past the shape
+        unpack_array({**exact, "data": zlib.compress(bytes(1000))})
+    with pytest.raises(MessageError, match="11 bytes for shape"):
+        unpack_array({**exact, "data": zlib.compress(bytes(11))})
+    shorter = {**exact, "data": zlib.compress(bytes(9))}
+    with pytest.raises(MessageError, match="9 bytes for shape"):
+        unpack_array(shorter)
+    for flag in (1, "yes"):
+        with pytest.raises(MessageError, match="z must be true or false"):
+            unpack_array({**exact, "z": flag})
+
+
+def test_weights_versions_start_at_zero_and_a_message_holds_at_most_1024_tensors():
+    from l2e.common.messages import MAX_WEIGHT_TENSORS
+
+    assert MAX_WEIGHT_TENSORS == 1024
+    tensor = np.zeros(1, np.float32)
+    assert decode_weights(encode_weights(Weights(0, {"w": tensor}))).version == 0
+    with pytest.raises(MessageError, match="bad version"):
+        decode_weights(encode_weights(Weights(-1, {"w": tensor})))
+    many = {f"w{k}": tensor for k in range(1024)}
+    assert len(decode_weights(encode_weights(Weights(1, many))).state) == 1024
+    with pytest.raises(MessageError, match="1025 tensors"):
+        decode_weights(encode_weights(Weights(1, {**many, "extra": tensor})))
+    with pytest.raises(MessageError, match="non-finite"):
+        decode_weights(encode_weights(Weights(1, {"w": np.array([np.inf], np.float32)})))
+
+
+@pytest.mark.parametrize("schema, kind, why", [(True, "weights", "schema"), (2, "weights", "schema"),
+                                                (1, "rollout", "expected a weights message")])  # fmt: skip
+def test_a_message_names_its_schema_and_kind_or_is_refused(schema, kind, why):
+    payload = msgpack.packb({"schema": schema, "kind": kind, "version": 1, "state": {}})
+    with pytest.raises(MessageError, match=why):
+        decode_weights(payload)
