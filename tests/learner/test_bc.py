@@ -131,17 +131,25 @@ def test_agreement_counts_argmax_matches_whatever_the_chunking():
 
     torch.manual_seed(0)
     model = L2EModel(TINY)
-    obs = _obs(7, 6, [6, 3, 1, 4, 2, 6, 5], seed=4)
+    obs = _obs(7, 6, [6, 3, 1, 4, 2, 6, 5], seed=4)  # valid viewpoints per state
     with torch.no_grad():
         argmax = model.policy_logits(model.world(obs), obs).argmax(dim=1)
+    valid = [6, 3, 1, 4, 2, 6, 5]
     expert = argmax.clone()
-    expert[:2] = (argmax[:2] + 1) % torch.tensor([6, 3])  # the expert disagrees in two states
+    # the expert disagrees in two states: once with a higher index than the policy's, once lower
+    higher = next(r for r in range(7) if argmax[r] + 1 < valid[r])
+    lower = next(r for r in range(7) if argmax[r] > 0 and r != higher)
+    expert[higher], expert[lower] = argmax[higher] + 1, argmax[lower] - 1
     assert int((expert == argmax).sum()) == 5
     expected = 5 / 7
     for chunk in (1, 2, 3, 256):
         assert bc_agreement(model, obs, expert, chunk=chunk) == expected
     _, agreement = bc_loss(model, obs, expert)
     assert agreement.item() == pytest.approx(expected)
+    one = {k: v[:1] for k, v in obs.items()}
+    assert bc_agreement(model, one, argmax[:1]) == 1.0
+    none = {k: v[:0] for k, v in obs.items()}
+    assert bc_agreement(model, none, argmax[:0]) == 0.0  # no states: no agreement, no error
 
 
 def test_the_shipped_yaml_with_todays_defaults_is_the_shipped_policys_bc_config():
