@@ -74,3 +74,13 @@ def test_the_nf_expert_picks_the_nearest_slot_without_the_env_and_the_others_nee
     nf.load(None)  # the expert ignores weights
     with pytest.raises(ValueError, match="needs the env"):
         ExpertActor("nfig").act(obs)
+
+
+def test_by_default_the_actor_samples_the_policys_own_distribution():
+    from l2e.common.policy import draw
+
+    obs = {k: v.numpy()[0] for k, v in _obs(1, 6, [5], seed=9).items()}
+    actor = Actor(TINY, seed=11)
+    probs = actor.probabilities(obs)  # temperature 1: the softmax of the logits
+    reference = np.random.default_rng(11)
+    assert [actor.act(obs) for _ in range(40)] == [draw(probs, obs, reference) for _ in range(40)]
