@@ -80,7 +80,11 @@ def test_by_default_the_actor_samples_the_policys_own_distribution():
     from l2e.common.policy import draw
 
     obs = {k: v.numpy()[0] for k, v in _obs(1, 6, [5], seed=9).items()}
+    torch.manual_seed(0)
     actor = Actor(TINY, seed=11)
+    with torch.no_grad():  # a decided policy, so that a temperature other than 1 shows
+        actor.model.policy.net[-1].weight.mul_(30.0)
     probs = actor.probabilities(obs)  # temperature 1: the softmax of the logits
+    assert 0.05 < probs.max() < 0.95
     reference = np.random.default_rng(11)
     assert [actor.act(obs) for _ in range(40)] == [draw(probs, obs, reference) for _ in range(40)]
