@@ -40,6 +40,7 @@ def test_help_says_what_serve_talks_to_and_how():
         ),
         (("serve", "--namespace", "robot1"), None, "'robot1'"),
         (("sim-robot", "--home", "no_such_home"), None, "no_such_home"),
+        (("serve", "--listen", "tcp/0.0.0.0:7000"), None, "beyond loopback without authentication"),
     ],
 )
 def test_mistakes_are_one_line_and_exit_2(args, env, names):
