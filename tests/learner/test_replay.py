@@ -78,15 +78,15 @@ def test_a_replay_holds_at_least_one_transition():
 
 def test_the_ring_keeps_the_newest_and_samples_only_what_it_holds():
     buffer = _buffer(6)
-    _fill(buffer, 4)
+    _fill(buffer, 4, start=1)  # rewards 1-4; the empty slots hold 0
     assert len(buffer) == 4
     rng = np.random.default_rng(0)
     drawn = buffer.sample(200, rng)
-    assert set(drawn.reward.tolist()) == {0.0, 1.0, 2.0, 3.0}  # never the empty slots
-    _fill(buffer, 5, start=4)  # 9 in all: 0, 1, 2 overwritten
-    assert len(buffer) == 6 and sorted(buffer.reward.tolist()) == [3.0, 4.0, 5.0, 6.0, 7.0, 8.0]
+    assert set(drawn.reward.tolist()) == {1.0, 2.0, 3.0, 4.0}  # never an empty slot, each held one
+    _fill(buffer, 5, start=5)  # 9 in all: 1, 2, 3 overwritten
+    assert len(buffer) == 6 and sorted(buffer.reward.tolist()) == [4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
     drawn = buffer.sample(300, rng)
-    assert set(drawn.reward.tolist()) == {3.0, 4.0, 5.0, 6.0, 7.0, 8.0}
+    assert set(drawn.reward.tolist()) == {4.0, 5.0, 6.0, 7.0, 8.0, 9.0}
     for k, reward in enumerate(drawn.reward):  # every column of a row comes from one transition
         n = int(reward)
         assert drawn.action[k] == n % 4 and drawn.done[k] == float(n % 7 == 6)
@@ -141,3 +141,21 @@ def test_a_batch_goes_in_row_by_row_as_one_step_transitions():
     assert target.reward.tolist() == source.reward.tolist()
     assert target.done.tolist() == source.done.tolist()
     assert target.horizon.tolist() == [1.0] * 5  # one step each without a window
+
+
+def test_a_full_ring_of_any_size_saves_oldest_first(tmp_path):
+    buffer = _buffer(300)  # above the integers Python caches: equality, not identity, is checked
+    _fill(buffer, 307)
+    again = _buffer(300)
+    assert again.load(buffer.save(tmp_path / "replay.npz")) == 300
+    assert again.reward.tolist() == [float(n) for n in range(7, 307)]
+
+
+def test_a_replay_saved_at_another_image_size_is_refused_either_way(tmp_path):
+    from l2e.learner.replay import ReplayBuffer
+
+    large = ReplayBuffer(capacity=4, image_size_px=16, max_viewpoints=4)
+    _fill(large, 2)
+    path = large.save(tmp_path / "large.npz")
+    with pytest.raises(ValueError, match="image is uint8"):
+        _buffer(4).load(path)  # 16 px into 8 px
