@@ -144,7 +144,7 @@ def test_a_batch_goes_in_row_by_row_as_one_step_transitions():
 
 
 def test_a_full_ring_of_any_size_saves_oldest_first(tmp_path):
-    buffer = _buffer(300)  # above the integers Python caches: equality, not identity, is checked
+    buffer = _buffer(300)  # a full ring wrapped part way
     _fill(buffer, 307)
     again = _buffer(300)
     assert again.load(buffer.save(tmp_path / "replay.npz")) == 300
