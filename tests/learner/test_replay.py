@@ -159,3 +159,26 @@ def test_a_replay_saved_at_another_image_size_is_refused_either_way(tmp_path):
     path = large.save(tmp_path / "large.npz")
     with pytest.raises(ValueError, match="image is uint8"):
         _buffer(4).load(path)  # 16 px into 8 px
+
+
+def test_one_transition_is_enough_to_sample_and_add_defaults_to_one_step():
+    buffer = _buffer(3)
+    template = {k: v[0] for k, v in buffer.obs.items()}
+    buffer.add(template, 2, 1.5, template, False)  # no horizon: a one-step transition
+    drawn = buffer.sample(5, np.random.default_rng(1))
+    assert drawn.reward.tolist() == [1.5] * 5 and drawn.horizon.tolist() == [1.0] * 5
+
+
+@pytest.mark.parametrize("name, change", [
+    ("reward", lambda a: a.astype(np.float64)), ("action", lambda a: a.astype(np.int32)),
+    ("action", lambda a: np.concatenate([a, a[:1]])),  # a row more than the size says
+])  # fmt: skip
+def test_a_saved_replay_with_other_dtypes_or_rows_is_refused(tmp_path, name, change):
+    buffer = _buffer(4)
+    _fill(buffer, 3)
+    with np.load(buffer.save(tmp_path / "replay.npz")) as saved:
+        arrays = dict(saved)
+    arrays[name] = change(arrays[name])
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(ValueError, match=name):
+        _buffer(4).load(tmp_path / "bad.npz")
