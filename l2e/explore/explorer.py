@@ -85,6 +85,19 @@ class Goal:
     progress_s: float
     """when it last made progress"""
 
+    def after(
+        self, xy_m: tuple[float, float], gained_m2: float, now_s: float, stuck_timeout_s: float
+    ) -> Goal | None:
+        """explore_lite's rule: this goal after a decision period that mapped `gained_m2` and left
+        the robot at `xy_m`; its stuck clock restarts with new area or a nearer approach. None
+        when it brought no progress for `stuck_timeout_s` (the caller blacklists it)."""
+        remaining = math.dist(xy_m, self.xy_m)
+        if gained_m2 > PROGRESS_AREA_M2 or remaining < self.best_distance_m - PROGRESS_APPROACH_M:
+            return Goal(self.xy_m, min(self.best_distance_m, remaining), now_s)
+        if now_s - self.progress_s >= stuck_timeout_s:
+            return None
+        return self
+
 
 class Explorer:
     """Decides, drives, replans, blacklists and recovers on `grid` with `robot`.
@@ -289,15 +302,13 @@ class Explorer:
 
     def _check_progress(self, explored_before: float) -> None:
         """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
-        goal, now_s = self.goal, self.robot.time_s
-        x, y, _ = self.robot.pose
-        remaining = math.dist((x, y), goal.xy_m)
+        goal = self.goal
         gained = self.grid.explored_m2 - explored_before
-        if gained > PROGRESS_AREA_M2 or remaining < goal.best_distance_m - PROGRESS_APPROACH_M:
-            self.goal = Goal(goal.xy_m, min(goal.best_distance_m, remaining), now_s)
-        elif now_s - goal.progress_s >= self.config.stuck_timeout_s:
+        self.goal = goal.after(
+            self.robot.pose[:2], gained, self.robot.time_s, self.config.stuck_timeout_s
+        )
+        if self.goal is None:
             self.blacklist.append(goal.xy_m)
-            self.goal = None
 
     # --- decisions -------------------------------------------------------------------------
     def _update_decision(self) -> None:

@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from l2e.explore.decision import DecisionState, make_decision_state
-from l2e.explore.explorer import PROGRESS_APPROACH_M, PROGRESS_AREA_M2, Goal
+from l2e.explore.explorer import Goal
 from l2e.explore.grid import OccupancyGrid
 from l2e.explore.navigation import NavigationConfig
 from l2e.explore.planners import Planner
@@ -140,13 +140,10 @@ class GoalExplorer:
         goal = self.goal
         if goal is None or explored_before is None:
             return
-        remaining = math.dist(pose[:2], goal.xy_m)
         gained = grid.explored_m2 - explored_before
-        if gained > PROGRESS_AREA_M2 or remaining < goal.best_distance_m - PROGRESS_APPROACH_M:
-            self.goal = Goal(goal.xy_m, min(goal.best_distance_m, remaining), time_s)
-        elif time_s - goal.progress_s >= self.config.stuck_timeout_s:
+        self.goal = goal.after(pose[:2], gained, time_s, self.config.stuck_timeout_s)
+        if self.goal is None:
             self.blacklist.append(goal.xy_m)
-            self.goal = None
 
     def _update(self, grid: OccupancyGrid, pose) -> DecisionState:
         """The usual margin; while recovering and that finds no viewpoint, the recovery margin."""
