@@ -126,6 +126,9 @@ headroom: setup
 # exists is not trained again, and one with a checkpoint resumes from it, so a make table2 cut
 # short goes on where it stopped. The previous round's ablation of
 # the paper's algorithm: make table2 RUN=train_mix_switch ABLATIONS="train_mix_no_pretrain train_mix_no_entropy"
+# LAUNCH_SET passes overrides to each launch, e.g. LAUNCH_SET="--set learner.threads=1" to leave a
+# core to other work (threads change the speed, not what is trained)
+LAUNCH_SET ?=
 ABLATIONS ?= $(RUN)_no_pretrain $(RUN)_no_entropy $(RUN)_paper_start $(RUN)_fresh_heads $(RUN)_no_warmup
 comma := ,
 empty :=
@@ -137,7 +140,7 @@ table2: setup
 	  a=$$(basename $$c .yaml); \
 	  test -f runs/$$a/best.pt && { echo "runs/$$a/best.pt: trained already"; continue; }; \
 	  r=$$(test -f runs/$$a/checkpoint.pt && echo --resume); \
-	  $(BIN)/l2e launch $$c --run-id $$a --quiet $$r && \
+	  $(BIN)/l2e launch $$c --run-id $$a --quiet $$r $(LAUNCH_SET) && \
 	  $(BIN)/l2e pick-epoch runs/$$a $(PICK) || exit 1; \
 	done
 	$(MAKE) table2-eval

@@ -9,6 +9,9 @@ so a run cut short by the end of a sitting goes on with the next `make mutation`
 starts again when the module, its test file or tests/conftest.py changes. The operators are cosmic-ray's core set less those that only make noise
 here: the bit, shift, power and modulo replacements of arithmetic operators, the random variable
 inserters, and removing a decorator (dropping numba's `@njit` changes the speed, not the result).
+Each mutant's tests run in a process forked from a warm server (tools/warm_pytest.py) that has the
+third-party libraries imported, about 1-2 s a mutant instead of 8-10 s; the outcomes of all of
+planners.py's and sac.py's mutants came out the same both ways.
 
 It prints, per module, the mutants, how many the tests killed (a failing test, an error on import,
 or a timeout) and how many survived, and writes OUT/report.json and OUT/survivors.txt (each
@@ -22,6 +25,7 @@ import hashlib
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,6 +40,7 @@ EXCLUDED_OPERATORS = (
     r"core/VariableInserter", r"core/VariableReplacer", r"core/RemoveDecorator",
 )  # fmt: skip
 BIN = Path(sys.executable).parent
+WARM = ROOT / "tools" / "warm_pytest.py"
 
 
 def tests_of(module: str) -> str:
@@ -43,8 +48,9 @@ def tests_of(module: str) -> str:
     return str(Path("tests") / path.parent.name / f"test_{path.name}")
 
 
-def config_text(module: str, timeout_s: float) -> str:
-    command = f"{sys.executable} -m pytest -x -q -p no:cacheprovider --no-header {tests_of(module)}"
+def config_text(module: str, timeout_s: float, socket_path: Path) -> str:
+    pytest_args = f"-x -q -p no:cacheprovider --no-header {tests_of(module)}"
+    command = f"{sys.executable} {WARM} run {socket_path} -- {pytest_args}"
     excluded = ", ".join(json.dumps(p) for p in EXCLUDED_OPERATORS)
     return (
         "[cosmic-ray]\n"
@@ -90,7 +96,8 @@ def fingerprint(module: str, tree: Path) -> str:
 def run_module(module: str, out: Path, tree: Path, timeout_s: float) -> dict:
     name = module.replace("/", ".").removesuffix(".py")
     config, session = out / f"{name}.toml", out / f"{name}.sqlite"
-    config.write_text(config_text(module, timeout_s))
+    socket_path = out / "warm.sock"
+    config.write_text(config_text(module, timeout_s, socket_path))
     stamp = out / f"{name}.fingerprint"
     if session.is_file() and (
         not stamp.is_file() or stamp.read_text() != fingerprint(module, tree)
@@ -101,8 +108,19 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float) -> dict:
         subprocess.run([BIN / "cosmic-ray", "init", config, session], cwd=tree, check=True)
         subprocess.run([BIN / "cr-filter-operators", session, config], cwd=tree, check=True)
         subprocess.run([BIN / "cr-filter-pragma", session], cwd=tree, check=True)
-    subprocess.run([BIN / "cosmic-ray", "exec", config, session], cwd=tree, check=True)
-    subprocess.run(["git", "checkout", "-q", "--", "."], cwd=tree, check=True)
+    socket_path.unlink(missing_ok=True)
+    server = subprocess.Popen([sys.executable, WARM, "serve", socket_path], cwd=tree)
+    try:
+        deadline = time.monotonic() + 120.0
+        while not socket_path.exists():  # the server binds once its imports are done
+            if server.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError("mutation: the warm pytest server did not start")
+            time.sleep(0.2)
+        subprocess.run([BIN / "cosmic-ray", "exec", config, session], cwd=tree, check=True)
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+        subprocess.run(["git", "checkout", "-q", "--", "."], cwd=tree, check=True)
     return summarize(module, session)
 
 
