@@ -6,7 +6,7 @@ unit tests (tests/ mirrors l2e/ file by file).
 Every mutant is applied in a git worktree of HEAD under OUT/tree, never in this checkout. The
 sessions are SQLite files (OUT/<module>.sqlite) that `cosmic-ray exec` resumes where it stopped,
 so a run cut short by the end of a sitting goes on with the next `make mutation`; a module's session
-starts again when the module, its test file or tests/conftest.py changes. The operators are cosmic-ray's core set less those that only make noise
+starts again when the module, its test file, the helpers beside it or tests/conftest.py change. The operators are cosmic-ray's core set less those that only make noise
 here: the bit, shift, power and modulo replacements of arithmetic operators, the random variable
 inserters, and removing a decorator (dropping numba's `@njit` changes the speed, not the result).
 Each mutant's tests run in a process forked from a warm server (tools/warm_pytest.py) that has the
@@ -88,7 +88,12 @@ def fingerprint(module: str, tree: Path) -> str:
     """What a session's results depend on: the module, its tests and the shared fixtures. A session
     whose fingerprint changed starts again; the others resume across commits."""
     digest = hashlib.sha256()
-    for path in (module, tests_of(module), "tests/conftest.py"):
+    helpers = sorted(
+        str(p.relative_to(tree))
+        for p in (tree / tests_of(module)).parent.glob("*.py")
+        if not p.name.startswith("test_")
+    )  # a test folder's shared references (tests/explore/reference_wfd.py)
+    for path in (module, tests_of(module), "tests/conftest.py", *helpers):
         digest.update((tree / path).read_bytes())
     return digest.hexdigest()
 

@@ -1,8 +1,10 @@
+import numpy as np
 import pytest
 
 from l2e.explore.frontiers import find_frontiers
 from l2e.explore.viewpoints import ViewpointConfig
 from tests.conftest import grid_from_ascii
+from tests.explore.reference_wfd import random_grid, reference_frontiers
 
 ONE_CELL = ViewpointConfig(min_frontier_cells=1, min_frontier_distance_m=0.0)
 
@@ -82,3 +84,50 @@ def test_frontiers_reach_the_grid_border():
 def test_an_all_unknown_grid_has_no_frontier_to_reach():
     grid, _ = grid_from_ascii("???\n???\n???")
     assert find_frontiers(grid, (1, 1), ONE_CELL, with_viewpoints=False) == []
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_frontiers_and_viewpoints_equal_the_reference_on_random_grids(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(25):
+        grid, robot = random_grid(rng, int(rng.integers(6, 30)), int(rng.integers(6, 30)))
+        navigable = grid.navigable()
+        reachable = navigable & (rng.random(navigable.shape) < 0.8)  # not every navigable cell
+        config = ViewpointConfig(
+            min_frontier_cells=int(rng.integers(1, 5)),
+            min_frontier_distance_m=float(rng.uniform(0.0, 0.3)),
+            max_search_radius_m=float(rng.uniform(0.05, 0.8)),
+        )
+        got = find_frontiers(grid, robot, config, reachable=reachable, navigable=navigable)
+        c = grid.cell_size_m
+        want = reference_frontiers(
+            grid.data, navigable, reachable, robot, config.min_frontier_cells,
+            config.min_frontier_distance_m / c, config.max_search_radius_m / c,
+        )  # fmt: skip
+        assert [(f.cells, f.midpoint_ij, f.viewpoint_ij) for f in got] == want
+        without = find_frontiers(grid, robot, config, reachable=reachable, with_viewpoints=False)
+        assert [(f.cells, f.midpoint_ij, None) for f in without] == [w[:2] + (None,) for w in want]
+
+
+def test_the_random_grids_exercise_every_case():
+    """Many clusters, with and without a viewpoint, some smaller than the drop size, some on the
+    grid's border: the comparison above is not between two empty lists."""
+    rng = np.random.default_rng(0)
+    sizes, with_view, on_border = [], 0, 0
+    for _ in range(50):
+        grid, robot = random_grid(rng, 20, 20)
+        nav = grid.navigable()
+        for cells, _, view in reference_frontiers(grid.data, nav, nav, robot, 1, 2.0, 8.0):
+            sizes.append(len(cells))
+            with_view += view is not None
+            on_border += any(i in (0, 19) or j in (0, 19) for i, j in cells)
+    assert len(sizes) > 150 and 0.3 * len(sizes) < with_view < len(sizes)
+    assert 0.1 * len(sizes) < sum(n < 4 for n in sizes) < 0.9 * len(sizes)
+    assert on_border > 20
+
+
+@pytest.mark.parametrize("robot", [(0, 0), (2, 2), (3, 0), (-1, 1), (1, -1), (1, 5), (4, 1)])
+def test_a_robot_off_free_space_or_off_the_grid_finds_nothing(robot):
+    grid, _ = grid_from_ascii("#####\n#..?#\n#####\n?....")
+    assert find_frontiers(grid, (1, 1), ONE_CELL) != []  # from the free cell there is one
+    assert find_frontiers(grid, robot, ONE_CELL) == []

@@ -1,10 +1,13 @@
 """Viewpoints: the BFS from a frontier's midpoint to a safe cell that sees it."""
 
+import numpy as np
 import pytest
 
 from l2e.explore.frontiers import find_frontiers
-from l2e.explore.viewpoints import ViewpointConfig, line_of_sight
+from l2e.explore.grid import FREE
+from l2e.explore.viewpoints import ViewpointConfig, find_viewpoint, line_of_sight
 from tests.conftest import grid_from_ascii
+from tests.explore.reference_wfd import random_grid, reference_viewpoint, sight
 
 
 def test_viewpoint_keeps_clearance_distance_and_line_of_sight():
@@ -74,3 +77,35 @@ def test_viewpoint_search_skips_cells_without_line_of_sight():
     # (0, 4), 3 cells away, is outside the search: 0.3 m / 0.1 m is 2.9999999999999996 cells in
     # floating point (a radius at an exact multiple of the cell size excludes its last ring)
     assert blind.viewpoint_ij is None
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_line_of_sight_equals_the_textbook_bresenham_both_ways(seed):
+    rng = np.random.default_rng(seed)
+    grid, _ = random_grid(rng, 25, 25)
+    cells = rng.integers(0, 25, size=(400, 4))
+    for i0, j0, i1, j1 in cells.tolist():
+        assert line_of_sight(grid.data, i0, j0, i1, j1) is sight(grid.data, (i0, j0), (i1, j1))
+    blocked = sum(not line_of_sight(grid.data, *c) for c in cells.tolist())
+    assert 40 < blocked < 360  # both answers are common on these grids
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_find_viewpoint_equals_the_reference_bfs_with_one_seen_array_for_all_searches(seed):
+    rng = np.random.default_rng(seed)
+    grid, _ = random_grid(rng, 24, 24)
+    navigable = grid.navigable()
+    reachable = navigable & (rng.random(navigable.shape) < 0.7)
+    seen = np.zeros(grid.data.shape, np.int32)
+    queue_i, queue_j = (np.empty(grid.data.size, np.int64) for _ in range(2))
+    free = np.argwhere(grid.data == FREE)
+    found = 0
+    for stamp, k in enumerate(rng.integers(len(free), size=60), start=1):
+        mi, mj = (int(v) for v in free[k])
+        min_d, max_r = float(rng.uniform(0, 5)), float(rng.uniform(0.5, 10))
+        got = find_viewpoint(grid.data, navigable, reachable, mi, mj, min_d, max_r, seen, stamp,
+                             queue_i, queue_j)  # fmt: skip
+        want = reference_viewpoint(grid.data, navigable, reachable, (mi, mj), min_d, max_r)
+        assert (None if got[0] < 0 else (int(got[0]), int(got[1]))) == want
+        found += want is not None
+    assert 10 < found < 55
