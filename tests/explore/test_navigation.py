@@ -1,9 +1,17 @@
+import hashlib
+import math
+
 import numpy as np
 import pytest
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from l2e.explore.navigation import (
+    NO_PARENT,
     NavigationConfig,
     PathFollower,
+    _dijkstra,
+    _nearest_navigable,
     compute_distance_field,
     extract_path,
 )
@@ -118,3 +126,85 @@ def test_careful_following_keeps_to_the_inside_of_a_bend(careful):
     else:
         assert deviation > 0.05
     assert np.hypot(*(np.array(poses[-1][:2]) - path[-1])) < 0.15
+
+
+# --- the Dijkstra against scipy's, on random costmaps ----------------------------------------
+
+
+def _scipy_costs(navigable, penalty, source):
+    """Shortest costs over the same graph: 8-connected navigable cells, a step into a cell costing
+    its length (1 or sqrt 2) times 1 + the cell's penalty."""
+    rows, cols = navigable.shape
+    heads, tails, weights = [], [], []
+    for i, j in np.argwhere(navigable).tolist() + [list(source)]:
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                a, b = i + di, j + dj
+                if (di or dj) and 0 <= a < rows and 0 <= b < cols and navigable[a, b]:
+                    heads.append(i * cols + j)
+                    tails.append(a * cols + b)
+                    weights.append(math.hypot(di, dj) * (1.0 + penalty[a, b]))
+    graph = csr_matrix((weights, (heads, tails)), shape=(rows * cols, rows * cols))
+    return dijkstra(graph, indices=source[0] * cols + source[1]).reshape(rows, cols)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_dijkstra_finds_scipys_shortest_costs_and_reports_the_chosen_paths_length(seed):
+    rng = np.random.default_rng(seed)
+    rows, cols = int(rng.integers(5, 40)), int(rng.integers(5, 40))
+    navigable = rng.random((rows, cols)) < rng.uniform(0.55, 0.9)
+    penalty = np.where(rng.random((rows, cols)) < 0.5, rng.uniform(0, 3, (rows, cols)), 0.0)
+    source = tuple(int(v) for v in np.argwhere(navigable)[rng.integers(navigable.sum())])
+    length, parent = _dijkstra(navigable, penalty, *source)
+    want = _scipy_costs(navigable, penalty, source)
+    assert np.array_equal(np.isfinite(length), np.isfinite(want))
+    assert parent[source] == NO_PARENT and length[source] == 0.0
+    for i, j in np.argwhere(np.isfinite(want) & (want > 0)).tolist():
+        cost = steps = 0.0
+        a, b = i, j
+        while (a, b) != source:  # back along the parents: each is an 8-neighbour
+            pa, pb = divmod(int(parent[a, b]), cols)
+            assert max(abs(pa - a), abs(pb - b)) == 1
+            step = math.hypot(pa - a, pb - b)
+            cost, steps = cost + step * (1.0 + penalty[a, b]), steps + step
+            a, b = pa, pb
+        assert cost == pytest.approx(want[i, j], rel=1e-12)
+        assert length[i, j] == pytest.approx(steps, rel=1e-12)
+    assert np.all(parent[~np.isfinite(want)] == NO_PARENT)
+
+
+def test_dijkstra_breaks_ties_as_recorded():
+    """Which of two equal-cost paths a cell's parents give is the heap's order; the robot drives
+    that path, so a change here changes episodes. These digests are the current order; change them
+    only knowingly (and replay tests/evaluation/test_episode_replay.py)."""
+    digests = []
+    for seed in range(3):
+        rng = np.random.default_rng(100 + seed)
+        navigable = rng.random((30, 30)) < 0.8
+        penalty = np.where(rng.random((30, 30)) < 0.3, 1.0, 0.0)  # few values: many ties
+        source = tuple(int(v) for v in np.argwhere(navigable)[0])
+        length, parent = _dijkstra(navigable, penalty, *source)
+        digests.append(hashlib.sha256(parent.tobytes() + length.tobytes()).hexdigest()[:16])
+    assert digests == RECORDED_TIE_DIGESTS
+
+
+RECORDED_TIE_DIGESTS = ["0a71a98b1311b24a", "ba3e2b6216002423", "e264868758528209"]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_nearest_navigable_is_the_closest_cell_in_the_square_first_in_scan_order(seed):
+    rng = np.random.default_rng(seed)
+    navigable = rng.random((25, 25)) < 0.03
+    for _ in range(60):
+        ij = tuple(int(v) for v in rng.integers(-3, 28, size=2))
+        radius = int(rng.integers(0, 9))
+        candidates = [
+            (di * di + dj * dj, (ij[0] + di, ij[1] + dj))
+            for di in range(-radius, radius + 1)
+            for dj in range(-radius, radius + 1)
+            if 0 <= ij[0] + di < 25 and 0 <= ij[1] + dj < 25 and navigable[ij[0] + di, ij[1] + dj]
+        ]  # in scan order: min keeps the first of equals
+        want = min(candidates, key=lambda c: c[0])[1] if candidates else None
+        if 0 <= ij[0] < 25 and 0 <= ij[1] < 25 and navigable[ij]:
+            want = ij
+        assert _nearest_navigable(navigable, ij, radius) == want
