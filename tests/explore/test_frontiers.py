@@ -106,7 +106,9 @@ def test_frontiers_and_viewpoints_equal_the_reference_on_random_grids(seed):
         )  # fmt: skip
         assert [(f.cells, f.midpoint_ij, f.viewpoint_ij) for f in got] == want
         without = find_frontiers(grid, robot, config, reachable=reachable, with_viewpoints=False)
-        assert [(f.cells, f.midpoint_ij, None) for f in without] == [w[:2] + (None,) for w in want]
+        assert [(f.cells, f.midpoint_ij, f.viewpoint_ij) for f in without] == [
+            (cells, midpoint, None) for cells, midpoint, _ in want
+        ]
 
 
 def test_the_random_grids_exercise_every_case():
@@ -131,3 +133,17 @@ def test_a_robot_off_free_space_or_off_the_grid_finds_nothing(robot):
     grid, _ = grid_from_ascii("#####\n#..?#\n#####\n?....")
     assert find_frontiers(grid, (1, 1), ONE_CELL) != []  # from the free cell there is one
     assert find_frontiers(grid, robot, ONE_CELL) == []
+
+
+def test_the_wavefront_does_not_pass_through_a_clustered_cell():
+    """WFD's map-close list: F waits in the queue when G's cluster takes it in; it is then closed,
+    so the room behind it (X, and Y's frontier) is not reached through it."""
+    picture = """
+        ####?#
+        #R...#
+        #.?###
+        ######
+    """
+    grid, start = grid_from_ascii(picture)  # G = (2, 1) and F = (1, 2) are one cluster
+    frontiers = find_frontiers(grid, start, ONE_CELL, with_viewpoints=False)
+    assert [f.cells for f in frontiers] == [[(2, 1), (1, 2)]]
