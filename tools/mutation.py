@@ -23,10 +23,13 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import random
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from scipy.stats import binomtest
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = (
@@ -40,6 +43,7 @@ EXCLUDED_OPERATORS = (
     r"core/VariableInserter", r"core/VariableReplacer", r"core/RemoveDecorator",
 )  # fmt: skip
 BIN = Path(sys.executable).parent
+SAMPLED_OUT = "sampled out"
 WARM = ROOT / "tools" / "warm_pytest.py"
 
 
@@ -84,7 +88,30 @@ def worktree(out: Path) -> Path:
     return tree
 
 
-def fingerprint(module: str, tree: Path) -> str:
+def sample_out(session: Path, keep: int, module: str) -> None:
+    """Keep a seeded sample of `keep` of the session's pending mutants, the same sample on every
+    machine (chosen by operator and occurrence, not cosmic-ray's random job ids); mark the rest
+    skipped as "sampled out"."""
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import WorkerOutcome, WorkResult
+
+    with use_db(str(session), WorkDB.Mode.open) as db:
+        pending = sorted(
+            db.pending_work_items,
+            key=lambda item: [(m.operator_name, m.occurrence) for m in item.mutations],
+        )
+        chosen = {
+            item.job_id for item in random.Random(module).sample(pending, min(keep, len(pending)))
+        }
+        for item in pending:
+            if item.job_id not in chosen:
+                db.set_result(
+                    item.job_id,
+                    WorkResult(output=SAMPLED_OUT, worker_outcome=WorkerOutcome.SKIPPED),
+                )
+
+
+def fingerprint(module: str, tree: Path, sample: int = 0) -> str:
     """What a session's results depend on: the module, its tests and the shared fixtures. A session
     whose fingerprint changed starts again; the others resume across commits."""
     digest = hashlib.sha256()
@@ -95,24 +122,28 @@ def fingerprint(module: str, tree: Path) -> str:
     )  # a test folder's shared references (tests/explore/reference_wfd.py)
     for path in (module, tests_of(module), "tests/conftest.py", *helpers):
         digest.update((tree / path).read_bytes())
+    if sample:
+        digest.update(f"sample {sample}".encode())
     return digest.hexdigest()
 
 
-def run_module(module: str, out: Path, tree: Path, timeout_s: float) -> dict:
+def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int) -> dict:
     name = module.replace("/", ".").removesuffix(".py")
     config, session = out / f"{name}.toml", out / f"{name}.sqlite"
     socket_path = out / "warm.sock"
     config.write_text(config_text(module, timeout_s, socket_path))
     stamp = out / f"{name}.fingerprint"
     if session.is_file() and (
-        not stamp.is_file() or stamp.read_text() != fingerprint(module, tree)
+        not stamp.is_file() or stamp.read_text() != fingerprint(module, tree, sample)
     ):
         session.unlink()  # the module or its tests changed since: its results no longer hold
-    stamp.write_text(fingerprint(module, tree))
+    stamp.write_text(fingerprint(module, tree, sample))
     if not session.is_file():
         subprocess.run([BIN / "cosmic-ray", "init", config, session], cwd=tree, check=True)
         subprocess.run([BIN / "cr-filter-operators", session, config], cwd=tree, check=True)
         subprocess.run([BIN / "cr-filter-pragma", session], cwd=tree, check=True)
+        if sample:
+            sample_out(session, sample, module)
     socket_path.unlink(missing_ok=True)
     server = subprocess.Popen([sys.executable, WARM, "serve", socket_path], cwd=tree)
     try:
@@ -133,7 +164,7 @@ def summarize(module: str, session: Path) -> dict:
     dump = subprocess.run(
         [BIN / "cosmic-ray", "dump", session], capture_output=True, text=True, check=True
     )
-    killed = survived = timeout = skipped = pending = 0
+    killed = survived = timeout = skipped = sampled_out = pending = 0
     survivors = []
     for line in dump.stdout.splitlines():
         item, result = json.loads(line)
@@ -141,7 +172,9 @@ def summarize(module: str, session: Path) -> dict:
             pending += 1
             continue
         worker, test = result.get("worker_outcome"), result.get("test_outcome")
-        if worker == "skipped":
+        if worker == "skipped" and result.get("output") == SAMPLED_OUT:
+            sampled_out += 1
+        elif worker == "skipped":
             skipped += 1
         elif worker == "timeout":
             timeout += 1
@@ -155,10 +188,16 @@ def summarize(module: str, session: Path) -> dict:
         else:
             killed += 1  # an abnormal end of the tests is a detection too
     done = killed + timeout + survived
+    low, high = (
+        binomtest(killed + timeout, done).proportion_ci(0.95) if done else (float("nan"),) * 2
+    )
     return {
         "module": module, "mutants": done + pending, "done": done, "killed": killed,
-        "timeout": timeout, "survived": survived, "skipped": skipped,
+        "timeout": timeout, "survived": survived, "skipped": skipped, "sampled_out": sampled_out,
         "score_percent": round(100.0 * (killed + timeout) / done, 1) if done else None,
+        "score_ci95_percent": [round(100.0 * low, 1), round(100.0 * high, 1)]
+        if done and sampled_out
+        else None,  # a full run's score is exact
         "survivors": survivors,
     }  # fmt: skip
 
@@ -168,6 +207,11 @@ def main() -> int:
     parser.add_argument("modules", nargs="*", default=list(CORE))
     parser.add_argument("--out", default=str(ROOT / "runs" / "mutation"))
     parser.add_argument("--timeout", type=float, default=120.0, help="s per mutant's test run")
+    parser.add_argument(
+        "--sample", type=int, default=0, metavar="N",
+        help="run a seeded sample of N mutants per module (0: all); the score's 95 %% interval "
+        "(Clopper-Pearson) says what the sample tells of the whole",
+    )  # fmt: skip
     parser.add_argument(
         "--report", action="store_true", help="only summarize the sessions there are"
     )
@@ -187,13 +231,18 @@ def main() -> int:
                 rows.append(summarize(module, out / f"{name}.sqlite"))
             continue
         # HEAD again before each module: tests committed while earlier modules ran are used
-        rows.append(run_module(module, out, worktree(out), args.timeout))
-    print(f"{'module':32} {'mutants':>8} {'killed':>7} {'timeout':>8} {'survived':>9} {'score':>7}")
+        rows.append(run_module(module, out, worktree(out), args.timeout, args.sample))
+    print(f"{'module':32} {'mutants':>8} {'killed':>7} {'timeout':>8} {'survived':>9} {'score':>7}"
+          f" {'95 % interval':>14}")  # fmt: skip
     for row in rows:
         score = "-" if row["score_percent"] is None else f"{row['score_percent']:.1f} %"
+        if row["score_ci95_percent"] and row["sampled_out"]:
+            score += f" {row['score_ci95_percent'][0]:>6.1f}-{row['score_ci95_percent'][1]:.1f} %"
         pending = (
             "" if row["done"] == row["mutants"] else f"  ({row['mutants'] - row['done']} to run)"
         )
+        if row["sampled_out"]:
+            pending += f"  (a sample: {row['sampled_out']} more not run)"
         print(f"{row['module']:32} {row['mutants']:>8} {row['killed']:>7} {row['timeout']:>8} "
               f"{row['survived']:>9} {score:>7}{pending}")  # fmt: skip
     (out / "report.json").write_text(json.dumps({"commit": (out / "commit").read_text() if (out / "commit").is_file() else None,
