@@ -1,13 +1,16 @@
 import hashlib
 import math
+from dataclasses import asdict
 
 import numpy as np
 import pytest
+import torch
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from l2e.explore.navigation import (
     NO_PARENT,
+    DistanceField,
     NavigationConfig,
     PathFollower,
     _dijkstra,
@@ -136,7 +139,10 @@ def _scipy_costs(navigable, penalty, source):
     its length (1 or sqrt 2) times 1 + the cell's penalty."""
     rows, cols = navigable.shape
     heads, tails, weights = [], [], []
-    for i, j in np.argwhere(navigable).tolist() + [list(source)]:
+    cells = np.argwhere(navigable).tolist()
+    if not navigable[source]:
+        cells.append(list(source))  # edges leave the source even off navigable cells
+    for i, j in cells:  # each edge once: csr_matrix would add up duplicates
         for di in (-1, 0, 1):
             for dj in (-1, 0, 1):
                 a, b = i + di, j + dj
@@ -208,3 +214,138 @@ def test_nearest_navigable_is_the_closest_cell_in_the_square_first_in_scan_order
         if 0 <= ij[0] < 25 and 0 <= ij[1] < 25 and navigable[ij]:
             want = ij
         assert _nearest_navigable(navigable, ij, radius) == want
+
+
+# --- the configuration and the follower's control law ----------------------------------------
+
+
+def test_the_defaults_are_the_shipped_policys():
+    """The shipped policy was trained with these (the two margins came later, at 0.05 m: with
+    them its episodes replay as recorded, tests/evaluation/test_episode_replay.py)."""
+    shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
+    defaults = asdict(NavigationConfig())
+    assert {k: defaults.pop(k) for k in ("recovery_margin_m", "traversed_margin_m")} == {
+        "recovery_margin_m": 0.05, "traversed_margin_m": 0.05,
+    }  # fmt: skip
+    assert defaults == shipped["sim"]["navigation"]
+
+
+@pytest.mark.parametrize("field", ["recovery_margin_m", "traversed_margin_m"])
+def test_a_margin_must_lie_between_zero_and_the_inflation_margin(field):
+    for ok in (0.0, 0.08):
+        assert getattr(NavigationConfig(**{field: ok}), field) == ok
+    for bad in (-0.01, 0.0801):
+        with pytest.raises(ValueError, match=f"{field} must lie in .* got {bad}"):
+            NavigationConfig(**{field: bad})
+
+
+def _follower(points, heading=None, **config):
+    follower = PathFollower(NavigationConfig(**config))
+    follower.set_path(np.array(points, float), heading)
+    return follower
+
+
+def test_no_path_means_standing_still():
+    follower = PathFollower(NavigationConfig())
+    assert follower.done and follower.command((0.0, 0.0, 0.0), 0.5, 1.0) == (0.0, 0.0)
+    follower.set_path(np.zeros((0, 2)))
+    assert follower.done and len(follower.upcoming()) == 0
+
+
+def test_within_the_goal_tolerance_the_path_ends_or_the_robot_turns_to_the_final_heading():
+    at = (1.0 - 0.1, 0.0, 0.0)  # exactly the tolerance (0.1 m) short of the goal
+    follower = _follower([(0.0, 0.0), (1.0, 0.0)])
+    assert follower.command(at, 0.5, 1.0) == (0.0, 0.0) and follower.done
+    follower = _follower([(0.0, 0.0), (1.0, 0.0)], heading=0.3)
+    v, w = follower.command(at, 0.5, 1.0)
+    assert (v, w) == (0.0, pytest.approx(2.5 * 0.3)) and not follower.done  # heading_gain x error
+    assert follower.command(at, 0.5, 0.5) == (0.0, 0.5)  # clipped to the turn rate
+    assert follower.command((0.9, 0.0, 0.6), 0.5, 1.0) == (0.0, pytest.approx(-0.75))
+    assert follower.command((0.9, 0.0, 0.3 - 0.149), 0.5, 1.0) == (0.0, 0.0) and follower.done
+    follower = _follower([(0.0, 0.0), (1.0, 0.0)], heading=0.3)
+    assert follower.command((0.9, 0.0, 0.3 - 0.151), 0.5, 1.0)[1] > 0  # 0.151 rad off: not yet
+    assert _follower([(0.0, 0.0), (1.0, 0.0)]).command((0.8999, 0.0, 0.0), 0.5, 1.0)[0] > 0
+
+
+def test_a_target_off_by_more_than_the_turn_threshold_is_turned_to_on_the_spot():
+    follower = _follower([(0.0, 0.0), (0.0, 1.0)])  # north, the robot faces east
+    v, w = follower.command((0.0, 0.0, 0.0), 0.5, 10.0)
+    assert v == 0.0 and w == pytest.approx(2.5 * math.pi / 2)
+    v, w = _follower([(0.0, 0.0), (0.0, -1.0)]).command((0.0, 0.0, 0.0), 0.5, 1.0)
+    assert (v, w) == (0.0, -1.0)
+    # 0.3 rad off (below the 0.35 threshold): drive an arc; 0.4 rad: turn first
+    for alpha, turns in ((0.3, False), (0.4, True)):
+        goal = (2.0 * math.cos(alpha), 2.0 * math.sin(alpha))
+        v, _ = _follower([(0.0, 0.0), goal]).command((0.0, 0.0, 0.0), 0.5, 10.0)
+        assert (v == 0.0) is turns
+    # careful: the threshold is 0.15 rad
+    v, _ = _follower([(0.0, 0.0), (0.05, 0.01), (2.0, 0.4)]).command(
+        (0.0, 0.0, 0.0), 0.5, 10.0, careful=True
+    )
+    assert v == 0.0  # the next point is 0.197 rad off
+    v, _ = _follower([(0.0, 0.0), (0.05, 0.005), (2.0, 0.2)]).command(
+        (0.0, 0.0, 0.0), 0.5, 10.0, careful=True
+    )
+    assert v > 0.0  # 0.0997 rad off
+
+
+def test_pure_pursuit_drives_the_arc_through_the_lookahead_point_and_brakes_to_the_goal():
+    path = [(0.05 * k, 0.0) for k in range(41)]  # 2 m east
+    pose = (0.0, -0.05, 0.0)  # 5 cm right of the path, facing along it
+    v, w = _follower(path).command(pose, 0.3, 10.0)
+    target = next(p for p in path if math.hypot(p[0] - pose[0], p[1] - pose[1]) >= 0.25)
+    alpha = math.atan2(target[1] - pose[1], target[0] - pose[0])
+    curvature = 2.0 * math.sin(alpha) / math.hypot(target[0] - pose[0], target[1] - pose[1])
+    assert v == 0.3 and w == pytest.approx(0.3 * curvature)  # full speed far from the goal
+    lookahead = _follower(path, lookahead_m=0.5).command(pose, 0.3, 10.0)[1]
+    assert 0 < lookahead < w  # a farther lookahead point: a gentler arc
+    near = (1.7, 0.0, 0.0)  # 0.3 m before the goal: v = sqrt(2 a d) + 3 cm/s with a = 0.5 m/s2
+    follower = _follower(path)
+    v, w = follower.command(near, 1.0, 10.0)
+    assert v == pytest.approx(math.sqrt(2.0 * 0.5 * 0.3) + 0.03) and w == pytest.approx(0.0)
+
+
+def test_an_arc_tighter_than_the_turn_rate_allows_is_driven_slower():
+    path = [(0.0, 0.0), (0.3, 0.3 * math.tan(0.3)), (2.0, 2.0 * math.tan(0.3))]
+    v, w = _follower(path).command((0.0, 0.0, 0.0), 0.5, 0.2)
+    assert w == pytest.approx(0.2) and 0 < v < 0.5  # the turn rate binds
+    v_free, w_free = _follower(path).command((0.0, 0.0, 0.0), 0.5, 10.0)
+    assert v_free == 0.5 and w_free > 0.2
+
+
+def test_upcoming_gives_the_points_within_the_distance_and_one_beyond():
+    follower = _follower([(0.1 * k, 0.0) for k in range(20)])
+    assert len(follower.upcoming(0.35)) == 5  # 0, 0.1, 0.2, 0.3 and the next, 0.4
+    assert len(follower.upcoming(100.0)) == 20
+    follower.command((0.5, 0.0, 0.0), 0.5, 1.0)  # the cursor moves to the closest point
+    assert follower.upcoming(0.15)[0].tolist() == [0.5, 0.0]
+    single = _follower([(1.0, 1.0)])
+    assert single.upcoming(1.0).tolist() == [[1.0, 1.0]]
+
+
+def test_approaching_ends_within_three_centimetres_of_the_first_point():
+    path = [(0.0, 0.1)] + [(0.05 * k, 0.1) for k in range(1, 21)]
+    follower = PathFollower(NavigationConfig())
+    follower.set_path(np.array(path), None, approach_first=True)
+    _, w = follower.command((0.0, 0.071, math.pi / 2), 0.5, 1.0)  # 2.9 cm below: done approaching
+    assert not follower._approaching
+    follower.set_path(np.array(path), None, approach_first=True)
+    follower.command((0.0, 0.069, math.pi / 2), 0.5, 1.0)  # 3.1 cm: still approaching
+    assert follower._approaching
+    follower.set_path(np.array(path[:1]), None, approach_first=True)
+    assert not follower._approaching  # a one-point path has nothing to approach first
+
+
+def test_extract_path_walks_the_parents_from_the_source():
+    navigable = np.ones((5, 7), bool)
+    length, parent = _dijkstra(navigable, np.zeros((5, 7)), 2, 1)
+    field = DistanceField(length * 0.05, parent, (2, 1), 0.05, navigable)
+    path = extract_path(field, (4, 6))
+    assert path[0] == (2, 1) and path[-1] == (4, 6) and len(path) == 6
+    assert all(
+        max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 for a, b in zip(path, path[1:], strict=False)
+    )
+    assert extract_path(field, (2, 1)) == [(2, 1)]
+    for outside in ((-1, 0), (0, -1), (5, 0), (0, 7)):
+        assert extract_path(field, outside) is None
+    assert field.distance_to(4, 6) == pytest.approx(0.05 * (3 + 2 * math.sqrt(2)))

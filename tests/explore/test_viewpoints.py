@@ -1,11 +1,15 @@
 """Viewpoints: the BFS from a frontier's midpoint to a safe cell that sees it."""
 
+import math
+from dataclasses import asdict
+
 import numpy as np
 import pytest
+import torch
 
 from l2e.explore.frontiers import find_frontiers
 from l2e.explore.grid import FREE
-from l2e.explore.viewpoints import ViewpointConfig, find_viewpoint, line_of_sight
+from l2e.explore.viewpoints import Viewpoint, ViewpointConfig, find_viewpoint, line_of_sight
 from tests.conftest import grid_from_ascii
 from tests.explore.reference_wfd import random_grid, reference_viewpoint, sight
 
@@ -109,3 +113,34 @@ def test_find_viewpoint_equals_the_reference_bfs_with_one_seen_array_for_all_sea
         assert (None if got[0] < 0 else (int(got[0]), int(got[1]))) == want
         found += want is not None
     assert 10 < found < 55
+
+
+def test_the_defaults_are_the_shipped_policys():
+    """The shipped policy was trained and is evaluated with these; a changed default changes every
+    episode (and docs/exploration.md's reasons for them)."""
+    shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
+    assert asdict(ViewpointConfig()) == shipped["sim"]["viewpoints"]
+
+
+@pytest.mark.parametrize("field", ["min_frontier_cells", "max_viewpoints"])
+def test_counts_below_one_are_refused_and_one_is_accepted(field):
+    assert getattr(ViewpointConfig(**{field: 1}), field) == 1
+    with pytest.raises(ValueError, match=f"{field} must be >= 1, got 0"):
+        ViewpointConfig(**{field: 0})
+
+
+@pytest.mark.parametrize(
+    "midpoint, expected",
+    [
+        ((1.0, 0.0), 0.0),
+        ((0.0, 1.0), math.pi / 2),
+        ((-1.0, 0.0), math.pi),
+        ((0.0, -1.0), -math.pi / 2),
+    ],
+)
+def test_the_heading_at_a_viewpoint_faces_its_frontier(midpoint, expected):
+    view = Viewpoint((0, 0), (0.0, 0.0), 1, 0.0, (0, 0), midpoint, np.zeros((1, 2), int), 0.05)
+    assert view.heading_to_frontier_rad == pytest.approx(expected)
+    moved = Viewpoint((0, 0), (2.0, 3.0), 1, 0.0, (0, 0), (2.0 + midpoint[0], 3.0 + midpoint[1]),
+                      np.zeros((1, 2), int), 0.05)  # fmt: skip
+    assert moved.heading_to_frontier_rad == pytest.approx(expected)
