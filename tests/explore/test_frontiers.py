@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from l2e.explore.frontiers import find_frontiers
+from l2e.explore.frontiers import _wavefront, find_frontiers
+from l2e.explore.grid import FREE, UNKNOWN
 from l2e.explore.viewpoints import ViewpointConfig
 from tests.conftest import grid_from_ascii
 from tests.explore.reference_wfd import random_grid, reference_frontiers
@@ -128,7 +129,9 @@ def test_the_random_grids_exercise_every_case():
     assert on_border > 20
 
 
-@pytest.mark.parametrize("robot", [(0, 0), (2, 2), (3, 0), (-1, 1), (1, -1), (1, 5), (4, 1)])
+@pytest.mark.parametrize(
+    "robot", [(0, 0), (2, 2), (3, 0), (-1, 1), (1, -1), (1, 5), (4, 1), (100, 1), (1, 100)]
+)
 def test_a_robot_off_free_space_or_off_the_grid_finds_nothing(robot):
     grid, _ = grid_from_ascii("#####\n#..?#\n#####\n?....")
     assert find_frontiers(grid, (1, 1), ONE_CELL) != []  # from the free cell there is one
@@ -147,3 +150,30 @@ def test_the_wavefront_does_not_pass_through_a_clustered_cell():
     grid, start = grid_from_ascii(picture)  # G = (2, 1) and F = (1, 2) are one cluster
     frontiers = find_frontiers(grid, start, ONE_CELL, with_viewpoints=False)
     assert [f.cells for f in frontiers] == [[(2, 1), (1, 2)]]
+
+
+@pytest.mark.parametrize("robot", [(4, 0), (6, 2), (0, 6), (1, 9)])
+def test_a_robot_index_past_the_grid_never_reads_past_it(robot):
+    """numba does not check bounds: a row or column past the grid must be refused before it is
+    read. The grid here is a view into a larger map whose cells past it are free frontier cells
+    (a checkerboard with unknown space), so a read past it would find frontiers; so would a search
+    from the flat index of a column past the last, which wraps into the next row."""
+    big = np.full((10, 12), FREE, np.int8)
+    i, j = np.indices(big.shape)
+    big[((i + j) % 2 == 1) & ((i >= 4) | (j >= 6))] = UNKNOWN
+    big[3, 5] = UNKNOWN  # and one inside: a flat index past a row's end lands in the grid
+    data = big[:4, :6]
+    assert big[robot] == FREE
+    navigable = np.ones(data.shape, bool)
+    cells, starts, midpoints, _ = _wavefront(
+        data, navigable, navigable, robot[0], robot[1], 1, 0.0, 10.0, False
+    )
+    assert len(cells) == 0 and len(midpoints) == 0 and starts.tolist() == [0]
+
+
+@pytest.mark.parametrize("robot", [(-1, 1), (1, -1), (-3, -4)])
+def test_a_negative_robot_index_is_refused_not_wrapped_around(robot):
+    """numba wraps negative indices as Python does: (-1, 1) would be the last row's free cell."""
+    grid, _ = grid_from_ascii("....?\n.....\n.....")
+    assert find_frontiers(grid, (1, 1), ONE_CELL) != []
+    assert find_frontiers(grid, robot, ONE_CELL) == []
