@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench mutation scaling docs clean baselines tour-sweep lambda-sweep train table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
+.PHONY: setup run test lint bench mutation scaling docs clean baselines tour-sweep lambda-sweep train train-many table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
 $(BIN)/l2e: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -136,14 +136,21 @@ space := $(empty) $(empty)
 TABLE2_PLANNERS = $(subst $(space),$(comma),$(foreach a,$(RUN) $(ABLATIONS),l2e@1:runs/$(a)/best.pt))
 table2: setup
 	test -f runs/$(RUN)/best.pt || $(MAKE) train RUN=$(RUN)
-	for c in $(foreach a,$(ABLATIONS),$(call config,$(a))); do \
+	$(MAKE) train-many RUNS="$(ABLATIONS)"
+	$(MAKE) table2-eval
+
+# train and select each of RUNS in turn (configs as for make train): a run whose best.pt exists is
+# skipped, one with a checkpoint resumes from it, so a chain cut short by the end of a sitting goes
+# on with the same command, e.g. the three seeds of a config:
+# make train-many RUNS="train_mix_plans_tour train_mix_plans_tour_seed1 train_mix_plans_tour_seed2"
+train-many: setup
+	for c in $(foreach a,$(RUNS),$(call config,$(a))); do \
 	  a=$$(basename $$c .yaml); \
 	  test -f runs/$$a/best.pt && { echo "runs/$$a/best.pt: trained already"; continue; }; \
 	  r=$$(test -f runs/$$a/checkpoint.pt && echo --resume); \
 	  $(BIN)/l2e launch $$c --run-id $$a --quiet $$r $(LAUNCH_SET) && \
 	  $(BIN)/l2e pick-epoch runs/$$a $(PICK) || exit 1; \
 	done
-	$(MAKE) table2-eval
 
 table2-eval: setup
 	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --out runs/table2 --planners $(BASELINES),$(TABLE2_PLANNERS)
