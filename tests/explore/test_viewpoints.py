@@ -144,3 +144,36 @@ def test_the_heading_at_a_viewpoint_faces_its_frontier(midpoint, expected):
     moved = Viewpoint((0, 0), (2.0, 3.0), 1, 0.0, (0, 0), (2.0 + midpoint[0], 3.0 + midpoint[1]),
                       np.zeros((1, 2), int), 0.05)  # fmt: skip
     assert moved.heading_to_frontier_rad == pytest.approx(expected)
+
+
+def _search(picture, midpoint, min_distance_cells, max_radius_cells=10.0):
+    grid, _ = grid_from_ascii(picture)
+    navigable = grid.data == FREE
+    seen = np.zeros(grid.data.shape, np.int32)
+    queue_i, queue_j = (np.empty(grid.data.size, np.int64) for _ in range(2))
+    vi, vj = find_viewpoint(grid.data, navigable, navigable, *midpoint, min_distance_cells,
+                            max_radius_cells, seen, 1, queue_i, queue_j)  # fmt: skip
+    return None if vi < 0 else (int(vi), int(vj))
+
+
+def test_a_cell_exactly_the_minimum_distance_away_qualifies():
+    assert _search(".....", (0, 0), 2.0) == (0, 2)
+    assert _search(".....", (0, 0), 2.0001) == (0, 3)
+
+
+@pytest.mark.parametrize("transpose", [False, True])
+def test_the_search_reaches_the_first_row_and_column_and_never_wraps_past_them(transpose):
+    def shown(picture, midpoint):
+        if not transpose:
+            return picture, midpoint
+        rows = picture.split("\n")
+        return "\n".join("".join(r[k] for r in rows) for k in range(len(rows[0]))), midpoint[::-1]
+
+    # only the first column is far enough from the midpoint
+    assert _search(*shown("...\n...\n...", (1, 2)), 2.0) == shown("", (1, 0))[1]
+    # a wall cuts the first column off from the rest, and no cell of it is 1.4 cells from the
+    # midpoint; through index -1 the search would find one in the last column, at (0, -1)
+    assert _search(*shown(".#......\n.#......\n.#......", (1, 0)), 1.4) is None
+    # the first row, a wall below it but for the last column: the viewpoint is two cells along;
+    # through index -1 the search would reach the last row first and report a negative cell
+    assert _search(*shown(".......\n######.\n.......", (0, 3)), 1.4) == shown("", (0, 5))[1]
