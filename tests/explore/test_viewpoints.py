@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from l2e.explore.frontiers import find_frontiers
-from l2e.explore.grid import FREE
+from l2e.explore.grid import FREE, OCCUPIED
 from l2e.explore.viewpoints import Viewpoint, ViewpointConfig, find_viewpoint, line_of_sight
 from tests.conftest import grid_from_ascii
 from tests.explore.reference_wfd import random_grid, reference_viewpoint, sight
@@ -177,3 +177,23 @@ def test_the_search_reaches_the_first_row_and_column_and_never_wraps_past_them(t
     # the first row, a wall below it but for the last column: the viewpoint is two cells along;
     # through index -1 the search would reach the last row first and report a negative cell
     assert _search(*shown(".......\n######.\n.......", (0, 3)), 1.4) == shown("", (0, 5))[1]
+
+
+@pytest.mark.parametrize("transpose", [False, True])
+def test_the_search_never_steps_past_the_last_row_or_column(transpose):
+    """numba does not check bounds: the arrays here are views into larger free ones, so a step
+    past the last row (or column) would find free, navigable cells there."""
+    big = np.full((6, 7), OCCUPIED, np.int8)
+    big[3:] = FREE  # past the grid's three rows
+    big[2, 3] = FREE  # the midpoint, walled in within the grid
+    if transpose:
+        big = np.ascontiguousarray(big.T)
+    shape = (7, 3) if transpose else (3, 7)
+    midpoint = (3, 2) if transpose else (2, 3)
+    data = big[: shape[0], : shape[1]]
+    navigable = (big == FREE)[: shape[0], : shape[1]]
+    seen = np.zeros(big.shape, np.int32)[: shape[0], : shape[1]]
+    queue_i, queue_j = (np.empty(big.size, np.int64) for _ in range(2))
+    vi, _ = find_viewpoint(data, navigable, navigable, *midpoint, 1.4, 10.0, seen, 1, queue_i,
+                           queue_j)  # fmt: skip
+    assert vi == -1
