@@ -1,7 +1,7 @@
 """Viewpoints: the BFS from a frontier's midpoint to a safe cell that sees it."""
 
 import math
-from dataclasses import asdict
+from dataclasses import FrozenInstanceError, asdict
 
 import numpy as np
 import pytest
@@ -197,3 +197,16 @@ def test_the_search_never_steps_past_the_last_row_or_column(transpose):
     vi, _ = find_viewpoint(data, navigable, navigable, *midpoint, 1.4, 10.0, seen, 1, queue_i,
                            queue_j)  # fmt: skip
     assert vi == -1
+
+
+def test_a_cell_exactly_the_search_radius_away_is_searched():
+    assert _search(".....", (0, 0), 2.0, max_radius_cells=2.0) == (0, 2)
+    assert _search(".....", (0, 0), 2.0, max_radius_cells=1.9999) is None
+
+
+def test_viewpoints_and_their_config_are_values_that_cannot_change():
+    view = Viewpoint((0, 0), (0.0, 0.0), 1, 0.0, (0, 0), (1.0, 0.0), np.zeros((1, 2), int), 0.05)
+    with pytest.raises(FrozenInstanceError):
+        view.distance_m = 1.0
+    with pytest.raises(FrozenInstanceError):
+        ViewpointConfig().max_viewpoints = 2
