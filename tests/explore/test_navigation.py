@@ -346,6 +346,15 @@ def test_extract_path_walks_the_parents_from_the_source():
         max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 for a, b in zip(path, path[1:], strict=False)
     )
     assert extract_path(field, (2, 1)) == [(2, 1)]
-    for outside in ((-1, 0), (0, -1), (5, 0), (0, 7)):
+    for outside in ((-1, 0), (0, -1), (5, 0), (0, 7), (5 + 300, 0), (0, 7 + 300)):
         assert extract_path(field, outside) is None
     assert field.distance_to(4, 6) == pytest.approx(0.05 * (3 + 2 * math.sqrt(2)))
+
+
+def test_the_distance_fields_default_proximity_weight_is_the_configs(two_rooms):
+    grid = known_grid(two_rooms)
+    default = compute_distance_field(grid, (1.0, 1.5))
+    weighted = compute_distance_field(grid, (1.0, 1.5), NavigationConfig().proximity_weight)
+    other = compute_distance_field(grid, (1.0, 1.5), NavigationConfig().proximity_weight + 1.0)
+    assert np.array_equal(default.parent, weighted.parent)
+    assert not np.array_equal(default.parent, other.parent)  # the weight changes the paths here
