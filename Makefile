@@ -38,12 +38,15 @@ bench: setup
 	$(BIN)/python bench/tour_solvers.py
 	$(BIN)/python bench/tour_why.py
 
-# docs/testing.md: cosmic-ray's mutation score per core module (hours on 2 cores; resumable, so a
-# cut run goes on where it stopped): make mutation [MUTATION_MODULES="l2e/explore/planners.py"]
+# docs/testing.md: cosmic-ray's mutation score per core module, on a seeded sample of 120 mutants
+# of each (a module with fewer runs whole; MUTATION_SAMPLE=0 runs every mutant, about 11 h on 2
+# cores). Resumable: a cut run goes on where it stopped.
+# make mutation [MUTATION_MODULES="l2e/explore/planners.py"] [MUTATION_SAMPLE=0]
 MUTATION_MODULES ?=
+MUTATION_SAMPLE ?= 120
 mutation: setup
 	$(BIN)/pip install -q -c constraints.txt -e '.[dev,mutation]'
-	$(BIN)/python tools/mutation.py $(MUTATION_MODULES)
+	$(BIN)/python tools/mutation.py --sample $(MUTATION_SAMPLE) $(MUTATION_MODULES)
 
 # docs/scaling.md: actors in network namespaces (needs root: sudo make scaling)
 scaling: setup

@@ -133,11 +133,13 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int
     socket_path = out / "warm.sock"
     config.write_text(config_text(module, timeout_s, socket_path))
     stamp = out / f"{name}.fingerprint"
-    if session.is_file() and (
-        not stamp.is_file() or stamp.read_text() != fingerprint(module, tree, sample)
-    ):
+    wanted = fingerprint(module, tree, sample)
+    whole = fingerprint(module, tree, 0)  # a session of every mutant serves any sample too
+    held = stamp.read_text() if stamp.is_file() else None
+    if session.is_file() and held not in (wanted, whole):
         session.unlink()  # the module or its tests changed since: its results no longer hold
-    stamp.write_text(fingerprint(module, tree, sample))
+    if not session.is_file() or held not in (wanted, whole):
+        stamp.write_text(wanted)
     if not session.is_file():
         subprocess.run([BIN / "cosmic-ray", "init", config, session], cwd=tree, check=True)
         subprocess.run([BIN / "cr-filter-operators", session, config], cwd=tree, check=True)
