@@ -279,14 +279,19 @@ def test_a_target_off_by_more_than_the_turn_threshold_is_turned_to_on_the_spot()
         v, _ = _follower([(0.0, 0.0), goal]).command((0.0, 0.0, 0.0), 0.5, 10.0)
         assert (v == 0.0) is turns
     # careful: the threshold is 0.15 rad
-    v, _ = _follower([(0.0, 0.0), (0.05, 0.01), (2.0, 0.4)]).command(
+    v, _ = _follower([(0.0, 0.0), (0.05, 0.01), (2.0, 0.0)]).command(
         (0.0, 0.0, 0.0), 0.5, 10.0, careful=True
     )
-    assert v == 0.0  # the next point is 0.197 rad off
-    v, _ = _follower([(0.0, 0.0), (0.05, 0.005), (2.0, 0.2)]).command(
+    assert v == 0.0  # the next point is 0.197 rad off (the one after it is dead ahead)
+    v, _ = _follower([(0.0, 0.0), (0.05, 0.005), (0.0, 2.0)]).command(
         (0.0, 0.0, 0.0), 0.5, 10.0, careful=True
     )
-    assert v > 0.0  # 0.0997 rad off
+    assert v > 0.0  # 0.0997 rad off (the one after it is 90 degrees off)
+    # nearest the last point, still outside the goal tolerance: the last point is the target
+    v, w = _follower([(0.0, 0.0), (0.3, 0.0), (0.6, 0.3)]).command(
+        (0.6, 0.15, 0.0), 0.5, 10.0, careful=True
+    )
+    assert (v, w) == (0.0, pytest.approx(2.5 * math.pi / 2))
 
 
 def test_pure_pursuit_drives_the_arc_through_the_lookahead_point_and_brakes_to_the_goal():
@@ -358,3 +363,27 @@ def test_the_distance_fields_default_proximity_weight_is_the_configs(two_rooms):
     other = compute_distance_field(grid, (1.0, 1.5), NavigationConfig().proximity_weight + 1.0)
     assert np.array_equal(default.parent, weighted.parent)
     assert not np.array_equal(default.parent, other.parent)  # the weight changes the paths here
+
+
+def _field_digest(field):
+    return hashlib.sha256(field.parent.tobytes() + field.distance_m.tobytes()).hexdigest()[:16]
+
+
+def test_the_costmaps_distance_fields_are_as_recorded(two_rooms):
+    """The step penalty (the proximity weight times how far into the soft radius a cell lies,
+    capped where the inflation radius begins, which only traversed cells pass) decides which path
+    the robot drives. Digests of two fields, without and with a traversed strip along the bottom
+    wall; change them only knowingly (and replay tests/evaluation/test_episode_replay.py)."""
+    grid = known_grid(two_rooms)
+    plain = compute_distance_field(grid, (1.0, 1.5))
+    grid.traversed_radius_m = 0.1
+    for x_m in np.arange(0.3, 2.8, 0.05):
+        for y_m in (0.2, 0.3):
+            grid.mark_traversed(x_m, y_m)
+    strip = compute_distance_field(grid, (1.0, 1.5))
+    assert np.isfinite(strip.distance_m[grid.xy_to_ij(2.0, 0.2)])  # the strip is reachable
+    assert not np.isfinite(plain.distance_m[grid.xy_to_ij(2.0, 0.2)])
+    assert [_field_digest(plain), _field_digest(strip)] == RECORDED_FIELD_DIGESTS
+
+
+RECORDED_FIELD_DIGESTS = ["9e15c79bac71c08e", "25ad29381e1830c5"]
