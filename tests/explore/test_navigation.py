@@ -15,6 +15,7 @@ from l2e.explore.navigation import (
     PathFollower,
     _dijkstra,
     _nearest_navigable,
+    _wrap,
     compute_distance_field,
     extract_path,
 )
@@ -387,3 +388,15 @@ def test_the_costmaps_distance_fields_are_as_recorded(two_rooms):
 
 
 RECORDED_FIELD_DIGESTS = ["9e15c79bac71c08e", "25ad29381e1830c5"]
+
+
+def test_a_target_exactly_at_the_turn_threshold_is_driven_to():
+    alpha = _wrap(math.atan2(1.0, 1.0))  # the heading error the follower computes for (1, 1)
+    v, _ = _follower([(0.0, 0.0), (1.0, 1.0)], turn_in_place_rad=alpha).command(
+        (0.0, 0.0, 0.0), 0.5, 10.0
+    )
+    assert v > 0.0
+    v, _ = _follower([(0.0, 0.0), (1.0, 1.0)], turn_in_place_rad=alpha - 1e-9).command(
+        (0.0, 0.0, 0.0), 0.5, 10.0
+    )
+    assert v == 0.0
