@@ -31,6 +31,9 @@ from pathlib import Path
 
 from scipy.stats import binomtest
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import warm_pytest  # noqa: E402  (tools/ is not a package)
+
 ROOT = Path(__file__).resolve().parents[1]
 CORE = (
     "l2e/learner/sac.py", "l2e/learner/bc.py", "l2e/learner/replay.py", "l2e/common/messages.py",
@@ -45,6 +48,12 @@ EXCLUDED_OPERATORS = (
 BIN = Path(sys.executable).parent
 SAMPLED_OUT = "sampled out"
 WARM = ROOT / "tools" / "warm_pytest.py"
+RUNNER = "warm pytest, CPU-time limit, no pytest-timeout"
+"""in every fingerprint: results of another way of running the tests are not reused"""
+CPU_LIMIT_FACTOR = 10.0
+MIN_CPU_LIMIT_S = 60.0
+"""a mutant's tests may use 10x the CPU time of the module's tests without a mutant (at least
+60 s); beyond that they loop, and the mutant counts as killed (by timeout)"""
 
 
 def tests_of(module: str) -> str:
@@ -52,9 +61,26 @@ def tests_of(module: str) -> str:
     return str(Path("tests") / path.parent.name / f"test_{path.name}")
 
 
-def config_text(module: str, timeout_s: float, socket_path: Path) -> str:
-    pytest_args = f"-x -q -p no:cacheprovider --no-header {tests_of(module)}"
-    command = f"{sys.executable} {WARM} run {socket_path} -- {pytest_args}"
+def pytest_args(module: str) -> list[str]:
+    """The module's own tests, stopping at the first failure; no per-test wall-clock timeout
+    (pytest-timeout's 120 s failed sound runs on a loaded machine): the CPU limit stops loops."""
+    return [
+        "-x",
+        "-q",
+        "-p",
+        "no:cacheprovider",
+        "-p",
+        "no:timeout",
+        "--no-header",
+        tests_of(module),
+    ]
+
+
+def config_text(module: str, timeout_s: float, socket_path: Path, cpu_limit_s: float) -> str:
+    command = (
+        f"{sys.executable} {WARM} run {socket_path} --cpu-limit {cpu_limit_s:.0f} -- "
+        + " ".join(pytest_args(module))
+    )
     excluded = ", ".join(json.dumps(p) for p in EXCLUDED_OPERATORS)
     return (
         "[cosmic-ray]\n"
@@ -124,6 +150,7 @@ def fingerprint(module: str, tree: Path, sample: int = 0) -> str:
         digest.update((tree / path).read_bytes())
     if sample:
         digest.update(f"sample {sample}".encode())
+    digest.update(RUNNER.encode())
     return digest.hexdigest()
 
 
@@ -131,7 +158,6 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int
     name = module.replace("/", ".").removesuffix(".py")
     config, session = out / f"{name}.toml", out / f"{name}.sqlite"
     socket_path = out / "warm.sock"
-    config.write_text(config_text(module, timeout_s, socket_path))
     stamp = out / f"{name}.fingerprint"
     wanted = fingerprint(module, tree, sample)
     whole = fingerprint(module, tree, 0)  # a session of every mutant serves any sample too
@@ -154,6 +180,12 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int
             if server.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError("mutation: the warm pytest server did not start")
             time.sleep(0.2)
+        baseline = warm_pytest.request(str(socket_path), pytest_args(module))
+        if baseline["code"] != 0:  # every mutant would count as killed
+            sys.stdout.write(baseline["output"])
+            raise RuntimeError(f"mutation: {tests_of(module)} fails without a mutant")
+        cpu_limit_s = max(MIN_CPU_LIMIT_S, CPU_LIMIT_FACTOR * baseline["cpu_s"])
+        config.write_text(config_text(module, timeout_s, socket_path, cpu_limit_s))
         subprocess.run([BIN / "cosmic-ray", "exec", config, session], cwd=tree, check=True)
     finally:
         server.terminate()
@@ -178,8 +210,12 @@ def summarize(module: str, session: Path) -> dict:
             sampled_out += 1
         elif worker == "skipped":
             skipped += 1
-        elif worker == "timeout":
-            timeout += 1
+        elif (
+            worker == "timeout"
+            or result.get("output") == "timeout"
+            or (warm_pytest.CPU_LIMIT_REACHED in (result.get("output") or ""))
+        ):
+            timeout += 1  # cosmic-ray's wall clock ("timeout") or the CPU limit: killed, but shown
         elif test in ("killed", "incompetent"):
             killed += 1
         elif test == "survived":
@@ -208,7 +244,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("modules", nargs="*", default=list(CORE))
     parser.add_argument("--out", default=str(ROOT / "runs" / "mutation"))
-    parser.add_argument("--timeout", type=float, default=120.0, help="s per mutant's test run")
+    parser.add_argument(
+        "--timeout", type=float, default=900.0,
+        help="wall-clock s per mutant's test run, for tests that hang without using CPU (the CPU "
+        "limit stops loops)",
+    )  # fmt: skip
     parser.add_argument(
         "--sample", type=int, default=0, metavar="N",
         help="run a seeded sample of N mutants per module (0: all); the score's 95 %% interval "

@@ -2,26 +2,34 @@
 imported the third-party libraries already, instead of paying their import again.
 
     python tools/warm_pytest.py serve SOCKET     # in the tree the mutants are applied to
-    python tools/warm_pytest.py run SOCKET -- PYTEST_ARGS...   # cosmic-ray's test command
+    python tools/warm_pytest.py run SOCKET [--cpu-limit S] -- PYTEST_ARGS...  # cosmic-ray's
 
 Why: a mutant's tests take well under a second, but a fresh interpreter spends 6-9 s importing
 torch, scipy, numba and the rest before the first test runs, which made `make mutation` hours per
 module. The server imports only libraries outside this repository (never `l2e` or `tests`), so each
 forked child imports the code under test from disk, mutant included, exactly as a fresh
 interpreter would; it writes no bytecode, so a mutant is never read back from a stale .pyc. The
-client exits with the child's pytest exit code. When the client goes (cosmic-ray's timeout kills
-it), the server kills the child's process group, so a hung mutant does not keep running.
+client prints the end of the child's output and exits with its pytest exit code.
+
+With `--cpu-limit S` the child may use S seconds of CPU: a mutant that loops forever is stopped by
+the CPU it burns, where a wall-clock limit also stops sound runs that a loaded machine slows down
+(pytest-timeout's 120 s did, and counted them as kills). When the client goes (cosmic-ray's
+timeout kills it), the server kills the child's process group, so a hung mutant does not keep
+running.
 """
 
 from __future__ import annotations
 
 import importlib
 import json
+import math
 import os
+import resource
 import selectors
 import signal
 import socket
 import sys
+import tempfile
 
 # imported once in the server; the children inherit them (forking before any of them starts a
 # thread: torch's pools start on the first operation, zenoh's runtime on the first session)
@@ -30,6 +38,8 @@ WARM_IMPORTS = (
     "gymnasium", "msgpack", "yaml", "mcap.writer", "mcap.reader", "foxglove_schemas_protobuf",
     "mcap_protobuf.writer", "PIL.Image", "matplotlib", "xxhash", "hypothesis", "pytest", "rosbags",
 )  # fmt: skip
+OUTPUT_CHARS = 20_000
+"""the end of a run's output that comes back to the client"""
 
 
 def serve(path: str) -> int:
@@ -49,22 +59,27 @@ def serve(path: str) -> int:
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     while True:
         connection, _ = server.accept()
-        with connection:
+        with connection, tempfile.TemporaryFile() as output:
             request = json.loads(connection.makefile().readline())
-            code = run_child(connection, request["args"])
+            reply = run_child(connection, request["args"], request.get("cpu_limit_s"), output)
             try:
-                connection.sendall(f"{code}\n".encode())
+                connection.sendall((json.dumps(reply) + "\n").encode())
             except OSError:
                 pass  # the client is gone (timed out)
 
 
-def run_child(connection: socket.socket, args: list[str]) -> int:
+def run_child(connection: socket.socket, args: list[str], cpu_limit_s, output) -> dict:
+    """Fork, run pytest in the child under a CPU-time limit (RLIMIT_CPU: a mutant that loops
+    forever is stopped by the CPU it burns, not by a wall clock that the machine's load
+    stretches), and report its exit code, CPU seconds and the end of its output."""
     pid = os.fork()
     if pid == 0:  # the child: a fresh pytest run in this warm interpreter
         os.setpgid(0, 0)
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
+        os.dup2(output.fileno(), 1)
+        os.dup2(output.fileno(), 2)
+        if cpu_limit_s:
+            limit = int(math.ceil(cpu_limit_s))
+            resource.setrlimit(resource.RLIMIT_CPU, (limit, limit + 5))
         import pytest
 
         try:
@@ -75,28 +90,53 @@ def run_child(connection: socket.socket, args: list[str]) -> int:
     watch = selectors.DefaultSelector()
     watch.register(connection, selectors.EVENT_READ)
     while True:
-        done, status = os.waitpid(pid, os.WNOHANG)
+        done, status, usage = os.wait4(pid, os.WNOHANG)
         if done:
-            return os.waitstatus_to_exitcode(status) if os.WIFEXITED(status) else 98
+            break
         if watch.select(timeout=0.05) and not connection.recv(1, socket.MSG_PEEK):
             os.killpg(pid, signal.SIGKILL)  # the client hung up: cosmic-ray gave up on it
             os.waitpid(pid, 0)
-            return 97
+            return {"code": 97, "cpu_s": None, "output": ""}
+    output.seek(0)
+    text = output.read()[-OUTPUT_CHARS:].decode(errors="replace")
+    if os.WIFSIGNALED(status):
+        if os.WTERMSIG(status) in (signal.SIGXCPU, signal.SIGKILL) and cpu_limit_s:
+            text += f"\n{CPU_LIMIT_REACHED} ({cpu_limit_s:.0f} s)\n"
+        code = 98
+    else:
+        code = os.waitstatus_to_exitcode(status)
+    return {"code": code, "cpu_s": usage.ru_utime + usage.ru_stime, "output": text}
 
 
-def run(path: str, args: list[str]) -> int:
+CPU_LIMIT_REACHED = "[warm_pytest] the run reached its CPU-time limit"
+
+
+def request(path: str, args: list[str], cpu_limit_s: float | None = None) -> dict:
+    """One run through the server: {"code", "cpu_s", "output"}."""
     client = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     client.connect(path)
-    client.sendall((json.dumps({"args": args}) + "\n").encode())
+    client.sendall((json.dumps({"args": args, "cpu_limit_s": cpu_limit_s}) + "\n").encode())
     reply = client.makefile().readline()
-    return int(reply) if reply.strip() else 96
+    return json.loads(reply) if reply.strip() else {"code": 96, "cpu_s": None, "output": ""}
+
+
+def run(path: str, args: list[str], cpu_limit_s: float | None) -> int:
+    answer = request(path, args, cpu_limit_s)
+    sys.stdout.write(answer["output"])  # cosmic-ray keeps it with the mutant's result
+    return int(answer["code"])
 
 
 def main() -> int:
     if len(sys.argv) >= 3 and sys.argv[1] == "serve":
         return serve(sys.argv[2])
-    if len(sys.argv) >= 4 and sys.argv[1] == "run" and sys.argv[3] == "--":
-        return run(sys.argv[2], sys.argv[4:])
+    if len(sys.argv) >= 4 and sys.argv[1] == "run" and "--" in sys.argv[3:]:
+        split = sys.argv.index("--", 3)
+        options = sys.argv[3:split]
+        limit = float(options[1]) if options[:1] == ["--cpu-limit"] and len(options) == 2 else None
+        if options and limit is None:
+            print(f"warm_pytest: unknown options {options}", file=sys.stderr)
+            return 2
+        return run(sys.argv[2], sys.argv[split + 1 :], limit)
     print(__doc__.split("\n\n")[1], file=sys.stderr)
     return 2
 

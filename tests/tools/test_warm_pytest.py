@@ -21,6 +21,8 @@ def test_value():
     if os.path.exists("hang"):
         open("pid", "w").write(str(os.getpid()))
         time.sleep(60)
+    while os.path.exists("spin"):
+        pass
     assert VALUE == 1
 """
 
@@ -37,9 +39,9 @@ def server(tmp_path):
     process.wait(timeout=30)
 
 
-def run(sock):
-    command = [sys.executable, WARM, "run", sock, "--", "-q", "-p", "no:cacheprovider"]
-    return subprocess.Popen(command + ["test_target.py"])
+def run(sock, *options):
+    command = [sys.executable, WARM, "run", sock, *options, "--", "-q", "-p", "no:cacheprovider"]
+    return subprocess.Popen(command + ["test_target.py"], stdout=subprocess.PIPE, text=True)
 
 
 def test_each_run_reads_the_module_from_disk(server):
@@ -73,3 +75,15 @@ def test_a_killed_client_ends_its_run(server):
     wait_for(gone, 30, "the orphaned run to be killed")
     (folder / "hang").unlink()
     assert run(sock).wait(timeout=60) == 0  # and the server serves the next one
+
+
+def test_a_run_that_spins_is_stopped_by_its_cpu_limit(server):
+    folder, sock = server
+    (folder / "spin").touch()
+    client = run(sock, "--cpu-limit", "2")
+    output, _ = client.communicate(timeout=90)
+    assert client.returncode == 98 and "CPU-time limit (2 s)" in output
+    (folder / "spin").unlink()
+    client = run(sock, "--cpu-limit", "30")
+    output, _ = client.communicate(timeout=60)
+    assert client.returncode == 0 and "1 passed" in output  # the output comes back
