@@ -158,6 +158,8 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int
     name = module.replace("/", ".").removesuffix(".py")
     config, session = out / f"{name}.toml", out / f"{name}.sqlite"
     socket_path = out / "warm.sock"
+    # init and the filters read the module and operators; the CPU limit is set after the baseline
+    config.write_text(config_text(module, timeout_s, socket_path, MIN_CPU_LIMIT_S))
     stamp = out / f"{name}.fingerprint"
     wanted = fingerprint(module, tree, sample)
     whole = fingerprint(module, tree, 0)  # a session of every mutant serves any sample too
