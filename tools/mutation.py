@@ -24,11 +24,13 @@ import argparse
 import hashlib
 import json
 import random
+import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import grimp
 from scipy.stats import binomtest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -48,7 +50,7 @@ EXCLUDED_OPERATORS = (
 BIN = Path(sys.executable).parent
 SAMPLED_OUT = "sampled out"
 WARM = ROOT / "tools" / "warm_pytest.py"
-RUNNER = "warm pytest, CPU-time limit, no pytest-timeout"
+RUNNER = "warm pytest, CPU-time limit, no pytest-timeout, a private numba cache per run"
 """in every fingerprint: results of another way of running the tests are not reused"""
 CPU_LIMIT_FACTOR = 10.0
 MIN_CPU_LIMIT_S = 60.0
@@ -76,10 +78,12 @@ def pytest_args(module: str) -> list[str]:
     ]
 
 
-def config_text(module: str, timeout_s: float, socket_path: Path, cpu_limit_s: float) -> str:
+def config_text(
+    module: str, timeout_s: float, socket_path: Path, cpu_limit_s: float, numba_cache: Path
+) -> str:
     command = (
-        f"{sys.executable} {WARM} run {socket_path} --cpu-limit {cpu_limit_s:.0f} -- "
-        + " ".join(pytest_args(module))
+        f"{sys.executable} {WARM} run {socket_path} --cpu-limit {cpu_limit_s:.0f} "
+        f"--numba-cache {numba_cache} -- " + " ".join(pytest_args(module))
     )
     excluded = ", ".join(json.dumps(p) for p in EXCLUDED_OPERATORS)
     return (
@@ -137,6 +141,20 @@ def sample_out(session: Path, keep: int, module: str) -> None:
                 )
 
 
+def forget_importers(numba_cache: Path, module: str) -> None:
+    """Drop from the unmutated tests' numba cache the module's own functions and those of every
+    module that imports it, directly or not: their compiled code holds the module's code as it was
+    (numba checks a cached function against its own file only), so a mutant must be compiled in."""
+    name = module.replace("/", ".").removesuffix(".py")
+    graph = grimp.build_graph("l2e")
+    stale = {name} | graph.find_downstream_modules(name)  # grimp's downstream: its importers
+    # numba files a function's cache as <cache>/<folder>_<hash of the folder's path>/<file>.<fn>...
+    patterns = {(dotted.split(".")[-2] + "_", dotted.split(".")[-1] + ".") for dotted in stale}
+    for path in [p for p in numba_cache.rglob("*") if p.is_file()]:
+        if any(path.parent.name.startswith(f) and path.name.startswith(b) for f, b in patterns):
+            path.unlink()
+
+
 def fingerprint(module: str, tree: Path, sample: int = 0) -> str:
     """What a session's results depend on: the module, its tests and the shared fixtures. A session
     whose fingerprint changed starts again; the others resume across commits."""
@@ -159,7 +177,8 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int
     config, session = out / f"{name}.toml", out / f"{name}.sqlite"
     socket_path = out / "warm.sock"
     # init and the filters read the module and operators; the CPU limit is set after the baseline
-    config.write_text(config_text(module, timeout_s, socket_path, MIN_CPU_LIMIT_S))
+    numba_cache = out / "numba" / name
+    config.write_text(config_text(module, timeout_s, socket_path, MIN_CPU_LIMIT_S, numba_cache))
     stamp = out / f"{name}.fingerprint"
     wanted = fingerprint(module, tree, sample)
     whole = fingerprint(module, tree, 0)  # a session of every mutant serves any sample too
@@ -182,12 +201,17 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int
             if server.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError("mutation: the warm pytest server did not start")
             time.sleep(0.2)
-        baseline = warm_pytest.request(str(socket_path), pytest_args(module))
+        shutil.rmtree(numba_cache, ignore_errors=True)
+        baseline = warm_pytest.request(
+            str(socket_path), pytest_args(module), numba_cache=str(numba_cache),
+            numba_cache_shared=True,
+        )  # fmt: skip
         if baseline["code"] != 0:  # every mutant would count as killed
             sys.stdout.write(baseline["output"])
             raise RuntimeError(f"mutation: {tests_of(module)} fails without a mutant")
+        forget_importers(numba_cache, module)
         cpu_limit_s = max(MIN_CPU_LIMIT_S, CPU_LIMIT_FACTOR * baseline["cpu_s"])
-        config.write_text(config_text(module, timeout_s, socket_path, cpu_limit_s))
+        config.write_text(config_text(module, timeout_s, socket_path, cpu_limit_s, numba_cache))
         subprocess.run([BIN / "cosmic-ray", "exec", config, session], cwd=tree, check=True)
     finally:
         server.terminate()

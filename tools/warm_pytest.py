@@ -2,7 +2,7 @@
 imported the third-party libraries already, instead of paying their import again.
 
     python tools/warm_pytest.py serve SOCKET     # in the tree the mutants are applied to
-    python tools/warm_pytest.py run SOCKET [--cpu-limit S] -- PYTEST_ARGS...  # cosmic-ray's
+    python tools/warm_pytest.py run SOCKET [--cpu-limit S] [--numba-cache DIR] -- PYTEST_ARGS...
 
 Why: a mutant's tests take well under a second, but a fresh interpreter spends 6-9 s importing
 torch, scipy, numba and the rest before the first test runs, which made `make mutation` hours per
@@ -16,6 +16,12 @@ the CPU it burns, where a wall-clock limit also stops sound runs that a loaded m
 (pytest-timeout's 120 s did, and counted them as kills). When the client goes (cosmic-ray's
 timeout kills it), the server kills the child's process group, so a hung mutant does not keep
 running.
+
+With `--numba-cache DIR` the run's numba cache is a private copy of DIR, thrown away after. numba
+checks a cached function against its own file only, not against the functions it calls from other
+files: a caller compiled while a mutant of its callee was on disk keeps that mutant, and runs that
+shared one cache crashed or failed later with no mutant applied. DIR holds what the unmutated tests
+compiled, less the files that import the mutated module (tools/mutation.py).
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ import math
 import os
 import resource
 import selectors
+import shutil
 import signal
 import socket
 import sys
@@ -61,14 +68,27 @@ def serve(path: str) -> int:
         connection, _ = server.accept()
         with connection, tempfile.TemporaryFile() as output:
             request = json.loads(connection.makefile().readline())
-            reply = run_child(connection, request["args"], request.get("cpu_limit_s"), output)
+            numba_cache, shared = request.get("numba_cache"), request.get("numba_cache_shared")
+            private = tempfile.mkdtemp(prefix="numba-") if numba_cache and not shared else None
+            if private:  # the child's own copy of the cache it was given
+                shutil.copytree(numba_cache, private, dirs_exist_ok=True)
+            elif numba_cache:
+                os.makedirs(numba_cache, exist_ok=True)
+            try:
+                reply = run_child(
+                    connection, request["args"], request.get("cpu_limit_s"), output,
+                    numba_cache if shared else private,
+                )  # fmt: skip
+            finally:
+                if private:
+                    shutil.rmtree(private, ignore_errors=True)
             try:
                 connection.sendall((json.dumps(reply) + "\n").encode())
             except OSError:
                 pass  # the client is gone (timed out)
 
 
-def run_child(connection: socket.socket, args: list[str], cpu_limit_s, output) -> dict:
+def run_child(connection: socket.socket, args: list[str], cpu_limit_s, output, numba_cache) -> dict:
     """Fork, run pytest in the child under a CPU-time limit (RLIMIT_CPU: a mutant that loops
     forever is stopped by the CPU it burns, not by a wall clock that the machine's load
     stretches), and report its exit code, CPU seconds and the end of its output."""
@@ -80,6 +100,11 @@ def run_child(connection: socket.socket, args: list[str], cpu_limit_s, output) -
         if cpu_limit_s:
             limit = int(math.ceil(cpu_limit_s))
             resource.setrlimit(resource.RLIMIT_CPU, (limit, limit + 5))
+        if numba_cache:
+            os.environ["NUMBA_CACHE_DIR"] = numba_cache
+            import numba.core.config
+
+            numba.core.config.reload_config()
         import pytest
 
         try:
@@ -111,17 +136,27 @@ def run_child(connection: socket.socket, args: list[str], cpu_limit_s, output) -
 CPU_LIMIT_REACHED = "[warm_pytest] the run reached its CPU-time limit"
 
 
-def request(path: str, args: list[str], cpu_limit_s: float | None = None) -> dict:
-    """One run through the server: {"code", "cpu_s", "output"}."""
+def request(
+    path: str,
+    args: list[str],
+    cpu_limit_s: float | None = None,
+    numba_cache: str | None = None,
+    numba_cache_shared: bool = False,
+) -> dict:
+    """One run through the server: {"code", "cpu_s", "output"}. With `numba_cache` the run's
+    numba cache starts as a copy of that folder and is thrown away after (shared: the folder itself,
+    to fill it)."""
     client = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     client.connect(path)
-    client.sendall((json.dumps({"args": args, "cpu_limit_s": cpu_limit_s}) + "\n").encode())
+    message = {"args": args, "cpu_limit_s": cpu_limit_s, "numba_cache": numba_cache,
+               "numba_cache_shared": numba_cache_shared}  # fmt: skip
+    client.sendall((json.dumps(message) + "\n").encode())
     reply = client.makefile().readline()
     return json.loads(reply) if reply.strip() else {"code": 96, "cpu_s": None, "output": ""}
 
 
-def run(path: str, args: list[str], cpu_limit_s: float | None) -> int:
-    answer = request(path, args, cpu_limit_s)
+def run(path: str, args: list[str], cpu_limit_s: float | None, numba_cache: str | None) -> int:
+    answer = request(path, args, cpu_limit_s, numba_cache)
     sys.stdout.write(answer["output"])  # cosmic-ray keeps it with the mutant's result
     return int(answer["code"])
 
@@ -131,12 +166,12 @@ def main() -> int:
         return serve(sys.argv[2])
     if len(sys.argv) >= 4 and sys.argv[1] == "run" and "--" in sys.argv[3:]:
         split = sys.argv.index("--", 3)
-        options = sys.argv[3:split]
-        limit = float(options[1]) if options[:1] == ["--cpu-limit"] and len(options) == 2 else None
-        if options and limit is None:
-            print(f"warm_pytest: unknown options {options}", file=sys.stderr)
+        options = dict(zip(sys.argv[3:split:2], sys.argv[4:split:2], strict=False))
+        if len(sys.argv[3:split]) % 2 or set(options) - {"--cpu-limit", "--numba-cache"}:
+            print(f"warm_pytest: unknown options {sys.argv[3:split]}", file=sys.stderr)
             return 2
-        return run(sys.argv[2], sys.argv[split + 1 :], limit)
+        limit = float(options["--cpu-limit"]) if "--cpu-limit" in options else None
+        return run(sys.argv[2], sys.argv[split + 1 :], limit, options.get("--numba-cache"))
     print(__doc__.split("\n\n")[1], file=sys.stderr)
     return 2
 
