@@ -1,6 +1,7 @@
 """The replay buffer fed through the n-step window by a real episode stream."""
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -182,3 +183,27 @@ def test_a_saved_replay_with_other_dtypes_or_rows_is_refused(tmp_path, name, cha
     np.savez(tmp_path / "bad.npz", **arrays)
     with pytest.raises(ValueError, match=name):
         _buffer(4).load(tmp_path / "bad.npz")
+
+
+class _Planted:
+    """Unpickling one of these writes a file: the sign that a saved replay's pickle was run."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (Path.write_text, (Path(self.marker), "unpickled"))
+
+
+def test_a_saved_replay_holding_a_pickle_is_refused_without_running_it(tmp_path):
+    buffer = _buffer(4)
+    _fill(buffer, 3)
+    path = buffer.save(tmp_path / "replay.npz")
+    with np.load(path) as saved:
+        arrays = dict(saved)
+    marker = tmp_path / "ran"
+    arrays["action"] = np.array([_Planted(str(marker))] * 4, dtype=object)
+    np.savez(tmp_path / "pickled.npz", **arrays)  # numpy pickles object arrays
+    with pytest.raises(ValueError):
+        _buffer(4).load(tmp_path / "pickled.npz")
+    assert not marker.exists()
