@@ -12,17 +12,23 @@ from hypothesis import strategies as st
 from l2e.actors.actor import ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.messages import (
+    STEP_DTYPES,
     MessageError,
     Weights,
+    WeightsAnnouncement,
+    check_finished,
     decode_announcement,
     decode_credits,
     decode_error,
     decode_rollout,
     decode_weights,
+    encode_announcement,
     encode_body,
     encode_rollout,
     encode_weights,
+    pack_array,
     rollout_to_batch,
+    unpack_array,
 )
 from l2e.explore.state import ObservationSpec, StateConfig
 from l2e.sim.env import SimConfig
@@ -350,3 +356,72 @@ def test_a_message_names_its_schema_and_kind_or_is_refused(schema, kind, why):
     payload = msgpack.packb({"schema": schema, "kind": kind, "version": 1, "state": {}})
     with pytest.raises(MessageError, match=why):
         decode_weights(payload)
+
+
+# --- limits at their edges (mutants that survived make mutation) ------------------------------
+
+
+def test_the_default_byte_budget_is_256_mib_exactly():
+    def packed(shape):
+        return {"dtype": "uint8", "shape": shape, "data": b""}
+
+    with pytest.raises(MessageError, match="0 bytes for shape"):  # within budget: checked further
+        unpack_array(packed([1 << 14, 1 << 14]))
+    with pytest.raises(MessageError, match="over the 268435456 allowed"):
+        unpack_array(packed([1 << 14, (1 << 14) + 1]))
+
+
+def test_a_message_with_a_key_that_is_not_text_is_not_msgpack_we_read():
+    rollout, _ = _rollout(steps=3)
+    message = msgpack.unpackb(encode_rollout(rollout), raw=False)
+    message[7] = "an integer key"
+    with pytest.raises(MessageError, match="not msgpack"):
+        decode_rollout(msgpack.packb(message, use_bin_type=True), 32, 32)
+
+
+def test_a_one_step_rollout_is_accepted_and_an_empty_one_refused():
+    rollout, _ = _rollout(steps=1)
+    assert len(decode_rollout(encode_rollout(rollout), 32, 32)) == 1
+    message = msgpack.unpackb(encode_rollout(rollout), raw=False)
+    for key in ("obs_index", "next_index", "action", "reward", "done"):
+        message[key] = pack_array(np.zeros(0, STEP_DTYPES[key]))
+    message["finished"] = []
+    with pytest.raises(MessageError, match="0 transitions"):
+        decode_rollout(msgpack.packb(message, use_bin_type=True), 32, 32)
+
+
+def _summary(**change):
+    return {"actor_id": 1, "episode": 2, "home": "h", "explored_m2": 3.0, "collisions": 0,
+            "steps": 4, "policy_version": 5, **change}  # fmt: skip
+
+
+def test_episode_summaries_at_the_ends_of_their_ranges():
+    largest = (1 << 62) - 1
+    assert check_finished([_summary(episode=largest, explored_m2=1e5)], 1)
+    assert check_finished([_summary(explored_m2=100000)], 1)  # an integer area is a number too
+    for bad in (_summary(episode=1 << 62), _summary(explored_m2=1e5 + 0.5),
+                _summary(explored_m2=-0.5), _summary(explored_m2=True)):  # fmt: skip
+        with pytest.raises(MessageError):
+            check_finished([bad], 1)
+
+
+def test_credits_map_text_ids_to_non_negative_counts():
+    assert decode_credits(encode_body("credits", {"epoch": 3, "consumed": {"1": 4, "2": 0}})) == (
+        3, {"1": 4, "2": 0},
+    )  # fmt: skip
+    for consumed in ({"1": -1}, {"1": "4"}, {"1": True}, {"1": 2.0}):
+        with pytest.raises(MessageError, match="consumed maps"):
+            decode_credits(encode_body("credits", {"epoch": 3, "consumed": consumed}))
+
+
+@pytest.mark.parametrize("version", [0, 5, (1 << 40)])
+def test_an_announcement_round_trips(version):
+    decoded = decode_announcement(encode_announcement(WeightsAnnouncement(version)))
+    assert decoded == WeightsAnnouncement(version)
+
+
+@pytest.mark.parametrize("version", [-1, True, False, "3", 2.0, None])
+def test_an_announcement_of_anything_but_a_version_is_refused(version):
+    payload = msgpack.packb({"schema": 1, "kind": "announce", "version": version})
+    with pytest.raises(MessageError, match="non-negative integer"):
+        decode_announcement(payload)
