@@ -425,3 +425,59 @@ def test_an_announcement_of_anything_but_a_version_is_refused(version):
     payload = msgpack.packb({"schema": 1, "kind": "announce", "version": version})
     with pytest.raises(MessageError, match="non-negative integer"):
         decode_announcement(payload)
+
+
+def _message(rollout):
+    return msgpack.unpackb(encode_rollout(rollout), raw=False)
+
+
+def _decode(message):
+    return decode_rollout(msgpack.packb(message, use_bin_type=True), 32, 32)
+
+
+def test_rollout_ids_below_two_to_the_62_pass_and_that_one_does_not():
+    rollout, _ = _rollout(steps=2)
+    for key in ("actor_id", "episode", "policy_version"):
+        message = _message(rollout)
+        message[key] = (1 << 62) - 1
+        assert getattr(_decode(message), key) == (1 << 62) - 1
+        message[key] = 1 << 62
+        with pytest.raises(MessageError, match=key):
+            _decode(message)
+
+
+def test_a_rollout_of_one_state_passes_and_one_without_states_does_not():
+    rollout, _ = _rollout(steps=2)
+    message = _message(rollout)
+    one = {k: pack_array(v[:1]) for k, v in rollout.states.items()}
+    message["states"] = one
+    for key, value in (("obs_index", [0]), ("next_index", [0]), ("action", [0]),
+                       ("reward", [1.0]), ("done", [1.0])):  # fmt: skip
+        message[key] = pack_array(np.array(value, STEP_DTYPES[key]))
+    message["finished"] = []
+    assert len(_decode(message).states["image"]) == 1
+    message["states"] = {k: pack_array(v[:0]) for k, v in rollout.states.items()}
+    with pytest.raises(MessageError):
+        _decode(message)
+
+
+def test_steps_of_unequal_lengths_or_negative_indices_are_refused():
+    rollout, _ = _rollout(steps=4)
+    message = _message(rollout)
+    message["reward"] = pack_array(rollout.reward[:3])
+    with pytest.raises(MessageError, match="reward is float32"):
+        _decode(message)
+    for key in ("obs_index", "next_index"):
+        message = _message(rollout)
+        index = getattr(rollout, key).copy()
+        index[0] = -1
+        message[key] = pack_array(index)
+        with pytest.raises(MessageError, match=f"{key} outside"):
+            _decode(message)
+
+
+def test_an_episode_summary_with_a_negative_count_is_refused():
+    for key in ("actor_id", "episode", "collisions", "steps", "policy_version"):
+        with pytest.raises(MessageError, match=key):
+            check_finished([_summary(**{key: -1})], 1)
+        assert check_finished([_summary(**{key: 0})], 1)
