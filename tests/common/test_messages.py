@@ -481,3 +481,9 @@ def test_an_episode_summary_with_a_negative_count_is_refused():
         with pytest.raises(MessageError, match=key):
             check_finished([_summary(**{key: -1})], 1)
         assert check_finished([_summary(**{key: 0})], 1)
+
+
+def test_a_home_name_of_256_characters_passes_and_257_do_not():
+    assert check_finished([_summary(home="h" * 256)], 1)
+    with pytest.raises(MessageError, match="home must be text"):
+        check_finished([_summary(home="h" * 257)], 1)
