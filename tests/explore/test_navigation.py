@@ -400,3 +400,26 @@ def test_a_target_exactly_at_the_turn_threshold_is_driven_to():
         (0.0, 0.0, 0.0), 0.5, 10.0
     )
     assert v == 0.0
+
+
+@pytest.mark.parametrize("seed", [5044, 6141])
+def test_dijkstra_on_small_costmaps_with_steep_penalties(seed):
+    """Small grids where a few cells cost 5-100 times more: a wrong heap position settles a cell
+    before a cheaper way to it is found. These two (found by searching 20,000 such grids) show
+    the one heap-bookkeeping mutant that the larger random costmaps above do not."""
+    rng = np.random.default_rng(seed)
+    rows, cols = int(rng.integers(3, 7)), int(rng.integers(3, 7))
+    navigable = rng.random((rows, cols)) < 0.85
+    penalty = np.where(
+        rng.random((rows, cols)) < 0.4, rng.choice([5.0, 20.0, 100.0], (rows, cols)), 0.0
+    )
+    source = tuple(int(v) for v in np.argwhere(navigable)[0])
+    _, parent = _dijkstra(navigable, penalty, *source)
+    want = _scipy_costs(navigable, penalty, source)
+    for i, j in np.argwhere(np.isfinite(want) & (want > 0)).tolist():
+        cost, (a, b) = 0.0, (i, j)
+        while (a, b) != source:
+            pa, pb = divmod(int(parent[a, b]), cols)
+            cost += math.hypot(pa - a, pb - b) * (1.0 + penalty[a, b])
+            a, b = pa, pb
+        assert cost == pytest.approx(want[i, j], rel=1e-12)
