@@ -58,6 +58,11 @@ MIN_CPU_LIMIT_S = 60.0
 60 s); beyond that they loop, and the mutant counts as killed (by timeout)"""
 
 
+def dotted(module: str) -> str:
+    """l2e/explore/frontiers.py -> l2e.explore.frontiers"""
+    return module.replace("/", ".").removesuffix(".py")
+
+
 def tests_of(module: str) -> str:
     path = Path(module)
     return str(Path("tests") / path.parent.name / f"test_{path.name}")
@@ -145,7 +150,7 @@ def forget_importers(numba_cache: Path, module: str) -> None:
     """Drop from the unmutated tests' numba cache the module's own functions and those of every
     module that imports it, directly or not: their compiled code holds the module's code as it was
     (numba checks a cached function against its own file only), so a mutant must be compiled in."""
-    name = module.replace("/", ".").removesuffix(".py")
+    name = dotted(module)
     graph = grimp.build_graph("l2e")
     stale = {name} | graph.find_downstream_modules(name)  # grimp's downstream: its importers
     # numba files a function's cache as <cache>/<folder>_<hash of the folder's path>/<file>.<fn>...
@@ -173,7 +178,7 @@ def fingerprint(module: str, tree: Path, sample: int = 0) -> str:
 
 
 def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int) -> dict:
-    name = module.replace("/", ".").removesuffix(".py")
+    name = dotted(module)
     config, session = out / f"{name}.toml", out / f"{name}.sqlite"
     socket_path = out / "warm.sock"
     # init and the filters read the module and operators; the CPU limit is set after the baseline
@@ -183,9 +188,8 @@ def run_module(module: str, out: Path, tree: Path, timeout_s: float, sample: int
     wanted = fingerprint(module, tree, sample)
     whole = fingerprint(module, tree, 0)  # a session of every mutant serves any sample too
     held = stamp.read_text() if stamp.is_file() else None
-    if session.is_file() and held not in (wanted, whole):
-        session.unlink()  # the module or its tests changed since: its results no longer hold
-    if not session.is_file() or held not in (wanted, whole):
+    if held not in (wanted, whole) or not session.is_file():
+        session.unlink(missing_ok=True)  # the module or its tests changed: its results do not hold
         stamp.write_text(wanted)
     if not session.is_file():
         subprocess.run([BIN / "cosmic-ray", "init", config, session], cwd=tree, check=True)
@@ -293,7 +297,7 @@ def main() -> int:
         return 2
     rows = []
     for module in args.modules:
-        name = module.replace("/", ".").removesuffix(".py")
+        name = dotted(module)
         if args.report:
             if (out / f"{name}.sqlite").is_file():
                 rows.append(summarize(module, out / f"{name}.sqlite"))

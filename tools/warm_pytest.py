@@ -26,6 +26,7 @@ compiled, less the files that import the mutated module (tools/mutation.py).
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import json
 import math
@@ -68,17 +69,16 @@ def serve(path: str) -> int:
         connection, _ = server.accept()
         with connection, tempfile.TemporaryFile() as output:
             request = json.loads(connection.makefile().readline())
-            numba_cache, shared = request.get("numba_cache"), request.get("numba_cache_shared")
-            private = tempfile.mkdtemp(prefix="numba-") if numba_cache and not shared else None
-            if private:  # the child's own copy of the cache it was given
-                shutil.copytree(numba_cache, private, dirs_exist_ok=True)
-            elif numba_cache:
-                os.makedirs(numba_cache, exist_ok=True)
+            cache, private = request.get("numba_cache"), None
+            if cache and not request.get("numba_cache_shared"):  # the run's own copy of it
+                private = tempfile.mkdtemp(prefix="numba-")
+                cache = shutil.copytree(cache, private, dirs_exist_ok=True)
+            elif cache:
+                os.makedirs(cache, exist_ok=True)
             try:
                 reply = run_child(
-                    connection, request["args"], request.get("cpu_limit_s"), output,
-                    numba_cache if shared else private,
-                )  # fmt: skip
+                    connection, request["args"], request.get("cpu_limit_s"), output, cache
+                )
             finally:
                 if private:
                     shutil.rmtree(private, ignore_errors=True)
@@ -162,18 +162,19 @@ def run(path: str, args: list[str], cpu_limit_s: float | None, numba_cache: str 
 
 
 def main() -> int:
-    if len(sys.argv) >= 3 and sys.argv[1] == "serve":
-        return serve(sys.argv[2])
-    if len(sys.argv) >= 4 and sys.argv[1] == "run" and "--" in sys.argv[3:]:
-        split = sys.argv.index("--", 3)
-        options = dict(zip(sys.argv[3:split:2], sys.argv[4:split:2], strict=False))
-        if len(sys.argv[3:split]) % 2 or set(options) - {"--cpu-limit", "--numba-cache"}:
-            print(f"warm_pytest: unknown options {sys.argv[3:split]}", file=sys.stderr)
-            return 2
-        limit = float(options["--cpu-limit"]) if "--cpu-limit" in options else None
-        return run(sys.argv[2], sys.argv[split + 1 :], limit, options.get("--numba-cache"))
-    print(__doc__.split("\n\n")[1], file=sys.stderr)
-    return 2
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    commands.add_parser("serve").add_argument("socket")
+    client = commands.add_parser("run")
+    client.add_argument("socket")
+    client.add_argument("--cpu-limit", type=float, help="CPU seconds the run may use")
+    client.add_argument("--numba-cache", help="a numba cache folder the run starts from a copy of")
+    argv = sys.argv[1:]
+    split = argv.index("--") if "--" in argv else len(argv)  # pytest's arguments follow --
+    args = parser.parse_args(argv[:split])
+    if args.command == "serve":
+        return serve(args.socket)
+    return run(args.socket, argv[split + 1 :], args.cpu_limit, args.numba_cache)
 
 
 if __name__ == "__main__":

@@ -155,6 +155,20 @@ def _scipy_costs(navigable, penalty, source):
     return dijkstra(graph, indices=source[0] * cols + source[1]).reshape(rows, cols)
 
 
+def _along_parents(parent, penalty, source, cell):
+    """The cost and length of the path the parents give from `cell` back to the source (each
+    parent an 8-neighbour)."""
+    cost = steps = 0.0
+    a, b = cell
+    while (a, b) != source:
+        pa, pb = divmod(int(parent[a, b]), parent.shape[1])
+        assert max(abs(pa - a), abs(pb - b)) == 1
+        step = math.hypot(pa - a, pb - b)
+        cost, steps = cost + step * (1.0 + penalty[a, b]), steps + step
+        a, b = pa, pb
+    return cost, steps
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_dijkstra_finds_scipys_shortest_costs_and_reports_the_chosen_paths_length(seed):
     rng = np.random.default_rng(seed)
@@ -167,17 +181,14 @@ def test_dijkstra_finds_scipys_shortest_costs_and_reports_the_chosen_paths_lengt
     assert np.array_equal(np.isfinite(length), np.isfinite(want))
     assert parent[source] == NO_PARENT and length[source] == 0.0
     for i, j in np.argwhere(np.isfinite(want) & (want > 0)).tolist():
-        cost = steps = 0.0
-        a, b = i, j
-        while (a, b) != source:  # back along the parents: each is an 8-neighbour
-            pa, pb = divmod(int(parent[a, b]), cols)
-            assert max(abs(pa - a), abs(pb - b)) == 1
-            step = math.hypot(pa - a, pb - b)
-            cost, steps = cost + step * (1.0 + penalty[a, b]), steps + step
-            a, b = pa, pb
+        cost, steps = _along_parents(parent, penalty, source, (i, j))
         assert cost == pytest.approx(want[i, j], rel=1e-12)
         assert length[i, j] == pytest.approx(steps, rel=1e-12)
     assert np.all(parent[~np.isfinite(want)] == NO_PARENT)
+
+
+def _digest(parent, length):
+    return hashlib.sha256(parent.tobytes() + length.tobytes()).hexdigest()[:16]
 
 
 def test_dijkstra_breaks_ties_as_recorded():
@@ -191,7 +202,7 @@ def test_dijkstra_breaks_ties_as_recorded():
         penalty = np.where(rng.random((30, 30)) < 0.3, 1.0, 0.0)  # few values: many ties
         source = tuple(int(v) for v in np.argwhere(navigable)[0])
         length, parent = _dijkstra(navigable, penalty, *source)
-        digests.append(hashlib.sha256(parent.tobytes() + length.tobytes()).hexdigest()[:16])
+        digests.append(_digest(parent, length))
     assert digests == RECORDED_TIE_DIGESTS
 
 
@@ -366,10 +377,6 @@ def test_the_distance_fields_default_proximity_weight_is_the_configs(two_rooms):
     assert not np.array_equal(default.parent, other.parent)  # the weight changes the paths here
 
 
-def _field_digest(field):
-    return hashlib.sha256(field.parent.tobytes() + field.distance_m.tobytes()).hexdigest()[:16]
-
-
 def test_the_costmaps_distance_fields_are_as_recorded(two_rooms):
     """The step penalty (the proximity weight times how far into the soft radius a cell lies,
     capped where the inflation radius begins, which only traversed cells pass) decides which path
@@ -384,7 +391,10 @@ def test_the_costmaps_distance_fields_are_as_recorded(two_rooms):
     strip = compute_distance_field(grid, (1.0, 1.5))
     assert np.isfinite(strip.distance_m[grid.xy_to_ij(2.0, 0.2)])  # the strip is reachable
     assert not np.isfinite(plain.distance_m[grid.xy_to_ij(2.0, 0.2)])
-    assert [_field_digest(plain), _field_digest(strip)] == RECORDED_FIELD_DIGESTS
+    assert [
+        _digest(plain.parent, plain.distance_m),
+        _digest(strip.parent, strip.distance_m),
+    ] == RECORDED_FIELD_DIGESTS
 
 
 RECORDED_FIELD_DIGESTS = ["9e15c79bac71c08e", "25ad29381e1830c5"]
@@ -417,9 +427,6 @@ def test_dijkstra_on_small_costmaps_with_steep_penalties(seed):
     _, parent = _dijkstra(navigable, penalty, *source)
     want = _scipy_costs(navigable, penalty, source)
     for i, j in np.argwhere(np.isfinite(want) & (want > 0)).tolist():
-        cost, (a, b) = 0.0, (i, j)
-        while (a, b) != source:
-            pa, pb = divmod(int(parent[a, b]), cols)
-            cost += math.hypot(pa - a, pb - b) * (1.0 + penalty[a, b])
-            a, b = pa, pb
-        assert cost == pytest.approx(want[i, j], rel=1e-12)
+        assert _along_parents(parent, penalty, source, (i, j))[0] == pytest.approx(
+            want[i, j], rel=1e-12
+        )

@@ -115,16 +115,23 @@ def test_a_loaded_replay_goes_on_filling_after_what_it_loaded(tmp_path):
     assert again.horizon.tolist()[:4] == [1.0, 2.0, 3.0, 1.0]
 
 
-def test_a_saved_replay_that_lies_about_its_size_is_refused(tmp_path):
+def _tampered(tmp_path, **changes):
+    """A 3-transition replay of a 4-slot buffer saved, then saved again with some arrays changed
+    (each change maps the saved array to the one written)."""
     buffer = _buffer(4)
     _fill(buffer, 3)
-    path = buffer.save(tmp_path / "replay.npz")
-    with np.load(path) as saved:
+    with np.load(buffer.save(tmp_path / "replay.npz")) as saved:
         arrays = dict(saved)
-    arrays["size"] = np.array(5)
-    np.savez(tmp_path / "bad.npz", **arrays)
+    for name, change in changes.items():
+        arrays[name] = change(arrays[name])
+    np.savez(tmp_path / "bad.npz", **arrays)  # numpy pickles object arrays
+    return tmp_path / "bad.npz"
+
+
+def test_a_saved_replay_that_lies_about_its_size_is_refused(tmp_path):
+    path = _tampered(tmp_path, size=lambda _: np.array(5))
     with pytest.raises(ValueError, match="action"):
-        _buffer(4).load(tmp_path / "bad.npz")
+        _buffer(4).load(path)
 
 
 def test_a_batch_goes_in_row_by_row_as_one_step_transitions():
@@ -175,14 +182,9 @@ def test_one_transition_is_enough_to_sample_and_add_defaults_to_one_step():
     ("action", lambda a: np.concatenate([a, a[:1]])),  # a row more than the size says
 ])  # fmt: skip
 def test_a_saved_replay_with_other_dtypes_or_rows_is_refused(tmp_path, name, change):
-    buffer = _buffer(4)
-    _fill(buffer, 3)
-    with np.load(buffer.save(tmp_path / "replay.npz")) as saved:
-        arrays = dict(saved)
-    arrays[name] = change(arrays[name])
-    np.savez(tmp_path / "bad.npz", **arrays)
+    path = _tampered(tmp_path, **{name: change})
     with pytest.raises(ValueError, match=name):
-        _buffer(4).load(tmp_path / "bad.npz")
+        _buffer(4).load(path)
 
 
 class _Planted:
@@ -196,14 +198,8 @@ class _Planted:
 
 
 def test_a_saved_replay_holding_a_pickle_is_refused_without_running_it(tmp_path):
-    buffer = _buffer(4)
-    _fill(buffer, 3)
-    path = buffer.save(tmp_path / "replay.npz")
-    with np.load(path) as saved:
-        arrays = dict(saved)
     marker = tmp_path / "ran"
-    arrays["action"] = np.array([_Planted(str(marker))] * 4, dtype=object)
-    np.savez(tmp_path / "pickled.npz", **arrays)  # numpy pickles object arrays
+    path = _tampered(tmp_path, action=lambda _: np.array([_Planted(str(marker))] * 4, object))
     with pytest.raises(ValueError):
-        _buffer(4).load(tmp_path / "pickled.npz")
+        _buffer(4).load(path)
     assert not marker.exists()
