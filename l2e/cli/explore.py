@@ -9,6 +9,7 @@ from pathlib import Path
 
 from l2e.cli.options import add_config_args, sim_config
 from l2e.sim.homes import BUILTIN_HOMES
+from l2e.sim.sensor_profiles import SENSOR_PROFILES
 
 
 def _sim_config(args) -> object:
@@ -165,7 +166,7 @@ def _add_explore(sub) -> None:
     )
     explore.add_argument("--checkpoint", help="checkpoint for --planner l2e")
     explore.add_argument("--seed", type=int, default=0, help="start-pose seed")
-    explore.add_argument("--sensor", choices=["narrow", "lidar"], help="robot sensor profile")
+    explore.add_argument("--sensor", choices=list(SENSOR_PROFILES), help="robot sensor profile")
     explore.add_argument("--budget", type=float, help="time budget in s (default: the home's)")
     add_config_args(explore, positional=False, help="run config YAML: its sim section sets the env")
     explore.add_argument(
@@ -203,7 +204,7 @@ def _add_bench(sub) -> None:
     bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")
     bench.add_argument("--lambdas", help="NF+IG lambda sweep, e.g. 1,5,10,20,50")
     bench.add_argument("--workers", type=int, help="worker processes (default: one per core)")
-    bench.add_argument("--sensor", choices=["narrow", "lidar"])
+    bench.add_argument("--sensor", choices=list(SENSOR_PROFILES))
     bench.add_argument("--budget", type=float, help="time budget in s for every home")
     bench.add_argument("--budget-scale", type=float,
                        help="multiply every home's budget, e.g. 0.5 where the baselines saturate")  # fmt: skip

@@ -10,6 +10,8 @@ import sys
 import threading
 from dataclasses import asdict
 
+from l2e.sim.sensor_profiles import SENSOR_PROFILES
+
 SERVE_HELP = """\
 Run the explorer as a ROS 2 node over rmw_zenoh (ROS 2 Jazzy's Zenoh middleware): it reads the
 map (nav_msgs/OccupancyGrid) and the robot's pose (tf map -> base_link, or a PoseStamped topic),
@@ -193,7 +195,7 @@ def add_robot_commands(sub) -> None:
     robot.add_argument(
         "--seed", type=int, default=0, help="the episode's seed: start pose as in l2e explore"
     )
-    robot.add_argument("--sensor", choices=["narrow", "lidar"], help="robot sensor profile")
+    robot.add_argument("--sensor", choices=list(SENSOR_PROFILES), help="robot sensor profile")
     robot.add_argument("--budget", type=_positive, help="time budget in s (default: the home's)")
     robot.add_argument("--domain-id", type=_domain_id, default=0, help="ROS_DOMAIN_ID")
     robot.add_argument("--realtime", action="store_true",

@@ -40,7 +40,8 @@ class SimConfig:
     """built-in name, HouseExpo .json path, `generated:SEED`, `generated` (a new seed per episode),
     or `plans:FOLDER[#train|heldout]` (a random plan of the folder, or of one half, per episode)"""
     sensor_profile: str = "narrow"
-    """`narrow` (70 deg, 4 m) or `lidar` (360 deg)"""
+    """a key of `rangefinder.SENSOR_PROFILES`: `narrow` (70 deg, 4 m), `wide` (120 deg, 6 m) or
+    `lidar` (360 deg, 6 m)"""
     time_budget_s: float | None = None
     """None uses the home's budget"""
     time_budget_scale: float = 1.0

@@ -48,3 +48,11 @@ def test_mistakes_are_one_line_and_exit_2(capsys):
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 3 and all(line.startswith("l2e explore: error: ") for line in lines)
     assert "did you mean 'nf'" in lines[0] and "sonar" in lines[2]
+
+
+def test_every_sensor_profile_runs_an_episode(capsys):
+    for sensor in ("wide", "lidar"):
+        args = ["explore", "--home", "empty_home_1", "--planner", "nf", "--sensor", sensor]
+        assert main([*args, "--json", "--set", "sim.time_budget_s=5"]) == 0
+        result = json.loads(capsys.readouterr().out)
+        assert result["sim_time_s"] <= 5.0 and result["explored_m2"] > 0
