@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench mutation scaling docs clean baselines tour-sweep lambda-sweep train train-many table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
+.PHONY: setup run test lint bench mutation scaling docs clean baselines tour-sweep lambda-sweep train train-many goals goal-table table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
 $(BIN)/l2e: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -158,6 +158,28 @@ train-many: setup
 table2-eval: setup
 	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --out runs/table2 --planners $(BASELINES),$(TABLE2_PLANNERS)
 	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --out runs/table2_heldout --planners $(BASELINES),$(TABLE2_PLANNERS)
+
+# #26's goal table for a config's three training seeds (GOAL_RUNS, trained with make train-many):
+# each policy, sampled at its picked temperature, on the built-in homes at the paper's and at half
+# budgets, on the held-out plans, on the large suite with six times its budgets (T90 and AUC:
+# at 1x no rule reaches 90 %), and with the wide and lidar sensors at budgets where the rules do not
+# map the homes (SENSOR_SCALE); the rules' episodes come from make baselines where they were played
+# on the same seeds and budgets. Then the table over the seeds (runs/goals/table.md).
+GOAL_RUNS ?= train_mix_plans_tour train_mix_plans_tour_seed1 train_mix_plans_tour_seed2
+GOAL_POLICIES = $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),l2e:runs/$(a)/best.pt))
+GOAL_OUT ?= runs/goals
+SENSOR_SCALE ?= 0.25
+goals: setup
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(GOAL_POLICIES) --include runs/baselines/episodes.json --out $(GOAL_OUT)/homes
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(RULES),$(GOAL_POLICIES) --budget-scale 0.5 --out $(GOAL_OUT)/tight
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --planners $(GOAL_POLICIES) --include runs/baselines_plans/episodes.json --out $(GOAL_OUT)/plans
+	$(BIN)/l2e bench --homes large --seeds 1 --budget-scale 6 --planners ig,$(GOAL_POLICIES) --include runs/baselines_large_long/episodes.json --out $(GOAL_OUT)/large
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor wide --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_POLICIES) --out $(GOAL_OUT)/wide
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor lidar --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_POLICIES) --out $(GOAL_OUT)/lidar
+	$(MAKE) goal-table
+
+goal-table: setup
+	$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_POLICIES) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/table.md
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch
