@@ -207,6 +207,8 @@ class Learner:
     def save(self, path: str | Path, extra: dict | None = None) -> Path:
         """Everything to resume: model, target, optimizers, counters (written atomically)."""
         state = self._acting_state(extra)
+        if self.phase == "bc":
+            state["bc_optimizer"] = self.bc_optimizer.state_dict()
         if self.phase == "sac":
             state |= {
                 "target": self.target.state_dict(),
@@ -235,6 +237,8 @@ class Learner:
             state["bc_updates"],
             state["sac_updates"],
         )
+        if state["phase"] == "bc" and "bc_optimizer" in state:
+            self.bc_optimizer.load_state_dict(state["bc_optimizer"])
         if state["phase"] == "sac":
             self._start_sac()
             self.target.load_state_dict(state["target"])

@@ -43,6 +43,9 @@ BC_METRICS_TEMPLATE = {"phase": "bc", "update": 0, "bc/loss": 0.0, "bc/train_agr
 CHECKPOINT = "checkpoint.pt"
 REPLAY = "replay.npz"
 """the replay's transitions, saved every `learner_loop.replay_checkpoint_period_s` and at shutdown"""
+DEMOS, HOLDOUT = "demos.npz", "holdout.npz"
+"""the demonstrations to clone and those kept out to measure agreement, saved with every checkpoint
+while behaviour cloning has not finished: a run stopped before or during BC resumes it"""
 VERSION_RESUME_BITS = 32
 
 
@@ -123,6 +126,8 @@ class LearnerProcess:
             )
             if (run_dir / REPLAY).is_file():
                 self.restored = self.learner.replay.load(run_dir / REPLAY)
+            if self.learner.phase == "bc":
+                self._restore_demonstrations()
         self.alive: set[str] = set()
         self.versions: dict[int, int] = {}
         """the weights version each actor last acted with"""
@@ -134,6 +139,17 @@ class LearnerProcess:
         self.start = time.monotonic()
         self.received_at_start = self.counters["received"]
         self.updates_at_start = self.learner.sac_updates
+
+    def _restore_demonstrations(self) -> None:
+        """Back to BC where it stopped: the demonstrations from their files, or, when they are
+        missing (a kill before the first checkpoint that had them), collected again from none."""
+        learner = self.learner
+        if (self.run_dir / DEMOS).is_file():
+            learner.demos.load(self.run_dir / DEMOS)
+            if (self.run_dir / HOLDOUT).is_file():
+                learner.holdout.load(self.run_dir / HOLDOUT)
+        else:
+            self.counters["demo_episodes"] = 0
 
     def open(self, session: zenoh.Session, log: McapLog) -> None:
         """Liveliness, the bounded transitions queue, actor presence, errors, status, weights."""
@@ -240,7 +256,8 @@ class LearnerProcess:
     def clone(self, stop: threading.Event) -> None:
         """Behaviour cloning on the demonstrations, then SAC starts and its weights go out."""
         learner = self.learner
-        for update in range(self.config.learner.bc.updates):
+        # from where a resumed run stopped; a stop leaves BC unfinished (the checkpoint says "bc")
+        for update in range(learner.bc_updates, self.config.learner.bc.updates):
             metrics = learner.bc_step()
             # keep draining: a full queue would stall zenoh's receive thread (and queries)
             while (sample := self.queue.try_recv()) is not None:
@@ -249,7 +266,7 @@ class LearnerProcess:
                 self.log.write("/learner/bc", {"phase": "bc", "update": update, **metrics},
                                "l2e.BCMetrics", BC_METRICS_TEMPLATE)  # fmt: skip
             if stop.is_set():
-                break
+                return
         agreement = learner.holdout_agreement()
         self.log.write("/learner/bc", {"phase": "bc_done", "bc/holdout_agreement": agreement},
                        "l2e.BCMetrics", BC_METRICS_TEMPLATE)  # fmt: skip
@@ -308,9 +325,17 @@ class LearnerProcess:
 
     def save(self, replay: bool = False) -> None:
         extra = {"counters": self.counters, "config": to_dict(self.config)}
-        self.learner.save(self.run_dir / CHECKPOINT, extra)
-        if replay and len(self.learner.replay):
-            self.learner.replay.save(self.run_dir / REPLAY)
+        learner = self.learner
+        cloning = learner.phase == "bc"
+        learner.save(self.run_dir / CHECKPOINT, extra)
+        # while cloning, the replay and the demonstrations go with every checkpoint (they are
+        # small then), so that the counters and the buffers a resume reads agree
+        if (replay or cloning) and len(learner.replay):
+            learner.replay.save(self.run_dir / REPLAY)
+        if cloning and len(learner.demos):
+            learner.demos.save(self.run_dir / DEMOS)
+            if len(learner.holdout):
+                learner.holdout.save(self.run_dir / HOLDOUT)
 
 
 def run_learner(

@@ -1,15 +1,19 @@
 """The real learner and actor loops over zenoh on loopback; every wait is bounded."""
 
+import threading
+
 import msgpack
 import numpy as np
+import torch
 import zenoh
 
-from l2e.common.mcaplog import read_messages
+from l2e.common.config import apply_overrides
+from l2e.common.mcaplog import McapLog, next_log_path, read_messages
 from l2e.common.messages import encode_body
 from l2e.common.signing import run_key
 from l2e.common.transport import Keys, TransportConfig, open_session
 from l2e.runs.actor_loop import run_actor
-from l2e.runs.learner_loop import run_learner
+from l2e.runs.learner_loop import LearnerProcess, run_learner
 from tests.common.test_messages import crash_messages
 from tests.conftest import (
     Running,
@@ -170,3 +174,86 @@ def test_a_flood_and_oversized_messages_do_not_stop_training(tmp_path):
         status_sub.undeclare()
         session.close()
         stop_all([actor, learner])
+
+
+class SetAfter(threading.Event):
+    """A stop that reads as set from its `checks`-th question on: a Ctrl-C that arrives while BC
+    runs, at a known update (clone asks once per update)."""
+
+    def __init__(self, checks: int) -> None:
+        super().__init__()
+        self.left = checks
+
+    def is_set(self) -> bool:
+        self.left -= 1
+        return self.left < 0 or super().is_set()
+
+
+def _learner_with_demonstrations(config, run_dir, resume, actor=None):
+    """A LearnerProcess on its own session; with `actor` running, fed until BC can start."""
+    process = LearnerProcess(config, run_dir, resume)
+    session = open_session(config.transport)
+    process.open(session, McapLog(next_log_path(run_dir, "learner")))
+    if actor is not None:
+
+        def step() -> bool:  # one turn of run_learner's loop, before its training
+            process.poll_peers()
+            while process.take_rollout():
+                pass
+            process.publish_status()
+            return process.demos_complete()
+
+        wait_for(step, 60, "demonstrations")
+    return process, session
+
+
+def _close(process, session):
+    process.close()
+    process.log.close()
+    session.close()
+
+
+def test_a_stop_during_behaviour_cloning_resumes_it_where_it_stopped(tmp_path):
+    config = tiny_config("bc-resume", free_port(), sac_env_steps=100_000)
+    config = apply_overrides(config, {"learner": {"bc": {"updates": 8, "demo_episodes": 2}}})
+    actor = Running(run_actor, config, 0, tmp_path / "actor")
+    try:
+        process, session = _learner_with_demonstrations(config, tmp_path, False, actor)
+        try:
+            process.clone(SetAfter(3))  # the fourth update's check sees the stop
+        finally:
+            _close(process, session)
+        # what arrived until the stop, the demonstrations that came in during BC included
+        demos, holdout = len(process.learner.demos), len(process.learner.holdout)
+    finally:
+        actor.join(20)
+    saved = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert saved["phase"] == "bc" and saved["bc_updates"] == 4  # not cut to SAC after 4 of 8
+    assert saved["bc_optimizer"]["state"][0]["step"] == 4
+    assert demos > 0 and holdout > 0
+
+    process, session = _learner_with_demonstrations(config, tmp_path, True)
+    try:
+        learner = process.learner
+        assert learner.phase == "bc" and learner.bc_updates == 4
+        assert (len(learner.demos), len(learner.holdout)) == (demos, holdout)
+        assert process.demos_complete()  # no demonstrations to collect again
+        assert learner.bc_optimizer.state_dict()["state"][0]["step"] == 4
+        process.clone(threading.Event())
+        assert learner.phase == "sac" and learner.bc_updates == 8
+    finally:
+        _close(process, session)
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=True)["phase"] == "sac"
+
+
+def test_a_bc_resume_without_the_demonstrations_collects_them_again(tmp_path):
+    config = tiny_config("bc-lost", free_port())
+    process, session = _learner_with_demonstrations(config, tmp_path, False)
+    process.counters["demo_episodes"] = 1  # as if they had come in, but their file is lost
+    _close(process, session)
+    assert not (tmp_path / "demos.npz").exists()
+    process, session = _learner_with_demonstrations(config, tmp_path, True)
+    try:
+        assert process.counters["demo_episodes"] == 0 and not process.demos_complete()
+    finally:
+        _close(process, session)
