@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: setup run test lint bench mutation scaling docs clean baselines tour-sweep lambda-sweep train train-many goals goal-table table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
+.PHONY: setup run test lint bench mutation scaling docs clean baselines tour-sweep lambda-sweep train train-many goals goal-table extend curve table1 table1-tight fig4 floorplans floorplans-heldout table2 table2-eval headroom results
 
 $(BIN)/l2e: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -180,6 +180,22 @@ goals: setup
 
 goal-table: setup
 	$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_POLICIES) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/table.md
+
+# #26's learning curve: each of GOAL_RUNS trained on from its checkpoint to DECISIONS SAC decisions
+# (replay, optimizers and epoch snapshots kept; best.pt, the goal table's policy, untouched), e.g.
+# make extend DECISIONS=19200, then 38400 and 76800 (2x, 4x, 8x; a cut run resumes with the same
+# command); then make curve plays the snapshots at CURVE_POINTS against the rules (runs/curve)
+DECISIONS ?= 19200
+CURVE_POINTS ?= 9600,19200
+extend: setup
+	for c in $(foreach a,$(GOAL_RUNS),$(call config,$(a))); do \
+	  a=$$(basename $$c .yaml); \
+	  $(BIN)/l2e launch $$c --run-id $$a --quiet --resume --set schedule.sac_env_steps=$(DECISIONS) $(LAUNCH_SET) || exit 1; \
+	done
+
+curve: setup
+	$(BIN)/python -m l2e.evaluation.learning_curve --runs $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),runs/$(a))) --points $(CURVE_POINTS) --baselines runs/baselines/episodes.json --out runs/curve
+	cp runs/curve/curve.png docs/results/learning_curve.png
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then
 # make table1 floorplans RUN=train_fh2_switch
