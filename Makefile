@@ -167,19 +167,23 @@ table2-eval: setup
 # on the same seeds and budgets. Then the table over the seeds (runs/goals/table.md).
 GOAL_RUNS ?= train_mix_plans_tour train_mix_plans_tour_seed1 train_mix_plans_tour_seed2
 GOAL_POLICIES = $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),l2e:runs/$(a)/best.pt))
+# played beside them and tabulated apart: the policy shipped before (one run of its config)
+GOAL_REFERENCE ?= l2e:l2e/checkpoints/l2e_default.pt
+GOAL_PLAYED = $(GOAL_POLICIES)$(if $(GOAL_REFERENCE),$(comma)$(GOAL_REFERENCE))
 GOAL_OUT ?= runs/goals
 SENSOR_SCALE ?= 0.25
 goals: setup
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(GOAL_POLICIES) --include runs/baselines/episodes.json --out $(GOAL_OUT)/homes
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(RULES),$(GOAL_POLICIES) --budget-scale 0.5 --out $(GOAL_OUT)/tight
-	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --planners $(GOAL_POLICIES) --include runs/baselines_plans/episodes.json --out $(GOAL_OUT)/plans
-	$(BIN)/l2e bench --homes large --seeds 1 --budget-scale 6 --planners ig,$(GOAL_POLICIES) --include runs/baselines_large_long/episodes.json --out $(GOAL_OUT)/large
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor wide --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_POLICIES) --out $(GOAL_OUT)/wide
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor lidar --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_POLICIES) --out $(GOAL_OUT)/lidar
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(GOAL_PLAYED) --include runs/baselines/episodes.json --out $(GOAL_OUT)/homes
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(RULES),$(GOAL_PLAYED) --budget-scale 0.5 --out $(GOAL_OUT)/tight
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --planners $(GOAL_PLAYED) --include runs/baselines_plans/episodes.json --out $(GOAL_OUT)/plans
+	$(BIN)/l2e bench --homes large --seeds 1 --budget-scale 6 --planners ig,$(GOAL_PLAYED) --include runs/baselines_large_long/episodes.json --out $(GOAL_OUT)/large
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor wide --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) --out $(GOAL_OUT)/wide
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor lidar --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) --out $(GOAL_OUT)/lidar
 	$(MAKE) goal-table
 
 goal-table: setup
 	$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_POLICIES) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/table.md
+	$(if $(GOAL_REFERENCE),$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_REFERENCE) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/reference.md)
 
 # #26's learning curve: each of GOAL_RUNS trained on from its checkpoint to DECISIONS SAC decisions
 # (replay, optimizers and epoch snapshots kept; best.pt, the goal table's policy, untouched), e.g.
