@@ -104,3 +104,11 @@ def test_the_table_is_written_where_asked(tmp_path, capsys):
     assert out.read_text() == capsys.readouterr().out
     assert "sensor wide: mean margin" in out.read_text()
     assert json.loads((tmp_path / "episodes.json").read_text())[0]["planner"] == "nf"
+
+
+def test_one_policy_gets_no_interval_rather_than_nan(tmp_path):
+    runs = [episode("a", "nf", s, 50.0) for s in range(2)]
+    runs += [episode("a", "l2e:x", s, 55.0) for s in range(2)]
+    write_outputs(runs, tmp_path)
+    table = goal_table(["l2e:x"], homes=tmp_path / "episodes.json")
+    assert "nan" not in table and "+10.0 (one run, no interval)" in table
