@@ -10,7 +10,9 @@ training size of deploy/train_mix_plans.yaml; K_max = 32 with 12 valid viewpoint
 - `now`: the embedding lookup and the split first layer (the same numbers; tests/common/test_model.py);
 - `now + compile`: `learner.compile: true` (its compile time is reported apart);
 - `now, attention head`: `model.scoring: attention` (2 layers, 64-wide tokens, 4 heads), the
-  viewpoints attending to each other before they are scored (#26's lever), without compile.
+  viewpoints attending to each other before they are scored (#26's lever), without compile;
+- `now, attention + relative`: the same with `model.attention_relative: true`, each head's
+  attention biased by the pairs' offsets and distances.
 Each rate is the best of three timed blocks (the machine is shared: the best is the least disturbed).
 """
 
@@ -114,8 +116,13 @@ def main() -> None:
     data = random_batch(1024, rng, args.image)
     rows = []
     for threads in [int(t) for t in args.threads.split(",")]:
-        for variant in ("before", "now", "now + compile", "now, attention head"):
-            model = ModelConfig(scoring="attention" if "attention" in variant else "mlp")
+        variants = ("before", "now", "now + compile", "now, attention head",
+                    "now, attention + relative")  # fmt: skip
+        for variant in variants:
+            model = ModelConfig(
+                scoring="attention" if "attention" in variant else "mlp",
+                attention_relative="relative" in variant,
+            )
             config = LearnerConfig(model=model, threads=threads, replay_capacity=1024,
                                    compile=variant.endswith("compile"))  # fmt: skip
             config = replace(config, sac=replace(config.sac, batch_size=args.batch))

@@ -62,6 +62,11 @@ class ModelConfig:
     """`attention` only: the width of a viewpoint token"""
     attention_layers: int = 2
     attention_heads: int = 4
+    attention_relative: bool = False
+    """`attention` only: each head also adds a learned bias to its attention logits from the two
+    viewpoints' relative position (their offset and distance in metres, from the forward/left
+    columns): ARiADNE's attention reads the graph's geometry the same way. Without it a token
+    must work out from its own features where the others lie"""
 
     def __post_init__(self) -> None:
         if self.scoring not in ("mlp", "attention"):
@@ -77,6 +82,8 @@ class ModelConfig:
                     f"token_dim ({self.token_dim}) must be a multiple of attention_heads "
                     f"({self.attention_heads})"
                 )
+        if self.attention_relative and self.scoring != "attention":
+            raise ValueError("attention_relative needs scoring 'attention'")
         if self.encoder not in ("small_cnn", "efficientnet_b0"):
             raise ValueError(f"unknown encoder '{self.encoder}' (small_cnn or efficientnet_b0)")
         if not 1 <= self.viewpoint_features <= POSITION_COLUMNS.start:
@@ -250,6 +257,14 @@ class ScoringHead(nn.Module):
         return scores
 
 
+RELATIVE_COLUMNS = slice(0, 2)
+"""the viewpoint columns that place it relative to the robot: forward and left, in units of
+RELATIVE_SCALE_M (l2e.explore.state.VIEWPOINT_FEATURE_NAMES)"""
+RELATIVE_SCALE_M = 5.0
+PAIR_SCALE_M = 5.0
+"""pair offsets enter the bias net in units of 5 m, the scale of a room"""
+
+
 class AttentionScoringHead(nn.Module):
     """Scores that see every viewpoint at once: each valid viewpoint becomes a token (its features
     through a small MLP, plus the world vector's projection), the tokens attend to each other
@@ -267,9 +282,15 @@ class AttentionScoringHead(nn.Module):
         token_dim: int = 64,
         layers: int = 2,
         heads: int = 4,
+        relative: bool = False,
     ) -> None:
         super().__init__()
+        self.heads = heads
         self.inputs = ViewpointInputs(viewpoint_features, tour_features, local_dim)
+        # (dx, dy, distance) of a pair -> one bias per head, shared by the layers
+        self.pair_bias = (
+            nn.Sequential(nn.Linear(3, 16), nn.ReLU(), nn.Linear(16, heads)) if relative else None
+        )
         self.embed = nn.Sequential(
             nn.Linear(self.inputs.dim, token_dim),
             nn.ReLU(),
@@ -289,15 +310,42 @@ class AttentionScoringHead(nn.Module):
 
     def forward(self, world: WorldFeatures, viewpoints_BKF, mask_BK) -> torch.Tensor:
         """Scores (B, K); masked entries are 0."""
+        # slots past the last valid one in the whole batch are padding in every state: no token
+        # attends to them and their scores are 0, so they are cut before the transformer, whose
+        # cost is linear in the slots (K_max 32, about 12 valid in a typical state)
+        b, k = mask_BK.shape
+        valid_slots = mask_BK.any(dim=0).nonzero()
+        used = int(valid_slots[-1]) + 1 if len(valid_slots) else 1
+        if used < k:
+            local = None if world.local is None else world.local[:, :used]
+            scores = self(WorldFeatures(world.vector, local), viewpoints_BKF[:, :used],
+                          mask_BK[:, :used])  # fmt: skip
+            return F.pad(scores, (0, k - used))
         tokens = self.embed(self.inputs(viewpoints_BKF, world.local))
         tokens = tokens + self.world(world.vector).unsqueeze(1)
         # a state without any valid viewpoint (a terminal next state) attends to its first slot,
         # so that no softmax runs over nothing; its scores are masked below all the same
         ignored = ~mask_BK
         ignored[:, 0] &= mask_BK.any(dim=1)
-        tokens = self.attention(tokens, src_key_padding_mask=ignored)
+        if self.pair_bias is None:
+            tokens = self.attention(tokens, src_key_padding_mask=ignored)
+        else:
+            tokens = self.attention(tokens, mask=self._pair_mask(viewpoints_BKF, ignored))
         scores = self.score(tokens).squeeze(2)
         return scores.masked_fill(~mask_BK, 0.0)
+
+    def _pair_mask(self, viewpoints_BKF: torch.Tensor, ignored_BK: torch.Tensor) -> torch.Tensor:
+        """(B * heads, K, K) float attention mask: each pair's learned bias, and -inf where the
+        key is an ignored slot (the padding mask folded in, since a float mask and a bool
+        padding mask cannot be given together)"""
+        b, k = ignored_BK.shape
+        offsets_m = viewpoints_BKF[..., RELATIVE_COLUMNS] * RELATIVE_SCALE_M  # (B, K, 2)
+        pair_BKK2 = offsets_m.unsqueeze(1) - offsets_m.unsqueeze(2)  # [b, i, j] = j - i
+        distance_BKK1 = pair_BKK2.norm(dim=3, keepdim=True)
+        bias_BKKH = self.pair_bias(torch.cat([pair_BKK2, distance_BKK1], dim=3) / PAIR_SCALE_M)
+        bias_BHKK = bias_BKKH.permute(0, 3, 1, 2)
+        bias_BHKK = bias_BHKK.masked_fill(ignored_BK[:, None, None, :], float("-inf"))
+        return bias_BHKK.reshape(b * self.heads, k, k)
 
 
 class L2EModel(nn.Module):
@@ -341,7 +389,7 @@ class L2EModel(nn.Module):
             return AttentionScoringHead(
                 self.encoder.out_dim, config.viewpoint_features, config.local_dim,
                 config.tour_features, config.token_dim, config.attention_layers,
-                config.attention_heads,
+                config.attention_heads, config.attention_relative,
             )  # fmt: skip
         return ScoringHead(
             self.encoder.out_dim, config.hidden_dim, config.viewpoint_features, config.local_dim,

@@ -9,7 +9,10 @@ from l2e.explore.state import POSITION_COLUMNS
 from tests.conftest import TINY, _obs
 
 TINY_ATTENTION = replace(TINY, scoring="attention", token_dim=8, attention_heads=2)
-BOTH = pytest.mark.parametrize("config", [TINY, TINY_ATTENTION], ids=["mlp", "attention"])
+TINY_RELATIVE = replace(TINY_ATTENTION, attention_relative=True)
+BOTH = pytest.mark.parametrize(
+    "config", [TINY, TINY_ATTENTION, TINY_RELATIVE], ids=["mlp", "attention", "relative"]
+)
 
 
 def _scores(model, obs):
@@ -45,6 +48,28 @@ def test_padded_viewpoints_get_no_probability_and_no_nan(config):
 
 
 @BOTH
+def test_more_padding_slots_change_no_score(config):
+    # the attention head cuts the slots that are padding in the whole batch: the scores of the
+    # valid viewpoints must be those of the same states with fewer padding slots
+    torch.manual_seed(0)
+    model = L2EModel(config)
+    obs = _obs(3, 5, [5, 2, 0])
+    padded = {key: value.clone() for key, value in obs.items()}
+    padded["viewpoints"] = torch.cat(
+        [obs["viewpoints"], torch.randn(3, 27, obs["viewpoints"].shape[2])], 1
+    )
+    padded["action_mask"] = torch.cat(
+        [obs["action_mask"], torch.zeros(3, 27, dtype=obs["action_mask"].dtype)], 1
+    )
+    for few, many in zip(_scores(model, obs), _scores(model, padded), strict=True):
+        assert many.shape == (3, 32)
+        torch.testing.assert_close(many[:, :5], few)
+    # and the padded slots themselves score 0 (masked logits: MASKED_LOGIT)
+    q_many = _scores(model, padded)[1]
+    assert (q_many[:, 5:] == 0).all()
+
+
+@BOTH
 @pytest.mark.parametrize("k", [1, 2, 7, 32])
 def test_any_number_of_viewpoints(k, config):
     model = L2EModel(config)
@@ -54,7 +79,9 @@ def test_any_number_of_viewpoints(k, config):
     assert np.allclose(masked_policy(logits)[0].sum(dim=1).detach().numpy(), 1.0)
 
 
-@pytest.mark.parametrize("config, sees_others", [(TINY, False), (TINY_ATTENTION, True)])
+@pytest.mark.parametrize(
+    "config, sees_others", [(TINY, False), (TINY_ATTENTION, True), (TINY_RELATIVE, True)]
+)
 def test_only_the_attention_head_scores_a_viewpoint_by_the_others(config, sees_others):
     torch.manual_seed(0)
     model = L2EModel(config)
@@ -66,6 +93,28 @@ def test_only_the_attention_head_scores_a_viewpoint_by_the_others(config, sees_o
     assert bool((before - after).abs() > 1e-6) == sees_others
 
 
+def test_the_relative_bias_reads_pair_offsets_not_where_the_robot_is():
+    torch.manual_seed(0)
+    head = L2EModel(TINY_RELATIVE).policy
+    obs = _obs(2, 5, [5, 3])
+    ignored = ~obs["action_mask"].bool()
+    mask = head._pair_mask(obs["viewpoints"], ignored)
+    assert mask.shape == (2 * TINY_RELATIVE.attention_heads, 5, 5)
+    # padded keys are never attended to; every other entry is a finite bias
+    per_state = mask.reshape(2, TINY_RELATIVE.attention_heads, 5, 5)
+    assert torch.isneginf(per_state[1, :, :, 3:]).all()
+    assert torch.isfinite(per_state[0]).all() and torch.isfinite(per_state[1, :, :, :3]).all()
+    # the robot moving by the same offset from every viewpoint leaves the pairs as they are
+    shifted = obs["viewpoints"].clone()
+    shifted[..., 0] += 0.4
+    shifted[..., 1] -= 0.2
+    torch.testing.assert_close(head._pair_mask(shifted, ignored), mask)
+    # and one viewpoint moving changes its pairs' bias
+    moved = obs["viewpoints"].clone()
+    moved[0, 2, 0] += 0.5
+    assert not torch.allclose(head._pair_mask(moved, ignored)[0], mask[0])
+
+
 def test_attention_settings_are_checked():
     with pytest.raises(ValueError, match="unknown scoring 'transformer'"):
         ModelConfig(scoring="transformer")
@@ -73,6 +122,8 @@ def test_attention_settings_are_checked():
         ModelConfig(scoring="attention", token_dim=10, attention_heads=4)
     with pytest.raises(ValueError, match="at least 1"):
         ModelConfig(scoring="attention", attention_layers=0)
+    with pytest.raises(ValueError, match="attention_relative needs scoring 'attention'"):
+        ModelConfig(attention_relative=True)
 
 
 def test_reset_heads_keeps_the_encoder():

@@ -11,10 +11,13 @@ from l2e.learner.sac import SACConfig
 from tests.conftest import TINY, _bandit_batch
 
 
-@pytest.mark.parametrize("scoring", ["mlp", "attention"])
+@pytest.mark.parametrize("scoring", ["mlp", "attention", "relative"])
 def test_sac_learns_a_decision_with_a_known_best_viewpoint(scoring):
     k = 4
-    model = replace(TINY, hidden_dim=64, scoring=scoring, token_dim=16, attention_heads=2)
+    model = replace(
+        TINY, hidden_dim=64, scoring="mlp" if scoring == "mlp" else "attention", token_dim=16,
+        attention_heads=2, attention_relative=scoring == "relative",
+    )  # fmt: skip
     config = LearnerConfig(model=model, pretrain=False, replay_capacity=4000, threads=1,
                            sac=SACConfig(batch_size=64, reward_scale=1.0, critic_lr=1e-3, actor_lr=1e-3))  # fmt: skip
     learner = Learner(config, 32, k)
