@@ -321,31 +321,54 @@ class AttentionScoringHead(nn.Module):
             scores = self(WorldFeatures(world.vector, local), viewpoints_BKF[:, :used],
                           mask_BK[:, :used])  # fmt: skip
             return F.pad(scores, (0, k - used))
-        tokens = self.embed(self.inputs(viewpoints_BKF, world.local))
-        tokens = tokens + self.world(world.vector).unsqueeze(1)
         # a state without any valid viewpoint (a terminal next state) attends to its first slot,
         # so that no softmax runs over nothing; its scores are masked below all the same
         ignored = ~mask_BK
         ignored[:, 0] &= mask_BK.any(dim=1)
+        # the tokens that take part, packed (N, D): every per-token layer (embedding, norms,
+        # projections, feed-forward, score) runs on them alone, not on the padding slots; only
+        # the attention itself runs on (B, K) slots, padded keys excluded by the mask
+        rows, slots = (~ignored).nonzero(as_tuple=True)
+        local = None if world.local is None else world.local[rows, slots]
+        tokens = self.embed(self.inputs(viewpoints_BKF[rows, slots], local))
+        tokens = tokens + self.world(world.vector)[rows]
         if self.pair_bias is None:
-            tokens = self.attention(tokens, src_key_padding_mask=ignored)
+            attend = ~ignored[:, None, None, :]  # (B, 1, 1, K): True where a key takes part
         else:
-            tokens = self.attention(tokens, mask=self._pair_mask(viewpoints_BKF, ignored))
-        scores = self.score(tokens).squeeze(2)
+            attend = self._pair_mask(viewpoints_BKF, ignored)
+        for layer in self.attention.layers:
+            # nn.TransformerEncoderLayer with norm_first, ReLU and no dropout, on packed tokens;
+            # its parameters are the ones used, so checkpoints and the module's own forward agree
+            # (tests/common/test_model.py compares the two)
+            tokens = tokens + self._self_attention(
+                layer, layer.norm1(tokens), rows, slots, b, k, attend
+            )
+            tokens = tokens + layer.linear2(F.relu(layer.linear1(layer.norm2(tokens))))
+        packed = self.score(tokens).squeeze(1)
+        scores = packed.new_zeros(b, k).index_put((rows, slots), packed)
         return scores.masked_fill(~mask_BK, 0.0)
 
+    def _self_attention(self, layer, tokens_ND, rows, slots, b: int, k: int, attend):
+        """Multi-head self-attention of packed tokens: the projections on the N tokens, the
+        scaled dot products on their (B, K) slots"""
+        attention = layer.self_attn
+        d = tokens_ND.shape[1]
+        qkv_N3D = F.linear(tokens_ND, attention.in_proj_weight, attention.in_proj_bias)
+        qkv_BK3D = qkv_N3D.new_zeros(b, k, 3 * d).index_put((rows, slots), qkv_N3D)
+        q, key, value = qkv_BK3D.view(b, k, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4)
+        out_BHKd = F.scaled_dot_product_attention(q, key, value, attn_mask=attend)
+        out_ND = out_BHKd.transpose(1, 2).reshape(b, k, d)[rows, slots]
+        return attention.out_proj(out_ND)
+
     def _pair_mask(self, viewpoints_BKF: torch.Tensor, ignored_BK: torch.Tensor) -> torch.Tensor:
-        """(B * heads, K, K) float attention mask: each pair's learned bias, and -inf where the
-        key is an ignored slot (the padding mask folded in, since a float mask and a bool
-        padding mask cannot be given together)"""
-        b, k = ignored_BK.shape
+        """(B, heads, K, K) float attention mask: each pair's learned bias, and -inf where the
+        key is an ignored slot"""
         offsets_m = viewpoints_BKF[..., RELATIVE_COLUMNS] * RELATIVE_SCALE_M  # (B, K, 2)
         pair_BKK2 = offsets_m.unsqueeze(1) - offsets_m.unsqueeze(2)  # [b, i, j] = j - i
         distance_BKK1 = pair_BKK2.norm(dim=3, keepdim=True)
         bias_BKKH = self.pair_bias(torch.cat([pair_BKK2, distance_BKK1], dim=3) / PAIR_SCALE_M)
         bias_BHKK = bias_BKKH.permute(0, 3, 1, 2)
-        bias_BHKK = bias_BHKK.masked_fill(ignored_BK[:, None, None, :], float("-inf"))
-        return bias_BHKK.reshape(b * self.heads, k, k)
+        return bias_BHKK.masked_fill(ignored_BK[:, None, None, :], float("-inf"))
 
 
 class L2EModel(nn.Module):

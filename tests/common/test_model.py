@@ -93,15 +93,52 @@ def test_only_the_attention_head_scores_a_viewpoint_by_the_others(config, sees_o
     assert bool((before - after).abs() > 1e-6) == sees_others
 
 
+def _scores_through_torch_transformer(head, world, viewpoints, mask):
+    """The attention head's scores through torch's own nn.TransformerEncoder forward on all K
+    slots, padded tokens included: what the head's packed computation must equal"""
+    tokens = head.embed(head.inputs(viewpoints, world.local))
+    tokens = tokens + head.world(world.vector).unsqueeze(1)
+    ignored = ~mask
+    ignored[:, 0] &= mask.any(dim=1)
+    if head.pair_bias is None:
+        tokens = head.attention(tokens, src_key_padding_mask=ignored)
+    else:
+        tokens = head.attention(tokens, mask=head._pair_mask(viewpoints, ignored).flatten(0, 1))
+    return head.score(tokens).squeeze(2).masked_fill(~mask, 0.0)
+
+
+@pytest.mark.parametrize("config", [TINY_ATTENTION, TINY_RELATIVE], ids=["attention", "relative"])
+def test_packed_attention_equals_torch_transformer_in_scores_and_gradients(config):
+    torch.manual_seed(0)
+    model = L2EModel(config)
+    obs = _obs(4, 7, [7, 3, 0, 5])
+    world = model.world(obs)
+    mask = obs["action_mask"].bool()
+    packed = model.qf1(world, obs["viewpoints"], mask)
+    reference = _scores_through_torch_transformer(model.qf1, world, obs["viewpoints"], mask)
+    torch.testing.assert_close(packed, reference)
+    grads = torch.autograd.grad(
+        packed.square().sum(), list(model.qf1.parameters()), allow_unused=True
+    )
+    expected = torch.autograd.grad(
+        reference.square().sum(), list(model.qf1.parameters()), allow_unused=True
+    )
+    for got, want in zip(grads, expected, strict=True):
+        if want is None:
+            assert got is None or not got.any()
+        else:
+            torch.testing.assert_close(got, want)
+
+
 def test_the_relative_bias_reads_pair_offsets_not_where_the_robot_is():
     torch.manual_seed(0)
     head = L2EModel(TINY_RELATIVE).policy
     obs = _obs(2, 5, [5, 3])
     ignored = ~obs["action_mask"].bool()
     mask = head._pair_mask(obs["viewpoints"], ignored)
-    assert mask.shape == (2 * TINY_RELATIVE.attention_heads, 5, 5)
+    assert mask.shape == (2, TINY_RELATIVE.attention_heads, 5, 5)
     # padded keys are never attended to; every other entry is a finite bias
-    per_state = mask.reshape(2, TINY_RELATIVE.attention_heads, 5, 5)
+    per_state = mask
     assert torch.isneginf(per_state[1, :, :, 3:]).all()
     assert torch.isfinite(per_state[0]).all() and torch.isfinite(per_state[1, :, :, :3]).all()
     # the robot moving by the same offset from every viewpoint leaves the pairs as they are
