@@ -7,3 +7,4 @@ base: ../train_mix_plans.yaml
 run_name: train_mix_plans_attention
 learner:
   model: {scoring: attention}
+  compile: true   # the image encoder compiled: 1.5x the SAC updates/s on 2 cores (docs/learning.md)
