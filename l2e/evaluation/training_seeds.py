@@ -270,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m l2e.evaluation.training_seeds",
         description="The goal table of a training config from `l2e bench` runs: each measure per "
-        "policy (one per training seed), their mean and 95 %% Student-t interval, and whether the "
+        "policy (one per training seed), their mean and 95 % Student-t interval, and whether the "
         "goal is met. The baselines are the bench run's other planners.",
     )
     parser.add_argument("--policies", required=True,
