@@ -134,14 +134,17 @@ def markdown(curve: list[CurvePoint], base: int) -> str:
     for n in sorted({p.decisions for p in curve}):
         at = [p for p in curve if p.decisions == n]
         margins = np.array([p.margin_pct for p in at])
-        half = (
-            t_half_width(float(margins.std(ddof=1)), len(margins)) if len(at) > 1 else float("nan")
-        )
+        if len(at) > 1:
+            mean = (
+                f"{margins.mean():+.1f} ± {t_half_width(float(margins.std(ddof=1)), len(at)):.1f}"
+            )
+        else:  # one run is an anecdote: no interval to print
+            mean = f"{margins.mean():+.1f} (one run, no interval)"
         walls = [p.wall_min for p in at if p.wall_min is not None]
         wall = f"{np.mean(walls):.0f}" if walls else "-"
         lines.append(
             f"| {n:,} | {n / base:g} | {' / '.join(f'{m:+.1f}' for m in margins)} | "
-            f"{margins.mean():+.1f} ± {half:.1f} | {np.mean([p.explored_m2 for p in at]):.1f} | "
+            f"{mean} | {np.mean([p.explored_m2 for p in at]):.1f} | "
             f"{wall} |"
         )
     return "\n".join(lines) + "\n"

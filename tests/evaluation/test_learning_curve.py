@@ -84,7 +84,9 @@ def test_the_command_writes_the_table_json_and_plot(run, rules, capsys):
             "--baselines", str(run.parent / "rules" / "episodes.json"), "--window", "1",
             "--base", "100", "--out", str(out)]  # fmt: skip
     assert main(args) == 0
-    assert "| 200 | 2 |" in (out / "curve.md").read_text()
+    table = (out / "curve.md").read_text()
+    assert "| 200 | 2 |" in table
+    assert "(one run, no interval)" in table and "nan" not in table
     assert json.loads((out / "curve.json").read_text())[0]["decisions"] == 200
     assert (out / "curve.png").read_bytes()[:4] == b"\x89PNG"
     capsys.readouterr()
