@@ -313,14 +313,12 @@ class AttentionScoringHead(nn.Module):
         # slots past the last valid one in the whole batch are padding in every state: no token
         # attends to them and their scores are 0, so they are cut before the transformer, whose
         # cost is linear in the slots (K_max 32, about 12 valid in a typical state)
-        b, k = mask_BK.shape
+        k_max = mask_BK.shape[1]
         valid_slots = mask_BK.any(dim=0).nonzero()
-        used = int(valid_slots[-1]) + 1 if len(valid_slots) else 1
-        if used < k:
-            local = None if world.local is None else world.local[:, :used]
-            scores = self(WorldFeatures(world.vector, local), viewpoints_BKF[:, :used],
-                          mask_BK[:, :used])  # fmt: skip
-            return F.pad(scores, (0, k - used))
+        k = int(valid_slots[-1]) + 1 if len(valid_slots) else 1
+        viewpoints_BKF, mask_BK = viewpoints_BKF[:, :k], mask_BK[:, :k]
+        local = None if world.local is None else world.local[:, :k]
+        b = mask_BK.shape[0]
         # a state without any valid viewpoint (a terminal next state) attends to its first slot,
         # so that no softmax runs over nothing; its scores are masked below all the same
         ignored = ~mask_BK
@@ -329,7 +327,7 @@ class AttentionScoringHead(nn.Module):
         # projections, feed-forward, score) runs on them alone, not on the padding slots; only
         # the attention itself runs on (B, K) slots, padded keys excluded by the mask
         rows, slots = (~ignored).nonzero(as_tuple=True)
-        local = None if world.local is None else world.local[rows, slots]
+        local = None if local is None else local[rows, slots]
         tokens = self.embed(self.inputs(viewpoints_BKF[rows, slots], local))
         tokens = tokens + self.world(world.vector)[rows]
         if self.pair_bias is None:
@@ -345,8 +343,8 @@ class AttentionScoringHead(nn.Module):
             )
             tokens = tokens + layer.linear2(F.relu(layer.linear1(layer.norm2(tokens))))
         packed = self.score(tokens).squeeze(1)
-        scores = packed.new_zeros(b, k).index_put((rows, slots), packed)
-        return scores.masked_fill(~mask_BK, 0.0)
+        scores = packed.new_zeros(b, k_max).index_put((rows, slots), packed)
+        return scores.masked_fill(F.pad(~mask_BK, (0, k_max - k), value=True), 0.0)
 
     def _self_attention(self, layer, tokens_ND, rows, slots, b: int, k: int, attend):
         """Multi-head self-attention of packed tokens: the projections on the N tokens, the
