@@ -205,6 +205,15 @@ def t_half_width(std: float, n: int, confidence: float = 0.95) -> float:
     return float(scipy.stats.t.ppf(1 - (1 - confidence) / 2, n - 1) * std / np.sqrt(n))
 
 
+def mean_interval_cell(values: list[float] | np.ndarray) -> str:
+    """'+m.m ± h.h' (Student-t 95 %) for a table cell; one value has no interval and says so
+    rather than printing '± nan' (one run is an anecdote)."""
+    values = np.asarray(values, dtype=float)
+    if len(values) < 2:
+        return f"{values.mean():+.1f} (one run, no interval)"
+    return f"{values.mean():+.1f} ± {t_half_width(float(values.std(ddof=1)), len(values)):.1f}"
+
+
 def markdown_table(results: list[EpisodeResult]) -> str:
     """Table I: area per method per home (mean +- std); improvement columns for a learned planner."""
     stats = area_stats(results)

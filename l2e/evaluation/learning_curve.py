@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from l2e.common.mcaplog import LogReader
-from l2e.evaluation.bench import load_results, run_bench, t_half_width
+from l2e.evaluation.bench import load_results, mean_interval_cell, run_bench
 from l2e.evaluation.episode import EpisodeResult
 from l2e.evaluation.training_seeds import baselines_of, margins_by_home
 from l2e.sim.env import SimConfig
@@ -134,12 +134,7 @@ def markdown(curve: list[CurvePoint], base: int) -> str:
     for n in sorted({p.decisions for p in curve}):
         at = [p for p in curve if p.decisions == n]
         margins = np.array([p.margin_pct for p in at])
-        if len(at) > 1:
-            mean = (
-                f"{margins.mean():+.1f} ± {t_half_width(float(margins.std(ddof=1)), len(at)):.1f}"
-            )
-        else:  # one run is an anecdote: no interval to print
-            mean = f"{margins.mean():+.1f} (one run, no interval)"
+        mean = mean_interval_cell(margins)
         walls = [p.wall_min for p in at if p.wall_min is not None]
         wall = f"{np.mean(walls):.0f}" if walls else "-"
         lines.append(

@@ -27,6 +27,7 @@ from l2e.evaluation.bench import (
     bootstrap_interval,
     load_results,
     margin_pct,
+    mean_interval_cell,
     median_time_s,
     t_half_width,
 )
@@ -204,20 +205,13 @@ def collisions(evaluations: dict[str, list[EpisodeResult]], policies: list[str])
     return sum(r.collisions for r in runs), len(runs)
 
 
-def _mean_cell(row: SeedMeasure) -> str:
-    """The mean and its interval; one policy has no interval (one run is an anecdote)."""
-    if len(row.per_policy) < 2:
-        return f"{row.mean:+.1f} (one run, no interval)"
-    return f"{row.mean:+.1f} ± {row.half_width:.1f}"
-
-
 def markdown(rows: list[SeedMeasure], policies: list[str], crashes: tuple[int, int]) -> str:
     header = ["measure", *[f"policy {k}" for k in range(len(policies))], "mean ± 95 %", "goal",
               "met", "note"]  # fmt: skip
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in rows:
         cells = [row.name, *[f"{v:+.1f}" for v in row.per_policy],
-                 _mean_cell(row), row.goal,
+                 mean_interval_cell(row.per_policy), row.goal,
                  "yes" if row.met else "no", row.note]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     lines += [

@@ -150,3 +150,12 @@ def test_each_planner_is_compared_with_nfig_episode_by_episode(tmp_path, capsys)
     assert (tmp_path / "again" / "table.md").read_text() == table
     assert main(["bench", "--planners", "", "--out", str(tmp_path / "x")]) == 2
     assert "--planners is empty" in capsys.readouterr().err
+
+
+def test_mean_interval_cell_says_one_run_instead_of_nan():
+    from l2e.evaluation.bench import mean_interval_cell, t_half_width
+
+    assert mean_interval_cell([4.0]) == "+4.0 (one run, no interval)"
+    values = np.array([1.0, 2.0, 6.0])
+    expected = f"+3.0 ± {t_half_width(float(values.std(ddof=1)), 3):.1f}"
+    assert mean_interval_cell(values) == expected
