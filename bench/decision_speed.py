@@ -4,10 +4,9 @@
 
 Table 1, per built-in home, NF, 3 seeds: a decision's time (frontiers, viewpoints, distance field,
 NF's choice) and the episode's wall time in process. Table 2, furnished_home_1 seed 0 (300 s of
-sim), NF and the shipped L2E policy: the episode in process with the sensor and the decision's
-Dijkstra pass as they were (one pymunk query per beam from Python; a pass over every reachable
-cell, both patched back in), with the numba sensor and the full pass, and as they are (the pass
-stops at the farthest viewpoint), in alternating runs, best of two, all the same episode; then end to end, `l2e explore` as a user runs it (interpreter start, imports, numba's
+sim), NF and the shipped L2E policy: the episode in process with the sensor as it was (one pymunk
+query per beam from Python, patched back in) and as it is (l2e.sim.raycast), in alternating runs,
+best of two; then end to end, `l2e explore` as a user runs it (interpreter start, imports, numba's
 cached code, the explorable area, the episode), best of three. One core, one torch thread.
 """
 
@@ -29,7 +28,6 @@ from common import parse_out, report  # noqa: E402
 
 from l2e.evaluation.episode import evaluation_env, run_episode  # noqa: E402
 from l2e.evaluation.planners import make_planner  # noqa: E402
-from l2e.explore import decision as decision_module  # noqa: E402
 from l2e.explore import explorer as explorer_module  # noqa: E402
 from l2e.sim import rangefinder as rangefinder_module  # noqa: E402
 from l2e.sim.homes import BUILTIN_HOMES  # noqa: E402
@@ -88,46 +86,21 @@ def pymunk_sensor():
         rangefinder_module.Rangefinder.scan = saved
 
 
-@contextlib.contextmanager
-def full_distance_field():
-    """A decision's Dijkstra pass over every reachable cell, as before it stopped at the farthest
-    viewpoint (l2e.explore.navigation.distance_field_from's targets)."""
-    saved = decision_module.distance_field_from
-
-    def full(grid, navigable, source, proximity_weight, targets_ij=None):
-        return saved(grid, navigable, source, proximity_weight)
-
-    decision_module.distance_field_from = full
-    try:
-        yield
-    finally:
-        decision_module.distance_field_from = saved
-
-
-VARIANTS = {
-    "pymunk sensor, full Dijkstra (before)": (pymunk_sensor, full_distance_field),
-    "numba sensor, full Dijkstra": (full_distance_field,),
-    "numba sensor, Dijkstra to the viewpoints (now)": (),
-}
-
-
 def episode_table() -> list[list]:
     rows = []
     for spec in ("nf", "l2e"):
         planner = make_planner(spec)
         env = evaluation_env("furnished_home_1", planner=planner)
         run_episode(env, planner, 0)  # compiles, loads, computes the explorable area
-        walls: dict[str, list[float]] = {variant: [] for variant in VARIANTS}
+        walls: dict[str, list[float]] = {"pymunk sensor (before)": [], "numba sensor (now)": []}
         areas = set()
         for _ in range(2):
-            for variant, patches in VARIANTS.items():
-                with contextlib.ExitStack() as stack:
-                    for patch in patches:
-                        stack.enter_context(patch())
+            for variant in walls:
+                with pymunk_sensor() if variant.startswith("pymunk") else contextlib.nullcontext():
                     result = run_episode(env, planner, 0)
                 walls[variant].append(result.wall_s)
                 areas.add(round(result.explored_m2, 9))
-        assert len(areas) == 1, f"{spec}: the variants gave different episodes {areas}"
+        assert len(areas) == 1, f"{spec}: the two sensors gave different episodes {areas}"
         end_to_end = []
         for _ in range(3):
             start = time.perf_counter()
@@ -140,7 +113,7 @@ def episode_table() -> list[list]:
             )
         rows.append([spec, "end to end (l2e explore)", min(end_to_end),
                      result.sim_time_s / min(end_to_end)])  # fmt: skip
-        print(rows[-len(VARIANTS) - 1 :], flush=True)
+        print(rows[-3:], flush=True)
     return rows
 
 

@@ -13,20 +13,13 @@ import numpy as np
 
 from l2e.explore.frontiers import Frontier, find_frontiers
 from l2e.explore.grid import OccupancyGrid
-from l2e.explore.navigation import (
-    DistanceField,
-    distance_field_from,
-    nearest_navigable,
-    reachable_cells,
-)
+from l2e.explore.navigation import DistanceField, compute_distance_field
 from l2e.explore.viewpoints import Viewpoint, ViewpointConfig
 
 
 @dataclass
 class DecisionState:
     field: DistanceField | None
-    """distances from the robot to the viewpoints and the paths there; cells farther than the
-    farthest candidate viewpoint read inf (the pass stops there)"""
     frontiers: list[Frontier]
     viewpoints: list[Viewpoint]
     """at most K_max, ordered by (D, -I, i, j): stable and deterministic"""
@@ -42,37 +35,30 @@ def make_decision_state(
     blacklist_xy_m: list[tuple[float, float]] = (),
     proximity_weight: float = 2.0,
 ) -> DecisionState:
-    navigable = grid.navigable()
-    source = nearest_navigable(navigable, grid.xy_to_ij(*robot_xy_m))
-    if source is None:
+    field = compute_distance_field(grid, robot_xy_m, proximity_weight)
+    if field is None:
         return DecisionState(None, [], [])
-    reachable = reachable_cells(navigable, source)
-    frontiers = find_frontiers(grid, source, config, reachable, navigable=navigable)
+    reachable = np.isfinite(field.distance_m)
+    frontiers = find_frontiers(grid, field.source_ij, config, reachable, navigable=field.navigable)
     blacklist = np.asarray(blacklist_xy_m, dtype=np.float64).reshape(-1, 2)
-    candidates = []
+    viewpoints = []
     for frontier in frontiers:
         if frontier.viewpoint_ij is None:
             continue
         xy = grid.ij_to_xy(*frontier.viewpoint_ij)
         if len(blacklist) and np.min(np.hypot(*(blacklist - xy).T)) < config.blacklist_radius_m:
             continue
-        candidates.append((frontier, xy))
-    # distances to the candidates only: the pass stops once the farthest one is settled
-    field = distance_field_from(
-        grid, navigable, source, proximity_weight, [f.viewpoint_ij for f, _ in candidates]
-    )
-    viewpoints = [
-        Viewpoint(
-            ij=frontier.viewpoint_ij,
-            xy_m=xy,
-            frontier_size=len(frontier.cells),
-            distance_m=field.distance_to(*frontier.viewpoint_ij),
-            midpoint_ij=frontier.midpoint_ij,
-            midpoint_xy_m=grid.ij_to_xy(*frontier.midpoint_ij),
-            frontier_cells=np.asarray(frontier.cells, dtype=np.int64),
-            cell_size_m=grid.cell_size_m,
+        viewpoints.append(
+            Viewpoint(
+                ij=frontier.viewpoint_ij,
+                xy_m=xy,
+                frontier_size=len(frontier.cells),
+                distance_m=field.distance_to(*frontier.viewpoint_ij),
+                midpoint_ij=frontier.midpoint_ij,
+                midpoint_xy_m=grid.ij_to_xy(*frontier.midpoint_ij),
+                frontier_cells=np.asarray(frontier.cells, dtype=np.int64),
+                cell_size_m=grid.cell_size_m,
+            )
         )
-        for frontier, xy in candidates
-    ]
     viewpoints.sort(key=lambda v: (v.distance_m, -v.frontier_size, v.ij))
     return DecisionState(field, frontiers, viewpoints[: config.max_viewpoints])

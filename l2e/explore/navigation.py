@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import scipy.ndimage
 
 from l2e.explore.grid import OccupancyGrid
 
@@ -77,52 +76,15 @@ def compute_distance_field(
 ) -> DistanceField | None:
     """Dijkstra over navigable cells from the robot's cell; None when no navigable cell is near."""
     navigable = grid.navigable()
-    source = nearest_navigable(navigable, grid.xy_to_ij(*robot_xy_m))
+    source = _nearest_navigable(navigable, grid.xy_to_ij(*robot_xy_m), radius_cells=8)
     if source is None:
         return None
-    return distance_field_from(grid, navigable, source, proximity_weight)
-
-
-def distance_field_from(
-    grid: OccupancyGrid,
-    navigable: np.ndarray,
-    source_ij: tuple[int, int],
-    proximity_weight: float = 2.0,
-    targets_ij: list[tuple[int, int]] | None = None,
-) -> DistanceField:
-    """Dijkstra over `navigable` from `source_ij`. With `targets_ij` the pass stops once every
-    reachable target is settled: a decision needs distances to its viewpoints only, and the far
-    side of a large map is most of the work. The settled cells (the targets and every cell on their
-    paths) get the same distances and parents as the full pass, since Dijkstra settles cells in
-    the same order however soon it stops; cells it did not settle read inf."""
     soft = grid.soft_radius_m - grid.inflation_radius_m
     penalty = proximity_weight * np.clip(
         (grid.soft_radius_m - grid.obstacle_distance_m) / max(soft, 1e-6), 0.0, 1.0
     )
-    targets = np.zeros(navigable.shape, dtype=np.bool_)
-    if targets_ij is not None:
-        for i, j in targets_ij:
-            targets[i, j] = navigable[i, j]
-    distance, parent = _dijkstra_until(
-        navigable, penalty.astype(np.float64), source_ij[0], source_ij[1], targets,
-        targets_ij is not None,
-    )  # fmt: skip
-    return DistanceField(
-        distance * grid.cell_size_m, parent, source_ij, grid.cell_size_m, navigable
-    )
-
-
-def reachable_cells(navigable: np.ndarray, source_ij: tuple[int, int]) -> np.ndarray:
-    """The navigable cells 8-connected to `source_ij`: exactly those a Dijkstra pass from it
-    reaches, found by connected-component labelling instead of the pass."""
-    labels, _ = scipy.ndimage.label(navigable, structure=np.ones((3, 3), dtype=bool))
-    return labels == labels[source_ij]
-
-
-def nearest_navigable(navigable: np.ndarray, ij: tuple[int, int], radius_cells: int = 8):
-    """The navigable cell nearest `ij` within `radius_cells` (the robot may stand on an inflated
-    cell); None when there is none."""
-    return _nearest_navigable(navigable, ij, radius_cells)
+    distance, parent = _dijkstra(navigable, penalty.astype(np.float64), source[0], source[1])
+    return DistanceField(distance * grid.cell_size_m, parent, source, grid.cell_size_m, navigable)
 
 
 def _nearest_navigable(navigable: np.ndarray, ij: tuple[int, int], radius_cells: int):
@@ -144,21 +106,8 @@ def _nearest_navigable(navigable: np.ndarray, ij: tuple[int, int], radius_cells:
 
 @numba.njit(cache=True)
 def _dijkstra(navigable, penalty, si, sj):
-    """The full pass: every reachable cell settled."""
-    no_targets = np.zeros(navigable.shape, dtype=np.bool_)
-    return _dijkstra_until(navigable, penalty, si, sj, no_targets, False)
-
-
-@numba.njit(cache=True)
-def _dijkstra_until(navigable, penalty, si, sj, targets, stop_at_targets):
-    """8-connected Dijkstra with an indexed binary heap (decrease-key, no duplicate entries);
-    with `stop_at_targets` it stops once every cell marked in `targets` is settled and sets the
-    cells it did not settle to inf (their values would be tentative)."""
+    """8-connected Dijkstra with an indexed binary heap (decrease-key, no duplicate entries)."""
     rows, cols = navigable.shape
-    remaining = 0
-    for t in range(rows * cols):
-        if targets.flat[t]:
-            remaining += 1
     size = rows * cols
     cost = np.full(size, np.inf)
     length = np.full(size, np.inf)
@@ -173,15 +122,9 @@ def _dijkstra_until(navigable, penalty, si, sj, targets, stop_at_targets):
     count = 1
     di = (-1, -1, -1, 0, 0, 1, 1, 1)
     dj = (-1, 0, 1, -1, 1, -1, 0, 1)
-    stopped = False
     while count > 0:
         index = heap[0]
         where[index] = -2  # settled
-        if stop_at_targets and targets.flat[index]:
-            remaining -= 1
-        if stop_at_targets and remaining <= 0:
-            stopped = True
-            break
         count -= 1
         if count > 0:
             heap[0] = heap[count]
@@ -206,11 +149,6 @@ def _dijkstra_until(navigable, penalty, si, sj, targets, stop_at_targets):
                     where[neighbour] = count
                     count += 1
                 _sift_up(heap, where, cost, where[neighbour])
-    if stopped:
-        for t in range(size):
-            if where[t] != -2:
-                length[t] = np.inf
-                parent[t] = NO_PARENT
     return length.reshape(rows, cols), parent.reshape(rows, cols)
 
 

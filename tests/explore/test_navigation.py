@@ -14,12 +14,10 @@ from l2e.explore.navigation import (
     NavigationConfig,
     PathFollower,
     _dijkstra,
-    _dijkstra_until,
     _nearest_navigable,
     _wrap,
     compute_distance_field,
     extract_path,
-    reachable_cells,
 )
 from l2e.sim.homes import BUILTIN_HOMES, make_home
 from l2e.sim.robot import RobotConfig
@@ -209,52 +207,6 @@ def test_dijkstra_breaks_ties_as_recorded():
 
 
 RECORDED_TIE_DIGESTS = ["0a71a98b1311b24a", "ba3e2b6216002423", "e264868758528209"]
-
-
-@pytest.mark.parametrize("seed", range(8))
-def test_a_pass_stopped_at_its_targets_equals_the_full_pass_where_it_settled(seed):
-    """A decision's pass stops once its viewpoints are settled: each target's distance and the
-    parents along its path are the full pass's (ties included), and no cell reads a tentative
-    distance; a target it cannot reach leaves the full pass."""
-    rng = np.random.default_rng(200 + seed)
-    navigable = rng.random((30, 30)) < 0.75
-    penalty = np.where(rng.random((30, 30)) < 0.3, 1.0, 0.0)  # few values: many ties
-    cells = np.argwhere(navigable)
-    source = tuple(int(v) for v in cells[rng.integers(len(cells))])
-    full_length, full_parent = _dijkstra(navigable, penalty, *source)
-    reachable = np.argwhere(np.isfinite(full_length))
-    targets = np.zeros_like(navigable)
-    for k in rng.choice(len(reachable), size=min(3, len(reachable)), replace=False):
-        targets[tuple(reachable[k])] = True
-    length, parent = _dijkstra_until(navigable, penalty, *source, targets, True)
-    settled = np.isfinite(length)
-    assert settled[targets].all() and np.array_equal(length[settled], full_length[settled])
-    assert np.array_equal(parent[settled], full_parent[settled])
-    assert np.all(parent[~settled] == NO_PARENT)
-    for i, j in np.argwhere(targets).tolist():  # the path to a target runs over settled cells
-        index = parent[i, j]
-        while index != NO_PARENT:
-            assert settled.flat[index]
-            index = parent.flat[index]
-    at_source = np.zeros_like(navigable)
-    at_source[source] = True  # the first cell settled: the pass stops there
-    length, _ = _dijkstra_until(navigable, penalty, *source, at_source, True)
-    assert np.isfinite(length).sum() == 1 and length[source] == 0.0
-    unreachable = navigable & ~np.isfinite(full_length)
-    if unreachable.any():
-        targets[tuple(np.argwhere(unreachable)[0])] = True
-        length, _ = _dijkstra_until(navigable, penalty, *source, targets, True)
-        assert np.array_equal(length, full_length)
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_reachable_cells_are_the_cells_a_full_pass_reaches(seed):
-    rng = np.random.default_rng(300 + seed)
-    navigable = rng.random((40, 40)) < 0.6
-    cells = np.argwhere(navigable)
-    source = tuple(int(v) for v in cells[rng.integers(len(cells))])
-    length, _ = _dijkstra(navigable, np.zeros((40, 40)), *source)
-    assert np.array_equal(reachable_cells(navigable, source), np.isfinite(length))
 
 
 @pytest.mark.parametrize("seed", range(4))

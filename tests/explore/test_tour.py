@@ -10,7 +10,6 @@ import pytest
 
 from l2e.evaluation.planners import make_planner
 from l2e.explore.decision import make_decision_state
-from l2e.explore.navigation import compute_distance_field
 from l2e.explore.planners import NearestFrontier, NearestFrontierInformationGain
 from l2e.explore.tour import (
     ROBOT,
@@ -41,15 +40,12 @@ ROOMS = """
 def _decision_and_viewpoints(picture, robot_ij, cells):
     grid, _ = grid_from_ascii(picture, cell_size_m=0.1)
     decision = make_decision_state(grid, grid.ij_to_xy(*robot_ij), ViewpointConfig())
-    field = compute_distance_field(
-        grid, grid.ij_to_xy(*robot_ij)
-    )  # every cell, not only the viewpoints
     viewpoints = [
         Viewpoint(
             (i, j),
             grid.ij_to_xy(i, j),
             10,
-            field.distance_to(i, j),
+            decision.field.distance_to(i, j),
             (i, j),
             grid.ij_to_xy(i, j),
             np.zeros((0, 2), np.int64),
