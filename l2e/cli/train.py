@@ -127,6 +127,36 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_average_epochs(args: argparse.Namespace) -> int:
+    """The mean of the last N epoch snapshots' weights, written as one checkpoint, then (with
+    several --temperatures) its sampling temperature picked on the training home."""
+    import torch
+
+    from l2e.learner.averaging import average_snapshots
+    from l2e.learner.learner import atomic_save
+
+    snapshots = sorted((Path(args.run_dir) / "epochs").glob("epoch-*.pt"))
+    if not snapshots:
+        raise ValueError(f"{args.run_dir}: no epochs/epoch-*.pt snapshots to average")
+    if args.last < 1:
+        raise ValueError(f"--last must be at least 1, got {args.last}")
+    temperatures = parse_temperatures(args.temperatures)
+    if args.temperature_seeds < 1:
+        raise ValueError(f"--temperature-seeds must be at least 1, got {args.temperature_seeds}")
+    snapshots = snapshots[-args.last :]
+    states = [torch.load(path, map_location="cpu", weights_only=True) for path in snapshots]
+    out = Path(args.out) if args.out else Path(args.run_dir) / "averaged.pt"
+    atomic_save(average_snapshots(states), out)
+    print(
+        f"averaged {len(snapshots)} snapshots ({snapshots[0].stem} .. {snapshots[-1].stem}) -> {out}"
+    )
+    summary = {"averaged": [path.stem for path in snapshots]}
+    if len(temperatures) > 1:
+        summary |= pick_temperature(out, temperatures, args, first_seed=args.first_seed)
+    out.with_suffix(".json").write_text(json.dumps(summary, indent=2))
+    return 0
+
+
 def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_seed: int) -> dict:
     """The sampling temperature with the best mean on fresh seeds of the training home (the ones
     that picked the snapshot would favour the temperature it was picked at), recorded in the
@@ -207,6 +237,26 @@ def add_train_command(sub) -> None:
                       help="episodes per temperature (default 16)")  # fmt: skip
     pick.add_argument("--quiet", action="store_true", help="no progress bar")
     pick.set_defaults(func=cmd_pick_epoch)
+
+    average = sub.add_parser(
+        "average-epochs",
+        help="average the weights of a run's last epoch snapshots into one checkpoint (SWA)",
+        description="Instead of picking one snapshot by a few episodes (pick-epoch), take the mean "
+        "of the last N snapshots' weights; with several --temperatures, then sample it at each on "
+        "the training home and record the best in the checkpoint. Writes OUT and OUT's .json.",
+    )
+    average.add_argument("run_dir", help="a training run folder with epochs/epoch-*.pt")
+    average.add_argument("--last", type=int, default=24, help="average the last N snapshots (default 24)")  # fmt: skip
+    average.add_argument("--out", help="checkpoint to write (default RUN_DIR/averaged.pt)")
+    average.add_argument("--home", default="furnished_home_2", help="home for the temperature pick")
+    average.add_argument("--first-seed", type=int, default=1000, help="first start seed of the temperature pick")  # fmt: skip
+    average.add_argument("--temperatures", default="1", metavar="T,T,...",
+                         help="sample the average at each temperature on fresh seeds and record the "
+                         "best (default 1: no pick)")  # fmt: skip
+    average.add_argument("--temperature-seeds", type=int, default=16,
+                         help="episodes per temperature (default 16)")  # fmt: skip
+    average.add_argument("--quiet", action="store_true", help="no progress bar")
+    average.set_defaults(func=cmd_average_epochs)
 
     export = sub.add_parser("export", help="write a small acting-only copy of a checkpoint")
     export.add_argument("checkpoint")

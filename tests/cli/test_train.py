@@ -55,3 +55,39 @@ def test_temperature_candidates_are_numbers_from_zero_up():
     for bad in ["1,-0.5", "warm", ""]:
         with pytest.raises(ValueError, match=f"numbers >= 0 separated by commas, got '{bad}'"):
             parse_temperatures(bad)
+
+
+def test_average_epochs_writes_the_mean_of_the_last_snapshots_for_the_planner(tmp_path):
+    import torch
+
+    from l2e.cli import main
+    from l2e.evaluation.policy_planner import PolicyPlanner
+    from l2e.learner.learner import epoch_snapshot
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    learner = Learner(config, 32, 4)
+    extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
+             "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}}  # fmt: skip
+    for epoch in range(1, 4):
+        with torch.no_grad():
+            for parameter in learner.model.parameters():
+                parameter.add_(0.01 * epoch)
+        learner.save_policy(epoch_snapshot(tmp_path, epoch), extra)
+    assert main(["average-epochs", str(tmp_path), "--last", "2", "--quiet"]) == 0
+    averaged = torch.load(tmp_path / "averaged.pt", weights_only=True)
+    last_two = [torch.load(epoch_snapshot(tmp_path, e), weights_only=True) for e in (2, 3)]
+    name = next(k for k, v in averaged["model"].items() if v.is_floating_point())
+    torch.testing.assert_close(
+        averaged["model"][name], (last_two[0]["model"][name] + last_two[1]["model"][name]) / 2
+    )
+    assert (tmp_path / "averaged.json").exists()
+    planner = PolicyPlanner.from_checkpoint(str(tmp_path / "averaged.pt"))
+    obs = to_tensors(_bandit_batch(1, 4, np.random.default_rng(0))[0])["obs"]
+    assert planner.distribution({k: v[0].numpy() for k, v in obs.items()}).shape[-1] >= 1
+
+
+def test_average_epochs_names_a_bad_value(tmp_path, capsys):
+    from l2e.cli import main
+
+    assert main(["average-epochs", str(tmp_path)]) == 2
+    assert "no epochs/epoch-*.pt snapshots to average" in capsys.readouterr().err
