@@ -73,13 +73,9 @@ def add_train_args(parser: argparse.ArgumentParser) -> None:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """A small checkpoint for acting only: model weights and config, no optimizer or target."""
-    import torch
-
     from l2e.learner.learner import acting_copy, atomic_save
 
-    state = torch.load(args.checkpoint, map_location="cpu", weights_only=True)
-    if not isinstance(state, dict) or "model" not in state:
-        raise ValueError(f"{args.checkpoint}: not an l2e checkpoint")
+    state = _load_snapshot(Path(args.checkpoint))
     out = atomic_save(acting_copy(state), args.out)
     print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
@@ -130,8 +126,6 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
 def cmd_average_epochs(args: argparse.Namespace) -> int:
     """The mean of the last N epoch snapshots' weights, written as one checkpoint, then (with
     several --temperatures) its sampling temperature picked on the training home."""
-    import torch
-
     from l2e.learner.averaging import average_snapshots
     from l2e.learner.learner import atomic_save
 
@@ -144,7 +138,7 @@ def cmd_average_epochs(args: argparse.Namespace) -> int:
     if args.temperature_seeds < 1:
         raise ValueError(f"--temperature-seeds must be at least 1, got {args.temperature_seeds}")
     snapshots = snapshots[-args.last :]
-    states = [torch.load(path, map_location="cpu", weights_only=True) for path in snapshots]
+    states = [_load_snapshot(path) for path in snapshots]
     out = Path(args.out) if args.out else Path(args.run_dir) / "averaged.pt"
     atomic_save(average_snapshots(states), out)
     print(
@@ -155,6 +149,21 @@ def cmd_average_epochs(args: argparse.Namespace) -> int:
         summary |= pick_temperature(out, temperatures, args, first_seed=args.first_seed)
     out.with_suffix(".json").write_text(json.dumps(summary, indent=2))
     return 0
+
+
+def _load_snapshot(path: Path) -> dict:
+    """A checkpoint or epoch snapshot, or one line naming the file that is not one."""
+    import pickle
+
+    import torch
+
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except (RuntimeError, EOFError, pickle.UnpicklingError) as error:
+        raise ValueError(f"{path}: not a readable checkpoint ({error})") from None
+    if not isinstance(state, dict) or not isinstance(state.get("model"), dict):
+        raise ValueError(f"{path}: not an l2e checkpoint (no model weights)")
+    return state
 
 
 def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_seed: int) -> dict:

@@ -91,3 +91,12 @@ def test_average_epochs_names_a_bad_value(tmp_path, capsys):
 
     assert main(["average-epochs", str(tmp_path)]) == 2
     assert "no epochs/epoch-*.pt snapshots to average" in capsys.readouterr().err
+
+
+def test_average_epochs_names_a_snapshot_that_is_not_one(tmp_path, capsys):
+    from l2e.cli import main
+
+    (tmp_path / "epochs").mkdir()
+    (tmp_path / "epochs" / "epoch-001.pt").write_bytes(b"not a checkpoint")
+    assert main(["average-epochs", str(tmp_path)]) == 2
+    assert "epoch-001.pt: not a readable checkpoint" in capsys.readouterr().err
