@@ -57,7 +57,8 @@ def observe(
             path_xy_m if state.path_in_image else None,
         )[None],
         "robot": robot_features(
-            grid, pose, clock.elapsed_s, clock.budget_s, len(viewpoints), max_viewpoints
+            grid, pose, clock.elapsed_s, clock.budget_s, len(viewpoints), max_viewpoints,
+            state.time_horizon_s,
         ),
         "viewpoints": viewpoint_features(
             grid, pose, viewpoints, max_viewpoints, state.unknown_window_m, clock.goal_xy_m,

@@ -145,10 +145,18 @@ class StateConfig:
     tour_features: bool = False
     """fill the tour columns (`TOUR_COLUMNS`) of the viewpoint features: a tour solve per decision
     (about 2-20 ms), so off unless a network reads them (`ModelConfig.tour_features`)"""
+    time_horizon_s: float | None = 300.0
+    """the time features look at most this far ahead: a longer budget reads as an episode of this
+    length that starts when this much time is left (before that, as its first second). The
+    default is the longest budget a training home has (`l2e.sim.houseexpo.MAX_BUDGET_S`), so
+    every trained episode reads as it did, and a policy played at six times the budgets (the
+    large suite's T90) sees times it was trained on instead of up to 18x them; None: no limit"""
 
     def __post_init__(self) -> None:
         if self.image_size_px < 16:
             raise ValueError(f"image_size_px must be at least 16, got {self.image_size_px}")
+        if self.time_horizon_s is not None and not self.time_horizon_s > 0:
+            raise ValueError(f"time_horizon_s must be positive or None, got {self.time_horizon_s}")
 
 
 def render_image(
@@ -213,8 +221,15 @@ def _disk(image, ci, cj, radius, value):
                 image[i, j] = value
 
 
-def robot_features(grid, pose, elapsed_s, budget_s, n_viewpoints, max_viewpoints) -> np.ndarray:
+def robot_features(
+    grid, pose, elapsed_s, budget_s, n_viewpoints, max_viewpoints, horizon_s: float | None = None
+) -> np.ndarray:
+    """The robot's features (`ROBOT_FEATURE_NAMES`). With `horizon_s` below `budget_s`, the clock
+    is that of a `horizon_s` episode that starts when `horizon_s` is left (`StateConfig.time_horizon_s`)."""
     x, y, heading = pose
+    if horizon_s is not None and budget_s > horizon_s:
+        remaining_s = min(max(budget_s - elapsed_s, 0.0), horizon_s)
+        budget_s, elapsed_s = horizon_s, horizon_s - remaining_s
     rows, cols = grid.shape
     extent = max(rows, cols) * grid.cell_size_m
     return np.array(

@@ -112,3 +112,15 @@ def test_one_policy_gets_no_interval_rather_than_nan(tmp_path):
     write_outputs(runs, tmp_path)
     table = goal_table(["l2e:x"], homes=tmp_path / "episodes.json")
     assert "nan" not in table and "+10.0 (one run, no interval)" in table
+
+
+def test_a_policy_without_a_median_t90_shows_a_dash_not_nan(tmp_path):
+    """Half or more of its episodes never reached 90 %: no median, so no value and no mean."""
+    runs = [episode("a", "nf", s, 90, t90=100.0) for s in range(3)]
+    runs += [episode("a", "l2e:x", s, 90, t90=80.0) for s in range(3)]
+    runs += [episode("a", "l2e:y", s, 50, t90=None) for s in range(3)]
+    write_outputs(runs, tmp_path)
+    table = goal_table(["l2e:x", "l2e:y"], large=tmp_path / "episodes.json")
+    row = next(line for line in table.splitlines() if "T90 sooner" in line)
+    assert "nan" not in table
+    assert "| +20.0 | - | - (a policy has no value) | >= 15 % | no |" in row

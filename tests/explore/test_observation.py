@@ -2,6 +2,7 @@
 the same function the simulator's env and `l2e serve` call."""
 
 import numpy as np
+import pytest
 
 from l2e.explore.decision import make_decision_state
 from l2e.explore.grid import OccupancyGrid
@@ -14,6 +15,9 @@ from l2e.explore.state import (
     StateConfig,
 )
 from l2e.explore.viewpoints import ViewpointConfig
+from l2e.sim.home_source import LARGE_SUITE, resolve_home
+from l2e.sim.homes import BUILTIN_HOMES
+from l2e.sim.houseexpo import MAX_BUDGET_S
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
@@ -33,8 +37,8 @@ def _scene():
     return grid, pose, make_decision_state(grid, pose[:2], ViewpointConfig())
 
 
-def _clock(trajectory, elapsed_s=10.0):
-    return EpisodeClock(elapsed_s, 100.0, trajectory, 0.1, None)
+def _clock(trajectory, elapsed_s=10.0, budget_s=100.0):
+    return EpisodeClock(elapsed_s, budget_s, trajectory, 0.1, None)
 
 
 def test_the_mask_marks_the_decisions_viewpoints_and_the_shapes_are_the_envs():
@@ -75,3 +79,30 @@ def test_the_path_is_drawn_only_where_the_config_asks_and_tour_columns_fill_on_r
     assert not plain["viewpoints"][:n, TOUR_COLUMNS].any()
     if n > 1:
         assert marked["viewpoints"][:n, TOUR_COLUMNS].any()
+
+
+def test_the_state_configs_time_horizon_reaches_the_time_features():
+    grid, pose, decision = _scene()
+    left = ROBOT_FEATURE_NAMES.index("remaining s / 100")
+
+    def remaining(horizon_s):
+        state = StateConfig(image_size_px=32, time_horizon_s=horizon_s)
+        return observe(grid, pose, decision, _clock([pose], 10.0, 1800.0), state, ROBOT.radius_m, K)
+
+    assert remaining(300.0)["robot"][left] == pytest.approx(3.0)
+    assert remaining(None)["robot"][left] == pytest.approx(10.0)  # 17.9, clipped at FEATURE_LIMIT
+
+
+def test_the_default_time_horizon_is_the_longest_training_budget():
+    """Every home a policy trains in (plans, generated and large homes) has a budget of at most
+    MAX_BUDGET_S, so the default changes no trained episode."""
+    assert StateConfig().time_horizon_s == MAX_BUDGET_S
+    homes = [*BUILTIN_HOMES, "generated:0", "generated:1", "large:0", "large-seed:1000000", *LARGE_SUITE]
+    for spec in homes:
+        assert resolve_home(spec).time_budget_s <= MAX_BUDGET_S, spec
+
+
+@pytest.mark.parametrize("horizon_s", [0.0, -1.0])
+def test_a_time_horizon_that_is_not_positive_is_refused(horizon_s):
+    with pytest.raises(ValueError, match="time_horizon_s"):
+        StateConfig(time_horizon_s=horizon_s)

@@ -104,3 +104,33 @@ def test_robot_features_are_the_pose_time_and_progress_scaled():
     assert len(ROBOT_FEATURE_NAMES) == len(features)  # one name per column, for docs and logs
     late = robot_features(grid, (x, y, 0.0), 150.0, 120.0, 0, 12)
     assert late[4] == 1.0 and late[6] == 0.0  # past the budget: clipped, not negative
+
+
+def test_a_budget_within_the_time_horizon_reads_as_without_one():
+    grid, robot_ij = grid_from_ascii(ROOM, cell_size_m=0.1)
+    pose = (*grid.ij_to_xy(*robot_ij), 0.0)
+    for elapsed_s, budget_s in ((0.0, 300.0), (30.0, 120.0), (299.0, 300.0), (400.0, 300.0)):
+        np.testing.assert_array_equal(
+            robot_features(grid, pose, elapsed_s, budget_s, 3, 12, horizon_s=300.0),
+            robot_features(grid, pose, elapsed_s, budget_s, 3, 12),
+        )
+
+
+@pytest.mark.parametrize(
+    "elapsed_s, elapsed_fraction, remaining",
+    [(0.0, 0.0, 3.0), (1000.0, 0.0, 3.0), (1500.0, 0.0, 3.0), (1650.0, 0.5, 1.5), (1800.0, 1.0, 0.0)],
+)
+def test_a_longer_budget_reads_as_a_horizon_long_episode_that_starts_when_the_horizon_is_left(
+    elapsed_s, elapsed_fraction, remaining
+):
+    """Six times a 300 s budget: the first 1500 s read as the start of a 300 s episode, the last
+    300 s as that episode, never more time left than a trained episode had."""
+    grid, robot_ij = grid_from_ascii(ROOM, cell_size_m=0.1)
+    pose = (*grid.ij_to_xy(*robot_ij), 0.0)
+    features = robot_features(grid, pose, elapsed_s, 1800.0, 3, 12, horizon_s=300.0)
+    elapsed = ROBOT_FEATURE_NAMES.index("elapsed fraction")
+    left = ROBOT_FEATURE_NAMES.index("remaining s / 100")
+    assert features[elapsed] == pytest.approx(elapsed_fraction)
+    assert features[left] == pytest.approx(remaining)
+    unlimited = robot_features(grid, pose, elapsed_s, 1800.0, 3, 12)
+    assert unlimited[left] == pytest.approx(min((1800.0 - elapsed_s) / 100, FEATURE_LIMIT))
