@@ -210,9 +210,9 @@ def markdown(rows: list[SeedMeasure], policies: list[str], crashes: tuple[int, i
               "met", "note"]  # fmt: skip
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in rows:
-        undefined = [not math.isfinite(v) for v in row.per_policy]
-        cells = [row.name, *["-" if u else f"{v:+.1f}" for v, u in zip(row.per_policy, undefined)],
-                 "- (a policy has no value)" if any(undefined) else mean_interval_cell(row.per_policy),
+        defined = all(math.isfinite(v) for v in row.per_policy)
+        cells = [row.name, *[f"{v:+.1f}" if math.isfinite(v) else "-" for v in row.per_policy],
+                 mean_interval_cell(row.per_policy) if defined else "- (a policy has no value)",
                  row.goal, "yes" if row.met else "no", row.note]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     lines += [

@@ -97,7 +97,14 @@ def test_the_default_time_horizon_is_the_longest_training_budget():
     """Every home a policy trains in (plans, generated and large homes) has a budget of at most
     MAX_BUDGET_S, so the default changes no trained episode."""
     assert StateConfig().time_horizon_s == MAX_BUDGET_S
-    homes = [*BUILTIN_HOMES, "generated:0", "generated:1", "large:0", "large-seed:1000000", *LARGE_SUITE]
+    homes = [
+        *BUILTIN_HOMES,
+        "generated:0",
+        "generated:1",
+        "large:0",
+        "large-seed:1000000",
+        *LARGE_SUITE,
+    ]
     for spec in homes:
         assert resolve_home(spec).time_budget_s <= MAX_BUDGET_S, spec
 

@@ -118,7 +118,13 @@ def test_a_budget_within_the_time_horizon_reads_as_without_one():
 
 @pytest.mark.parametrize(
     "elapsed_s, elapsed_fraction, remaining",
-    [(0.0, 0.0, 3.0), (1000.0, 0.0, 3.0), (1500.0, 0.0, 3.0), (1650.0, 0.5, 1.5), (1800.0, 1.0, 0.0)],
+    [
+        (0.0, 0.0, 3.0),
+        (1000.0, 0.0, 3.0),
+        (1500.0, 0.0, 3.0),
+        (1650.0, 0.5, 1.5),
+        (1800.0, 1.0, 0.0),
+    ],
 )
 def test_a_longer_budget_reads_as_a_horizon_long_episode_that_starts_when_the_horizon_is_left(
     elapsed_s, elapsed_fraction, remaining
