@@ -150,7 +150,7 @@ class StateConfig:
     length that starts when this much time is left (before that, as its first second). The
     default is the longest budget a training home has (`l2e.sim.houseexpo.MAX_BUDGET_S`), so
     every trained episode reads as it did, and a policy played at six times the budgets (the
-    large suite's T90) sees times it was trained on instead of up to 18x them; None: no limit"""
+    large suite's T90) sees times it was trained on, not six times them; None: no limit"""
 
     def __post_init__(self) -> None:
         if self.image_size_px < 16:
