@@ -36,7 +36,7 @@ def _run_one(task: tuple[str, str, int, SimConfig]) -> EpisodeResult:
     planner.name = planner_spec
     # the config is part of the key: a process that ran one bench keeps its envs for the next
     key = (home, planner.image_size_px, planner.path_in_image, planner.tour_in_state,
-           planner.reads_observation, config)  # fmt: skip
+           planner.time_horizon_s, planner.reads_observation, config)  # fmt: skip
     if key not in _ENVS:
         _ENVS[key] = evaluation_env(home, config, planner)
     return run_episode(_ENVS[key], planner, seed)

@@ -95,8 +95,8 @@ def run_episode(
 
 def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> ExplorationEnv:
     """An env for evaluation: the home's own budget, random start per seed, and the image size a
-    learned planner was trained on (and its path marks and tour columns); for a planner that reads
-    no observation (the rules), none is computed."""
+    learned planner was trained on (and its path marks, tour columns and clock horizon); for a
+    planner that reads no observation (the rules), none is computed."""
     from dataclasses import replace
 
     config = replace(config or SimConfig(), home=home)
@@ -107,6 +107,9 @@ def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> 
         config = replace(config, state=replace(config.state, path_in_image=True))
     if getattr(planner, "tour_in_state", False):
         config = replace(config, state=replace(config.state, tour_features=True))
+    horizon_s = getattr(planner, "time_horizon_s", None)
+    if horizon_s is not None:
+        config = replace(config, state=replace(config.state, time_horizon_s=horizon_s))
     if planner is not None and not getattr(planner, "reads_observation", True):
         config = replace(config, observe=False)
     return ExplorationEnv(config)

@@ -32,6 +32,7 @@ class PolicyPlanner(Planner):
         by_value: bool = False,
         path_in_image: bool = False,
         tour_in_state: bool = False,
+        time_horizon_s: float | None = None,
     ) -> None:
         self.actor = actor
         self.image_size_px = image_size_px
@@ -40,6 +41,9 @@ class PolicyPlanner(Planner):
         """whether its images showed the robot's path; evaluation envs draw it likewise"""
         self.tour_in_state = tour_in_state
         """whether its viewpoint features held the tour columns; evaluation envs fill them too"""
+        self.time_horizon_s = time_horizon_s
+        """how far ahead its clock features looked in training (None: a checkpoint from before the
+        horizon, whose training budgets were all within the default)"""
         self.sampled = sampled
         self.temperature = temperature
         self.by_value = by_value
@@ -99,8 +103,10 @@ class PolicyPlanner(Planner):
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
         trained = sim.get("state", {})
         draws_path = bool(trained.get("path_in_image", False))
+        horizon = trained.get("time_horizon_s")
         return cls(actor, trained.get("image_size_px"), sampled, temperature, by_value, draws_path,
-                   bool(trained.get("tour_features", False)))  # fmt: skip
+                   bool(trained.get("tour_features", False)),
+                   None if horizon is None else float(horizon))  # fmt: skip
 
 
 class PolicyEnsemble(Planner):
@@ -127,10 +133,13 @@ class PolicyEnsemble(Planner):
             raise ValueError("ensemble members differ in whether the image shows the robot's path")
         if len({member.tour_in_state for member in members}) > 1:
             raise ValueError("ensemble members differ in whether they read the tour features")
+        if len({member.time_horizon_s for member in members}) > 1:
+            raise ValueError("ensemble members were trained with different clock horizons")
         self.members = members
         self.image_size_px = members[0].image_size_px
         self.path_in_image = members[0].path_in_image
         self.tour_in_state = members[0].tour_in_state
+        self.time_horizon_s = members[0].time_horizon_s
         self.sampled = sampled
         self.rng = np.random.default_rng(0)
 

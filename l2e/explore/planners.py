@@ -36,6 +36,9 @@ class Planner:
     """and with the robot's path drawn in it where it was trained so"""
     tour_in_state: bool = False
     """and with the tour columns of the viewpoint features filled where it reads them"""
+    time_horizon_s: float | None = None
+    """and with its clock features seeing as far ahead as in training (`StateConfig.time_horizon_s`;
+    None: the env's own)"""
     reads_observation: bool = False
     """whether `select` reads the observation (the learned planners); the rules read only the
     viewpoints (and the tour the decision), so their evaluation envs skip computing it"""

@@ -168,6 +168,7 @@ class Serve:
         self.state = StateConfig(
             **({"image_size_px": self.planner.image_size_px} if self.planner.image_size_px else {}),
             path_in_image=self.planner.path_in_image, tour_features=self.planner.tour_in_state,
+            **({"time_horizon_s": self.planner.time_horizon_s} if self.planner.time_horizon_s else {}),
         )  # fmt: skip
         self.inputs = _Inputs()
         self._start_s: float | None = None

@@ -155,3 +155,36 @@ def test_a_checkpoint_trained_on_path_images_is_evaluated_on_them(tmp_path):
     for _ in range(3):
         observation, *_ = env.step(planner.select(env.decision.viewpoints, observation))
     assert (observation["image"] & PATH_BIT).any()
+
+
+def test_a_checkpoint_reads_the_clock_with_the_horizon_it_was_trained_with(tmp_path):
+    """A horizon recorded in the checkpoint's config reaches the evaluation env; a checkpoint from
+    before the horizon (none recorded) gets the env's default."""
+    from l2e.evaluation.episode import evaluation_env
+    from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
+    from l2e.explore.state import StateConfig
+
+    config = LearnerConfig(model=TINY, pretrain=False, threads=1)
+    learner = Learner(config, 32, 4)
+    model = {k: list(v) if isinstance(v, tuple) else v for k, v in vars(config.model).items()}
+    paths = {}
+    for name, state in [
+        ("h120", {"time_horizon_s": 120.0}),
+        ("old", {}),
+        ("h60", {"time_horizon_s": 60}),
+    ]:
+        state = {"image_size_px": 32, **state}
+        paths[name] = tmp_path / f"{name}.pt"
+        learner.save(
+            paths[name], {"config": {"learner": {"model": model}, "sim": {"state": state}}}
+        )
+    planner = PolicyPlanner.from_checkpoint(str(paths["h120"]))
+    assert planner.time_horizon_s == 120.0
+    env = evaluation_env("empty_home_1", SimConfig(time_budget_s=10), planner)
+    assert env.config.state.time_horizon_s == 120.0
+    old = PolicyPlanner.from_checkpoint(str(paths["old"]))
+    assert old.time_horizon_s is None
+    default = StateConfig().time_horizon_s
+    assert evaluation_env("empty_home_1", SimConfig(), old).config.state.time_horizon_s == default
+    with pytest.raises(ValueError, match="clock horizons"):
+        PolicyEnsemble([planner, PolicyPlanner.from_checkpoint(str(paths["h60"]))])

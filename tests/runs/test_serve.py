@@ -37,10 +37,12 @@ from tests.conftest import free_port, two_room_plan, wait_for
 L2E = [sys.executable, "-m", "l2e.cli"]
 messages = Messages("jazzy")
 ROBOT = RobotConfig()
+BUDGET_S = 120
 
 
-def _explore(planner: str, home: str, seed: int) -> float:
-    out = subprocess.run([*L2E, "explore", "--planner", planner, "--home", home, "--seed", str(seed), "--json"],
+def _explore(planner: str, home: str, seed: int, budget_s: int) -> float:
+    out = subprocess.run([*L2E, "explore", "--planner", planner, "--home", home, "--seed", str(seed),
+                          "--budget", str(budget_s), "--json"],
                          capture_output=True, text=True, timeout=100)  # fmt: skip
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -49,13 +51,14 @@ def _explore(planner: str, home: str, seed: int) -> float:
 def test_serve_explores_the_simulated_robot_over_ros2_as_l2e_explore_does():
     """The shipped policy drives our pymunk robot through `l2e serve`'s goals only: the robot
     (`l2e sim-robot`) publishes /map, /tf and /clock and drives to /goal_pose; the explored area
-    is the one `l2e explore` gets for the same home and seed (within 10 %), with 0 collisions."""
+    is the one `l2e explore` gets for the same home and seed (within 10 %), with 0 collisions. Two
+    minutes of the home's five keep the test short; the wire is the same from the first goal on."""
     port = free_port()
-    robot = subprocess.Popen([*L2E, "sim-robot", "--home", "furnished_home_1", "--seed", "0",
+    robot = subprocess.Popen([*L2E, "sim-robot", "--home", "furnished_home_1", "--seed", "0", "--budget", str(BUDGET_S),
                               "--listen", f"tcp/127.0.0.1:{port}", "--json"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     serve = subprocess.Popen([*L2E, "serve", "--planner", "l2e", "--use-sim-time", "--stuck-timeout", "4",
-                              "--budget", "300", "--connect", f"tcp/127.0.0.1:{port}",
+                              "--budget", str(BUDGET_S), "--connect", f"tcp/127.0.0.1:{port}",
                               "--listen", "tcp/127.0.0.1:0", "--json"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
@@ -70,10 +73,10 @@ def test_serve_explores_the_simulated_robot_over_ros2_as_l2e_explore_does():
     assert serve.returncode == 0, serve_err
     driven = json.loads(robot_out.strip().splitlines()[-1])
     served = json.loads(serve_out.strip().splitlines()[-1])
-    assert driven["reason"] == "budget" and driven["sim_time_s"] == 300.0
-    assert driven["collisions"] == 0 and driven["goals"] > 50
-    assert served["decisions"] == 301 and served["rejected"] == 0
-    explored = _explore("l2e", "furnished_home_1", 0)
+    assert driven["reason"] == "budget" and driven["sim_time_s"] == BUDGET_S
+    assert driven["collisions"] == 0 and driven["goals"] > BUDGET_S / 6
+    assert served["decisions"] == BUDGET_S + 1 and served["rejected"] == 0
+    explored = _explore("l2e", "furnished_home_1", 0, BUDGET_S)
     assert explored["collisions"] == 0
     assert abs(driven["explored_m2"] - explored["explored_m2"]) <= 0.1 * explored["explored_m2"], (
         driven["explored_m2"], explored["explored_m2"])  # fmt: skip

@@ -94,8 +94,9 @@ def test_reward_is_explored_gain_and_viewpoints_are_reachable_and_see_their_fron
 
 @pytest.mark.parametrize("home", list(BUILTIN_HOMES))
 def test_baselines_never_collide(home):
+    """NF's episodes are in test_full_coverage_with_unlimited_budget: played to the end, longer."""
     env = ExplorationEnv(SimConfig(home=home, state=SMALL))
-    for planner in ("nf", "ig", "nfig", "rs"):
+    for planner in ("ig", "nfig", "rs"):
         result = run_episode(env, planner, seed=3)
         assert result.collisions == 0, planner
         assert result.explored_m2 > 20
@@ -105,7 +106,7 @@ def test_baselines_never_collide(home):
 def test_full_coverage_with_unlimited_budget(home):
     env = ExplorationEnv(SimConfig(home=home, state=SMALL, time_budget_s=3000))
     result = run_episode(env, "nf", seed=1)
-    assert result.terminated
+    assert result.terminated and result.collisions == 0
     assert result.coverage >= 0.95
     # coverage's denominator, the explorable area, is computed from the world alone; a complete
     # run maps no free cell outside it (it is no underestimate) and nearly all of it
