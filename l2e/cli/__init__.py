@@ -1,7 +1,8 @@
 """The `l2e` command: argparse only, each subcommand turning its flags into a config and one call.
 
-homes and config here; explore and bench in `explore.py`; train, export and pick-epoch in `train.py`;
-actor, learner, launch, router and inspect in `distributed.py`; serve and sim-robot in `robot.py`."""
+homes and config here; explore and bench in `explore.py`; train, export, pick-epoch and
+pick-temperature in `train.py`; actor, learner, launch, router and inspect in `distributed.py`;
+serve and sim-robot in `robot.py`."""
 
 from __future__ import annotations
 
@@ -123,7 +124,17 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
-SIMULATING = {"explore", "bench", "train", "launch", "actor", "pick-epoch", "serve", "sim-robot"}
+SIMULATING = {
+    "explore",
+    "bench",
+    "train",
+    "launch",
+    "actor",
+    "pick-epoch",
+    "pick-temperature",
+    "serve",
+    "sim-robot",
+}
 
 
 def announce_compile(command: str) -> None:

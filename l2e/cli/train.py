@@ -103,6 +103,10 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         raise ValueError("--temperatures is for the sampled policy: drop --greedy")
     if args.temperature_seeds < 1:
         raise ValueError(f"--temperature-seeds must be at least 1, got {args.temperature_seeds}")
+    if args.temperature_home is not None:
+        from l2e.sim.home_source import check_home_spec
+
+        check_home_spec(args.temperature_home)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     prefix = "l2e-greedy" if args.greedy else "l2e"
     areas = mean_areas(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet)
@@ -118,7 +122,9 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
                "scores": {k.stem: v for k, v in scores.items()}, "best": best.stem}  # fmt: skip
     print(f"best: {best.stem} ({means[best]:.1f} m2, {scores[best]:.1f} with neighbours) -> {out}")
     if len(temperatures) > 1:
-        summary |= pick_temperature(out, temperatures, args, first_seed=seeds[-1] + 1)
+        first = seeds[-1] + 1
+        summary |= pick_temperature(out, temperatures, args.temperature_home or args.home,
+                                    list(range(first, first + args.temperature_seeds)), args.quiet)  # fmt: skip
     (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
     return 0
 
@@ -146,8 +152,34 @@ def cmd_average_epochs(args: argparse.Namespace) -> int:
     )
     summary = {"averaged": [path.stem for path in snapshots]}
     if len(temperatures) > 1:
-        summary |= pick_temperature(out, temperatures, args, first_seed=args.first_seed)
+        seeds = list(range(args.first_seed, args.first_seed + args.temperature_seeds))
+        summary |= pick_temperature(out, temperatures, args.home, seeds, args.quiet)
     out.with_suffix(".json").write_text(json.dumps(summary, indent=2))
+    return 0
+
+
+def cmd_pick_temperature(args: argparse.Namespace) -> int:
+    """Only the temperature stage, for a checkpoint already picked: sample it at each of
+    --temperatures on --seeds episodes of --home and record the best in it."""
+    path = Path(args.checkpoint)
+    if not path.is_file():
+        raise ValueError(f"checkpoint not found: {path}")
+    _load_snapshot(path)
+    temperatures = parse_temperatures(args.temperatures)
+    if len(temperatures) < 2:
+        raise ValueError(
+            f"--temperatures needs at least two to choose from, got '{args.temperatures}'"
+        )
+    if args.seeds < 1:
+        raise ValueError(f"--seeds must be at least 1, got {args.seeds}")
+    if not args.budget_scale > 0:
+        raise ValueError(f"--budget-scale must be positive, got {args.budget_scale}")
+    from l2e.sim.home_source import check_home_spec
+
+    check_home_spec(args.home)
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    summary = pick_temperature(path, temperatures, args.home, seeds, args.quiet, args.budget_scale)
+    path.with_suffix(".temperature.json").write_text(json.dumps(summary, indent=2))
     return 0
 
 
@@ -166,20 +198,27 @@ def _load_snapshot(path: Path) -> dict:
     return state
 
 
-def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_seed: int) -> dict:
-    """The sampling temperature with the best mean on fresh seeds of the training home (the ones
-    that picked the snapshot would favour the temperature it was picked at), recorded in the
-    checkpoint for `--planner l2e`."""
+def pick_temperature(
+    checkpoint: Path,
+    temperatures: list[float],
+    home: str,
+    seeds: list[int],
+    quiet: bool,
+    budget_scale: float = 1.0,
+) -> dict:
+    """The sampling temperature with the best mean on fresh seeds of `home` (the ones that picked
+    the snapshot would favour the temperature it was picked at), recorded in the checkpoint for
+    `--planner l2e`. `home` may draw a home per seed (`large-train`, `generated`): the training
+    home alone can hide what a temperature does where there are many more viewpoints to choose
+    between (docs/results.md, the large suite)."""
     import torch
 
     from l2e.common.policy import TEMPERATURE_KEY
     from l2e.learner.learner import atomic_save
 
-    seeds = list(range(first_seed, first_seed + args.temperature_seeds))
     specs = [f"l2e@{t}:{checkpoint}" for t in temperatures]  # exact: distinct T, distinct spec
-    means = dict(
-        zip(temperatures, mean_areas(args.home, specs, seeds, args.quiet).values(), strict=True)
-    )
+    areas = mean_areas(home, specs, seeds, quiet, budget_scale)
+    means = dict(zip(temperatures, areas.values(), strict=True))
     for t, mean in means.items():
         print(f"temperature {t:g}: {mean:.1f} m2")
     best = max(means, key=means.get)
@@ -187,18 +226,23 @@ def pick_temperature(checkpoint: Path, temperatures: list[float], args, first_se
     state.setdefault("extra", {})[TEMPERATURE_KEY] = best
     atomic_save(state, checkpoint)
     print(f"temperature: {best:g} -> {checkpoint}")
-    return {"temperature_seeds": seeds, "temperature_means": {f"{t:g}": m for t, m in means.items()},
+    return {"temperature_home": home, "temperature_budget_scale": budget_scale,
+            "temperature_seeds": seeds, "temperature_means": {f"{t:g}": m for t, m in means.items()},
             "temperature": best}  # fmt: skip
 
 
-def mean_areas(home: str, specs: list[str], seeds: list[int], quiet: bool) -> dict[str, float]:
-    """Mean explored m2 of each planner spec over `seeds` of `home`, in the order of `specs`."""
+def mean_areas(
+    home: str, specs: list[str], seeds: list[int], quiet: bool, budget_scale: float = 1.0
+) -> dict[str, float]:
+    """Mean explored m2 of each planner spec over `seeds` of `home` (at `budget_scale` times its
+    budget), in the order of `specs`."""
     import numpy as np
 
     from l2e.evaluation.bench import run_bench
     from l2e.sim.env import SimConfig
 
-    results = run_bench([home], specs, seeds, SimConfig(), progress=not quiet)
+    config = SimConfig(time_budget_scale=budget_scale)
+    results = run_bench([home], specs, seeds, config, progress=not quiet)
     return {spec: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
             for spec in specs}  # fmt: skip
 
@@ -244,8 +288,32 @@ def add_train_command(sub) -> None:
                       "stage)")  # fmt: skip
     pick.add_argument("--temperature-seeds", type=int, default=16,
                       help="episodes per temperature (default 16)")  # fmt: skip
+    pick.add_argument("--temperature-home", metavar="HOME",
+                      help="home of the temperature stage (default: --home); `large-train` draws a "
+                      "large training home per seed")  # fmt: skip
     pick.add_argument("--quiet", action="store_true", help="no progress bar")
     pick.set_defaults(func=cmd_pick_epoch)
+
+    temperature = sub.add_parser(
+        "pick-temperature",
+        help="sample a picked checkpoint at several temperatures and record the best in it",
+        description="The second stage of pick-epoch alone: episodes of CHECKPOINT sampled at each "
+        "temperature on --seeds start seeds of --home; the best mean explored area is recorded in "
+        "the checkpoint (what `--planner l2e:CHECKPOINT` samples at) and CHECKPOINT's "
+        ".temperature.json.",
+    )
+    temperature.add_argument("checkpoint", help="a checkpoint, e.g. runs/<id>/best.pt")
+    temperature.add_argument("--home", default="furnished_home_2",
+                             help="home to evaluate in; `large-train` or `generated` draws one per seed")  # fmt: skip
+    temperature.add_argument("--temperatures", default="1,0.5,0.3", metavar="T,T,...",
+                             help="candidates, numbers >= 0 (0: argmax; default 1,0.5,0.3)")  # fmt: skip
+    temperature.add_argument("--seeds", type=int, default=16, help="episodes per temperature")
+    temperature.add_argument("--first-seed", type=int, default=1024,
+                             help="first start seed (default 1024: after pick-epoch's own)")  # fmt: skip
+    temperature.add_argument("--budget-scale", type=float, default=1.0,
+                             help="each episode's budget times this (default 1: the home's own)")  # fmt: skip
+    temperature.add_argument("--quiet", action="store_true", help="no progress bar")
+    temperature.set_defaults(func=cmd_pick_temperature)
 
     average = sub.add_parser(
         "average-epochs",

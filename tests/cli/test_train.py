@@ -100,3 +100,70 @@ def test_average_epochs_names_a_snapshot_that_is_not_one(tmp_path, capsys):
     (tmp_path / "epochs" / "epoch-001.pt").write_bytes(b"not a checkpoint")
     assert main(["average-epochs", str(tmp_path)]) == 2
     assert "epoch-001.pt: not a readable checkpoint" in capsys.readouterr().err
+
+
+def _tiny_checkpoint(path):
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
+             "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}}  # fmt: skip
+    return Learner(config, 32, 4).save(path, extra)
+
+
+def test_pick_temperature_records_the_best_temperature_in_the_checkpoint(tmp_path):
+    import json
+
+    import torch
+
+    from l2e.cli import main
+    from l2e.common.policy import TEMPERATURE_KEY
+    from l2e.evaluation.policy_planner import PolicyPlanner
+
+    path = _tiny_checkpoint(tmp_path / "best.pt")
+    argv = ["pick-temperature", str(path), "--home", "empty_home_1", "--seeds", "1",
+            "--temperatures", "1,0", "--first-seed", "5", "--budget-scale", "0.5", "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    summary = json.loads((tmp_path / "best.temperature.json").read_text())
+    assert summary["temperature_home"] == "empty_home_1" and summary["temperature_seeds"] == [5]
+    assert summary["temperature_budget_scale"] == 0.5
+    means = {float(t): m for t, m in summary["temperature_means"].items()}
+    assert set(means) == {1.0, 0.0} and summary["temperature"] == max(means, key=means.get)
+    recorded = torch.load(path, weights_only=True)["extra"][TEMPERATURE_KEY]
+    assert recorded == summary["temperature"]
+    assert PolicyPlanner.from_checkpoint(str(path), sampled=True).temperature == recorded
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--temperatures", "0.5"], "at least two to choose from, got '0.5'"),
+        (["--seeds", "0"], "--seeds must be at least 1, got 0"),
+        (["--home", "nowhere"], "unknown home 'nowhere'"),
+        (["--budget-scale", "0"], "--budget-scale must be positive, got 0.0"),
+    ],
+)
+def test_pick_temperature_names_a_bad_value(tmp_path, capsys, extra, message):
+    from l2e.cli import main
+
+    path = _tiny_checkpoint(tmp_path / "best.pt")
+    assert main(["pick-temperature", str(path), "--quiet", *extra]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "best.temperature.json").exists()
+
+
+def test_pick_epoch_refuses_a_bad_temperature_home_before_any_episode(tmp_path, capsys):
+    from l2e.cli import main
+    from l2e.learner.learner import epoch_snapshot
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    Learner(config, 32, 4).save_policy(epoch_snapshot(tmp_path, 1), {})
+    argv = ["pick-epoch", str(tmp_path), "--temperatures", "1,0.5", "--temperature-home", "nowhere"]
+    assert main(argv) == 2
+    assert "unknown home 'nowhere'" in capsys.readouterr().err
+    assert not (tmp_path / "best.pt").exists()
+
+
+def test_selection_episodes_play_the_scaled_budget():
+    from l2e.cli.train import mean_areas
+
+    short, full = (mean_areas("empty_home_1", ["nf"], [0], True, s)["nf"] for s in (0.2, 1.0))
+    assert 0 < short < full

@@ -71,6 +71,7 @@ def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
     # the second stage: each temperature on a fresh seed, the best recorded for --planner l2e
     from l2e.evaluation.policy_planner import PolicyPlanner
 
+    assert picked["temperature_home"] == "empty_home_1"  # --temperature-home defaults to --home
     means = picked["temperature_means"]
     assert set(means) == {"1", "0.5", "0"} and picked["temperature_seeds"] == [1001]
     assert means[f"{picked['temperature']:g}"] == max(means.values())
