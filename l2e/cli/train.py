@@ -267,6 +267,24 @@ def smoothed(values: list[float], half_width: int) -> list[float]:
 
 
 def add_train_command(sub) -> None:
+    _add_pick_epoch(sub)
+    _add_pick_temperature(sub)
+    _add_average_epochs(sub)
+
+    export = sub.add_parser("export", help="write a small acting-only copy of a checkpoint")
+    export.add_argument("checkpoint")
+    export.add_argument("out")
+    export.set_defaults(func=cmd_export)
+
+    train = sub.add_parser(
+        "train", help="train L2E: expert (NF) demonstrations, behaviour cloning, discrete SAC"
+    )
+    train.add_argument("--serial", action="store_true", help="actor and learner in one process")
+    add_train_args(train)
+    train.set_defaults(func=cmd_train)
+
+
+def _add_pick_epoch(sub) -> None:
     pick = sub.add_parser(
         "pick-epoch",
         help="evaluate a run's epoch snapshots on the training home and keep the best as best.pt",
@@ -294,6 +312,8 @@ def add_train_command(sub) -> None:
     pick.add_argument("--quiet", action="store_true", help="no progress bar")
     pick.set_defaults(func=cmd_pick_epoch)
 
+
+def _add_pick_temperature(sub) -> None:
     temperature = sub.add_parser(
         "pick-temperature",
         help="sample a picked checkpoint at several temperatures and record the best in it",
@@ -315,6 +335,8 @@ def add_train_command(sub) -> None:
     temperature.add_argument("--quiet", action="store_true", help="no progress bar")
     temperature.set_defaults(func=cmd_pick_temperature)
 
+
+def _add_average_epochs(sub) -> None:
     average = sub.add_parser(
         "average-epochs",
         help="average the weights of a run's last epoch snapshots into one checkpoint (SWA)",
@@ -334,15 +356,3 @@ def add_train_command(sub) -> None:
                          help="episodes per temperature (default 16)")  # fmt: skip
     average.add_argument("--quiet", action="store_true", help="no progress bar")
     average.set_defaults(func=cmd_average_epochs)
-
-    export = sub.add_parser("export", help="write a small acting-only copy of a checkpoint")
-    export.add_argument("checkpoint")
-    export.add_argument("out")
-    export.set_defaults(func=cmd_export)
-
-    train = sub.add_parser(
-        "train", help="train L2E: expert (NF) demonstrations, behaviour cloning, discrete SAC"
-    )
-    train.add_argument("--serial", action="store_true", help="actor and learner in one process")
-    add_train_args(train)
-    train.set_defaults(func=cmd_train)

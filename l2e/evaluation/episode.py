@@ -100,16 +100,15 @@ def evaluation_env(home: str, config: SimConfig | None = None, planner=None) -> 
     from dataclasses import replace
 
     config = replace(config or SimConfig(), home=home)
-    size = getattr(planner, "image_size_px", None)
-    if size:
-        config = replace(config, state=replace(config.state, image_size_px=size))
-    if getattr(planner, "path_in_image", False):
-        config = replace(config, state=replace(config.state, path_in_image=True))
-    if getattr(planner, "tour_in_state", False):
-        config = replace(config, state=replace(config.state, tour_features=True))
-    horizon_s = getattr(planner, "time_horizon_s", None)
-    if horizon_s is not None:
-        config = replace(config, state=replace(config.state, time_horizon_s=horizon_s))
+    trained = {  # what the planner's state was in training, where it says (None or False: not)
+        "image_size_px": getattr(planner, "image_size_px", None),
+        "path_in_image": getattr(planner, "path_in_image", False),
+        "tour_features": getattr(planner, "tour_in_state", False),
+        "time_horizon_s": getattr(planner, "time_horizon_s", None),
+    }
+    overrides = {field: value for field, value in trained.items() if value}
+    if overrides:
+        config = replace(config, state=replace(config.state, **overrides))
     if planner is not None and not getattr(planner, "reads_observation", True):
         config = replace(config, observe=False)
     return ExplorationEnv(config)
