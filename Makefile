@@ -27,8 +27,11 @@ lint: setup
 	$(BIN)/ruff format --check l2e tests bench
 	$(BIN)/lint-imports
 
+# The suite in two pytest-xdist workers (docs/testing.md): 5-6 min instead of 10-11 on 2 cores.
+# PYTEST_WORKERS=0 runs it in one process.
+PYTEST_WORKERS ?= 2
 test: lint
-	$(BIN)/pytest
+	$(BIN)/pytest -n $(PYTEST_WORKERS)
 
 bench: setup
 	$(BIN)/python bench/learner_speed.py
