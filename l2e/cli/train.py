@@ -178,7 +178,9 @@ def cmd_pick_temperature(args: argparse.Namespace) -> int:
 
     check_home_spec(args.home)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    summary = pick_temperature(path, temperatures, args.home, seeds, args.quiet, args.budget_scale)
+    summary = pick_temperature(
+        path, temperatures, args.home, seeds, args.quiet, args.budget_scale, args.score
+    )
     path.with_suffix(".temperature.json").write_text(json.dumps(summary, indent=2))
     return 0
 
@@ -205,30 +207,39 @@ def pick_temperature(
     seeds: list[int],
     quiet: bool,
     budget_scale: float = 1.0,
+    score: str = "area",
 ) -> dict:
     """The sampling temperature with the best mean on fresh seeds of `home` (the ones that picked
     the snapshot would favour the temperature it was picked at), recorded in the checkpoint for
     `--planner l2e`. `home` may draw a home per seed (`large-train`, `generated`): the training
     home alone can hide what a temperature does where there are many more viewpoints to choose
-    between (docs/results.md, the large suite)."""
+    between (docs/results.md, the large suite). `score` is the final explored area ("area", m2)
+    or the area under the coverage curve ("auc", 0..1): at budgets long enough for the final area
+    to saturate, only the curve still tells a policy that maps the home early from one that gets
+    there late."""
     import torch
 
     from l2e.common.policy import TEMPERATURE_KEY
     from l2e.learner.learner import atomic_save
 
     specs = [f"l2e@{t}:{checkpoint}" for t in temperatures]  # exact: distinct T, distinct spec
-    areas = mean_areas(home, specs, seeds, quiet, budget_scale)
+    areas = mean_scores(home, specs, seeds, quiet, budget_scale, SCORES[score])
     means = dict(zip(temperatures, areas.values(), strict=True))
     for t, mean in means.items():
-        print(f"temperature {t:g}: {mean:.1f} m2")
+        print(f"temperature {t:g}: {mean:.1f} m2" if score == "area" else
+              f"temperature {t:g}: AUC {mean:.3f}")  # fmt: skip
     best = max(means, key=means.get)
     state = torch.load(checkpoint, map_location="cpu", weights_only=True)
     state.setdefault("extra", {})[TEMPERATURE_KEY] = best
     atomic_save(state, checkpoint)
     print(f"temperature: {best:g} -> {checkpoint}")
     return {"temperature_home": home, "temperature_budget_scale": budget_scale,
-            "temperature_seeds": seeds, "temperature_means": {f"{t:g}": m for t, m in means.items()},
+            "temperature_score": score, "temperature_seeds": seeds, "temperature_means": {f"{t:g}": m for t, m in means.items()},
             "temperature": best}  # fmt: skip
+
+
+# what a selection stage may rank by: the name on the command line -> the EpisodeResult field
+SCORES = {"area": "explored_m2", "auc": "auc"}
 
 
 def mean_areas(
@@ -236,6 +247,14 @@ def mean_areas(
 ) -> dict[str, float]:
     """Mean explored m2 of each planner spec over `seeds` of `home` (at `budget_scale` times its
     budget), in the order of `specs`."""
+    return mean_scores(home, specs, seeds, quiet, budget_scale, "explored_m2")
+
+
+def mean_scores(
+    home: str, specs: list[str], seeds: list[int], quiet: bool, budget_scale: float, field: str
+) -> dict[str, float]:
+    """Mean of one EpisodeResult `field` (explored_m2, auc) of each planner spec over `seeds` of
+    `home` (at `budget_scale` times its budget), in the order of `specs`."""
     import numpy as np
 
     from l2e.evaluation.bench import run_bench
@@ -243,7 +262,7 @@ def mean_areas(
 
     config = SimConfig(time_budget_scale=budget_scale)
     results = run_bench([home], specs, seeds, config, progress=not quiet)
-    return {spec: float(np.mean([r.explored_m2 for r in results if r.planner == spec]))
+    return {spec: float(np.mean([getattr(r, field) for r in results if r.planner == spec]))
             for spec in specs}  # fmt: skip
 
 
@@ -318,8 +337,8 @@ def _add_pick_temperature(sub) -> None:
         "pick-temperature",
         help="sample a picked checkpoint at several temperatures and record the best in it",
         description="The second stage of pick-epoch alone: episodes of CHECKPOINT sampled at each "
-        "temperature on --seeds start seeds of --home; the best mean explored area is recorded in "
-        "the checkpoint (what `--planner l2e:CHECKPOINT` samples at) and CHECKPOINT's "
+        "temperature on --seeds start seeds of --home; the best mean explored area (--score auc: "
+        "area under the coverage curve) is recorded in the checkpoint (what `--planner l2e:CHECKPOINT` samples at) and CHECKPOINT's "
         ".temperature.json.",
     )
     temperature.add_argument("checkpoint", help="a checkpoint, e.g. runs/<id>/best.pt")
@@ -332,6 +351,9 @@ def _add_pick_temperature(sub) -> None:
                              help="first start seed (default 1024: after pick-epoch's own)")  # fmt: skip
     temperature.add_argument("--budget-scale", type=float, default=1.0,
                              help="each episode's budget times this (default 1: the home's own)")  # fmt: skip
+    temperature.add_argument("--score", choices=sorted(SCORES), default="area",
+                             help="rank by the final explored m2 (area, default) or the area under "
+                             "the coverage curve (auc: what the large suite's goal measures)")  # fmt: skip
     temperature.add_argument("--quiet", action="store_true", help="no progress bar")
     temperature.set_defaults(func=cmd_pick_temperature)
 

@@ -120,12 +120,14 @@ def test_pick_temperature_records_the_best_temperature_in_the_checkpoint(tmp_pat
 
     path = _tiny_checkpoint(tmp_path / "best.pt")
     argv = ["pick-temperature", str(path), "--home", "empty_home_1", "--seeds", "1",
-            "--temperatures", "1,0", "--first-seed", "5", "--budget-scale", "0.5", "--quiet"]  # fmt: skip
+            "--temperatures", "1,0", "--first-seed", "5", "--budget-scale", "0.5", "--score", "auc",
+            "--quiet"]  # fmt: skip
     assert main(argv) == 0
     summary = json.loads((tmp_path / "best.temperature.json").read_text())
     assert summary["temperature_home"] == "empty_home_1" and summary["temperature_seeds"] == [5]
-    assert summary["temperature_budget_scale"] == 0.5
+    assert summary["temperature_budget_scale"] == 0.5 and summary["temperature_score"] == "auc"
     means = {float(t): m for t, m in summary["temperature_means"].items()}
+    assert all(0 < m < 1 for m in means.values())  # mean coverage over the budget, not m2
     assert set(means) == {1.0, 0.0} and summary["temperature"] == max(means, key=means.get)
     recorded = torch.load(path, weights_only=True)["extra"][TEMPERATURE_KEY]
     assert recorded == summary["temperature"]
@@ -150,6 +152,16 @@ def test_pick_temperature_names_a_bad_value(tmp_path, capsys, extra, message):
     assert not (tmp_path / "best.temperature.json").exists()
 
 
+def test_pick_temperature_names_an_unknown_score(tmp_path, capsys):
+    from l2e.cli import main
+
+    path = _tiny_checkpoint(tmp_path / "best.pt")
+    with pytest.raises(SystemExit) as stop:
+        main(["pick-temperature", str(path), "--score", "final", "--quiet"])
+    assert stop.value.code == 2
+    assert "invalid choice: 'final'" in capsys.readouterr().err
+
+
 def test_pick_epoch_refuses_a_bad_temperature_home_before_any_episode(tmp_path, capsys):
     from l2e.cli import main
     from l2e.learner.learner import epoch_snapshot
@@ -160,6 +172,16 @@ def test_pick_epoch_refuses_a_bad_temperature_home_before_any_episode(tmp_path, 
     assert main(argv) == 2
     assert "unknown home 'nowhere'" in capsys.readouterr().err
     assert not (tmp_path / "best.pt").exists()
+
+
+def test_the_auc_score_is_the_mean_coverage_of_the_episodes_curve():
+    from l2e.cli.train import mean_scores
+    from l2e.evaluation.bench import run_bench
+    from l2e.sim.env import SimConfig
+
+    auc = mean_scores("empty_home_1", ["nf"], [0, 1], True, 0.5, "auc")["nf"]
+    results = run_bench(["empty_home_1"], ["nf"], [0, 1], SimConfig(time_budget_scale=0.5))
+    assert auc == pytest.approx(sum(r.auc for r in results) / 2) and 0 < auc < 1
 
 
 def test_selection_episodes_play_the_scaled_budget():
