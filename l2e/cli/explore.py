@@ -96,7 +96,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         run_bench,
         write_outputs,
     )
-    from l2e.sim.home_source import LARGE_SUITE, plan_files, resolve_home
+    from l2e.sim.home_source import LARGE_SUITE, check_home_spec, plan_files
 
     if args.homes == "all":
         homes = list(BUILTIN_HOMES)
@@ -107,7 +107,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     else:
         homes = [h for h in args.homes.split(",") if h]
     for home in homes:
-        resolve_home(home)  # a clear error for a bad name before any work
+        check_home_spec(home)  # a clear error for a bad name before any work
     planners = [p for p in args.planners.split(",") if p]
     if args.lambdas:
         try:
@@ -193,7 +193,8 @@ def _add_bench(sub) -> None:
         default="all",
         help="'all' (the five built-in homes), 'large' (the 20 large generated homes, large:0 .. "
         "large:19), a comma list of homes, a folder of .json plans, or one half of it "
-        "(plans:FOLDER#train or plans:FOLDER#heldout, split by a hash of each file name)",
+        "(plans:FOLDER#train or plans:FOLDER#heldout, split by a hash of each file name); "
+        "'large-train' or 'generated' draws a training home per start seed, as pick-temperature does",
     )
     bench.add_argument(
         "--planners",

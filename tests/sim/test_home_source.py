@@ -76,6 +76,16 @@ def test_bench_runs_one_half_of_a_folder(tmp_path, capsys):
     assert "must be one of" in capsys.readouterr().err
 
 
+def test_bench_draws_a_training_home_per_seed_as_the_selection_stage_does(tmp_path):
+    out = tmp_path / "out"
+    args = ["bench", "--homes", "generated", "--planners", "nf", "--seeds", "3,4", "--budget", "5"]
+    assert main([*args, "--workers", "1", "--out", str(out)]) == 0
+    rows = json.loads((out / "episodes.json").read_text())
+    env = ExplorationEnv(replace(SimConfig(), home="generated"))
+    assert [r["home"] for r in rows] == [env.reset(seed=s)[1]["home"] for s in (3, 4)]
+    assert rows[0]["home"] != rows[1]["home"] and rows[0]["home"].startswith("generated")
+
+
 def test_launch_refuses_a_bad_training_home_before_starting_anything(tmp_path):
     from l2e.runs.launch import resolve_launch_config
 
