@@ -20,10 +20,12 @@ def test_sac_learns_a_decision_with_a_known_best_viewpoint(scoring):
     )  # fmt: skip
     config = LearnerConfig(model=model, pretrain=False, replay_capacity=4000, threads=1,
                            sac=SACConfig(batch_size=64, reward_scale=1.0, critic_lr=1e-3, actor_lr=1e-3))  # fmt: skip
+    torch.manual_seed(0)  # the initial weights: the same run every time
     learner = Learner(config, 32, k)
     rng = np.random.default_rng(0)
     learner.add(_bandit_batch(4000, k, rng)[0])
-    for _ in range(600):
+    # 400 updates: over three seeds of each head, the best viewpoint got 0.84-0.92 already at 300
+    for _ in range(400):
         metrics = learner.sac_step()
     test, best = _bandit_batch(256, k, rng)
     obs = to_tensors(test)["obs"]
