@@ -109,7 +109,7 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         check_home_spec(args.temperature_home)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     prefix = "l2e-greedy" if args.greedy else "l2e"
-    areas = mean_areas(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet)
+    areas = mean_scores(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet)
     means = dict(zip(snapshots, areas.values(), strict=True))
     scores = dict(zip(means, smoothed(list(means.values()), args.smooth), strict=True))
     for path, mean in means.items():
@@ -234,7 +234,8 @@ def pick_temperature(
     atomic_save(state, checkpoint)
     print(f"temperature: {best:g} -> {checkpoint}")
     return {"temperature_home": home, "temperature_budget_scale": budget_scale,
-            "temperature_score": score, "temperature_seeds": seeds, "temperature_means": {f"{t:g}": m for t, m in means.items()},
+            "temperature_score": score, "temperature_seeds": seeds,
+            "temperature_means": {f"{t:g}": m for t, m in means.items()},
             "temperature": best}  # fmt: skip
 
 
@@ -242,19 +243,16 @@ def pick_temperature(
 SCORES = {"area": "explored_m2", "auc": "auc"}
 
 
-def mean_areas(
-    home: str, specs: list[str], seeds: list[int], quiet: bool, budget_scale: float = 1.0
-) -> dict[str, float]:
-    """Mean explored m2 of each planner spec over `seeds` of `home` (at `budget_scale` times its
-    budget), in the order of `specs`."""
-    return mean_scores(home, specs, seeds, quiet, budget_scale, "explored_m2")
-
-
 def mean_scores(
-    home: str, specs: list[str], seeds: list[int], quiet: bool, budget_scale: float, field: str
+    home: str,
+    specs: list[str],
+    seeds: list[int],
+    quiet: bool,
+    budget_scale: float = 1.0,
+    field: str = "explored_m2",
 ) -> dict[str, float]:
-    """Mean of one EpisodeResult `field` (explored_m2, auc) of each planner spec over `seeds` of
-    `home` (at `budget_scale` times its budget), in the order of `specs`."""
+    """Mean of one EpisodeResult `field` (explored m2 by default, or auc) of each planner spec
+    over `seeds` of `home` (at `budget_scale` times its budget), in the order of `specs`."""
     import numpy as np
 
     from l2e.evaluation.bench import run_bench
@@ -338,8 +336,8 @@ def _add_pick_temperature(sub) -> None:
         help="sample a picked checkpoint at several temperatures and record the best in it",
         description="The second stage of pick-epoch alone: episodes of CHECKPOINT sampled at each "
         "temperature on --seeds start seeds of --home; the best mean explored area (--score auc: "
-        "area under the coverage curve) is recorded in the checkpoint (what `--planner l2e:CHECKPOINT` samples at) and CHECKPOINT's "
-        ".temperature.json.",
+        "area under the coverage curve) is recorded in the checkpoint (what `--planner "
+        "l2e:CHECKPOINT` samples at) and CHECKPOINT's .temperature.json.",
     )
     temperature.add_argument("checkpoint", help="a checkpoint, e.g. runs/<id>/best.pt")
     temperature.add_argument("--home", default="furnished_home_2",

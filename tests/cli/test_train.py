@@ -176,16 +176,18 @@ def test_pick_epoch_refuses_a_bad_temperature_home_before_any_episode(tmp_path, 
 
 def test_the_auc_score_is_the_mean_coverage_of_the_episodes_curve():
     from l2e.cli.train import mean_scores
-    from l2e.evaluation.bench import run_bench
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
     from l2e.sim.env import SimConfig
 
-    auc = mean_scores("empty_home_1", ["nf"], [0, 1], True, 0.5, "auc")["nf"]
-    results = run_bench(["empty_home_1"], ["nf"], [0, 1], SimConfig(time_budget_scale=0.5))
-    assert auc == pytest.approx(sum(r.auc for r in results) / 2) and 0 < auc < 1
+    auc = mean_scores("empty_home_1", ["nf"], [0], True, 0.5, "auc")["nf"]
+    nf = make_planner("nf")
+    env = evaluation_env("empty_home_1", SimConfig(time_budget_scale=0.5), nf)
+    assert auc == pytest.approx(run_episode(env, nf, 0).auc) and 0 < auc < 1
 
 
 def test_selection_episodes_play_the_scaled_budget():
-    from l2e.cli.train import mean_areas
+    from l2e.cli.train import mean_scores
 
-    short, full = (mean_areas("empty_home_1", ["nf"], [0], True, s)["nf"] for s in (0.2, 1.0))
+    short, full = (mean_scores("empty_home_1", ["nf"], [0], True, s)["nf"] for s in (0.2, 1.0))
     assert 0 < short < full
