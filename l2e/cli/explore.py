@@ -161,7 +161,9 @@ def _add_explore(sub) -> None:
         "--planner",
         default="nf",
         help="nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT] (the tour planner), l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
-        "checkpoint's), l2e-greedy[:CHECKPOINT] or l2e-q[:CHECKPOINT] (the critics' argmax); "
+        "checkpoint's), l2e-hold[@T][:CHECKPOINT] (its goal kept until reached or gone), "
+        "l2e-better[@T][:CHECKPOINT] (its goal left only for one the policy prefers), "
+        "l2e-greedy[:CHECKPOINT] or l2e-q[:CHECKPOINT] (the critics' argmax); "
         "A.pt+B.pt as CHECKPOINT averages the policies",
     )
     explore.add_argument("--checkpoint", help="checkpoint for --planner l2e")
@@ -199,7 +201,8 @@ def _add_bench(sub) -> None:
     bench.add_argument(
         "--planners",
         default="nf,ig,nfig,rs",
-        help="comma list: nf,ig,nfig[:L],rs,tour[:W],l2e[@T][:PATH],l2e-greedy[:PATH],l2e-q[:PATH]; PATH may be "
+        help="comma list: nf,ig,nfig[:L],rs,tour[:W],l2e[@T][:PATH],l2e-hold[@T][:PATH],"
+        "l2e-better[@T][:PATH],l2e-greedy[:PATH],l2e-q[:PATH]; PATH may be "
         "A.pt+B.pt+... (an ensemble: the mean of the policies' distributions)",
     )
     bench.add_argument("--seeds", default="10", help="a count (10), a list (0,3) or a range (0-9)")

@@ -8,16 +8,21 @@ import difflib
 from l2e.explore.planners import NearestFrontierInformationGain, Planner
 from l2e.explore.tour import RULES, TourConfig, TourPlanner
 
-LEARNED = ("l2e", "l2e-greedy", "l2e-q")
-"""the learned planners' names: the policy sampled as in training or its argmax, and the
+LEARNED = ("l2e", "l2e-hold", "l2e-better", "l2e-greedy", "l2e-q")
+"""the learned planners' names: the policy sampled as in training, sampled with its goal kept
+until reached or gone, sampled leaving its goal only for a preferred one, its argmax, and the
 critics' argmax"""
+SAMPLED_KEEPING = {"l2e": "never", "l2e-hold": "reached", "l2e-better": "preferred"}
+"""the sampled learned planners and how each keeps its goal (policy_planner.KEEP_GOAL)"""
 
 
 def make_planner(spec: str) -> Planner:
     """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, `tour`, `tour:DETOUR_WEIGHT`, or the learned policy: `l2e[@T][:CHECKPOINT]`
     (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
     T 0 is argmax)
-    or `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
+    or `l2e-hold[@T][:CHECKPOINT]` (the same, its goal kept until reached or gone) or
+    `l2e-better[@T][:CHECKPOINT]` (the same, its goal left only for one the policy prefers) or
+    `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
     Q2)). `CHECKPOINT+CHECKPOINT+...` makes an ensemble: the mean of the members' distributions."""
     name, _, argument = spec.partition(":")
     if name == "nfig" and argument:
@@ -37,28 +42,38 @@ def make_planner(spec: str) -> Planner:
                 f"planner '{spec}': the detour weight must be a number >= 0 or inf, got '{argument}'"
             ) from None
     name, at, temperature = name.partition("@")
-    if at and name != "l2e":
-        raise ValueError(f"planner '{spec}': only the sampled policy has a temperature (l2e@T)")
+    if at and name not in SAMPLED_KEEPING:
+        raise ValueError(
+            f"planner '{spec}': only the sampled policy has a temperature (l2e@T, l2e-hold@T, "
+            "l2e-better@T)"
+        )
     if name in LEARNED:
         # torch comes in only here: a rule's episode starts without its 1.7 s of imports
         from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
 
-        sampled, temperature = name == "l2e", _temperature(spec, temperature)
+        sampled, temperature = name in SAMPLED_KEEPING, _temperature(spec, temperature)
+        keep_goal = SAMPLED_KEEPING.get(name, "never")
         paths = argument.split("+") if argument else [None]
         if "" in paths:
             raise ValueError(f"planner '{spec}': an empty checkpoint path in '{argument}'")
         members = [
             PolicyPlanner.from_checkpoint(
-                path, sampled=sampled, temperature=temperature, by_value=name == "l2e-q"
+                path,
+                sampled=sampled,
+                temperature=temperature,
+                by_value=name == "l2e-q",
+                keep_goal=keep_goal,
             )
             for path in paths
         ]
-        return members[0] if len(members) == 1 else PolicyEnsemble(members, sampled=sampled)
+        if len(members) == 1:
+            return members[0]
+        return PolicyEnsemble(members, sampled=sampled, keep_goal=keep_goal)
     if name not in RULES:
         close = difflib.get_close_matches(name, [*RULES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT], l2e[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT], l2e[@T][:PATH], l2e-hold[@T][:PATH], l2e-better[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
         )
     return RULES[name]()
 

@@ -11,6 +11,9 @@ import torch
 from l2e.common.model import ModelConfig
 from l2e.common.policy import DEFAULT_CHECKPOINT, TEMPERATURE_KEY, Policy, draw
 from l2e.explore.planners import Planner
+from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
+
+CURRENT_GOAL_COLUMN = VIEWPOINT_FEATURE_NAMES.index("is current goal")
 
 
 class PolicyPlanner(Planner):
@@ -33,8 +36,11 @@ class PolicyPlanner(Planner):
         path_in_image: bool = False,
         tour_in_state: bool = False,
         time_horizon_s: float | None = None,
+        keep_goal: str = "never",
     ) -> None:
         self.actor = actor
+        self.keep_goal = check_keep_goal(keep_goal)
+        """when the last chosen goal is kept instead of the policy's new draw (KEEP_GOAL)"""
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
         self.path_in_image = path_in_image
@@ -55,8 +61,7 @@ class PolicyPlanner(Planner):
 
     def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        probs = self.distribution(observation)
-        return draw(probs, observation, self.rng) if self.sampled else int(np.argmax(probs))
+        return choose(self.keep_goal, observation, self.distribution, self.sampled, self.rng)
 
     def distribution(self, observation: dict) -> np.ndarray:
         """What it samples from: the policy at its temperature (one-hot at T 0, the argmax; for
@@ -74,6 +79,7 @@ class PolicyPlanner(Planner):
         sampled: bool = False,
         temperature: float | None = None,
         by_value: bool = False,
+        keep_goal: str = "never",
     ) -> PolicyPlanner:
         """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e); with no
         `temperature`, sample at the one the checkpoint records (1 if none)."""
@@ -106,7 +112,7 @@ class PolicyPlanner(Planner):
         horizon = trained.get("time_horizon_s")
         return cls(actor, trained.get("image_size_px"), sampled, temperature, by_value, draws_path,
                    bool(trained.get("tour_features", False)),
-                   None if horizon is None else float(horizon))  # fmt: skip
+                   None if horizon is None else float(horizon), keep_goal)  # fmt: skip
 
 
 class PolicyEnsemble(Planner):
@@ -121,7 +127,9 @@ class PolicyEnsemble(Planner):
     name = "l2e"
     reads_observation = True
 
-    def __init__(self, members: list[PolicyPlanner], sampled: bool = True) -> None:
+    def __init__(
+        self, members: list[PolicyPlanner], sampled: bool = True, keep_goal: str = "never"
+    ) -> None:
         if len(members) < 2:
             raise ValueError("an ensemble needs at least two checkpoints")
         sizes = {member.image_size_px for member in members}
@@ -141,6 +149,7 @@ class PolicyEnsemble(Planner):
         self.tour_in_state = members[0].tour_in_state
         self.time_horizon_s = members[0].time_horizon_s
         self.sampled = sampled
+        self.keep_goal = check_keep_goal(keep_goal)
         self.rng = np.random.default_rng(0)
 
     def reset(self, seed: int | None = None) -> None:
@@ -154,8 +163,48 @@ class PolicyEnsemble(Planner):
 
     def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        probs = self.probabilities(observation)
-        return draw(probs, observation, self.rng) if self.sampled else int(np.argmax(probs))
+        return choose(self.keep_goal, observation, self.probabilities, self.sampled, self.rng)
+
+
+KEEP_GOAL = {
+    "never": "the policy decides every second, as it trained (`l2e`)",
+    "reached": "the last goal is kept while it is still a viewpoint: the policy decides only when "
+    "its goal is reached, gone or blacklisted (`l2e-hold`)",
+    "preferred": "the policy draws every second, but the robot leaves its goal only for one the "
+    "policy gives a higher probability than it gives the goal (`l2e-better`)",
+}
+"""when a learned planner keeps its last goal instead of the policy's new choice. A policy that
+samples among viewpoints of near-equal probability can switch goals every second and drive back
+and forth between them (docs/results.md: hundreds of switches per episode in large homes); the
+rules re-decide every second too, but a rule's choice changes only when the map does"""
+
+
+def check_keep_goal(keep_goal: str) -> str:
+    if keep_goal not in KEEP_GOAL:
+        raise ValueError(f"unknown goal keeping '{keep_goal}' (one of {', '.join(KEEP_GOAL)})")
+    return keep_goal
+
+
+def choose(keep_goal: str, observation: dict, distribution, sampled: bool, rng) -> int:
+    """The viewpoint a learned planner goes to: drawn from `distribution(observation)` (or its
+    argmax), unless `keep_goal` keeps the last goal."""
+    kept = held_goal(observation) if keep_goal != "never" else -1
+    if kept >= 0 and keep_goal == "reached":
+        return kept
+    probs = distribution(observation)
+    choice = draw(probs, observation, rng) if sampled else int(np.argmax(probs))
+    if kept >= 0 and probs[choice] <= probs[kept]:
+        return kept
+    return choice
+
+
+def held_goal(observation: dict) -> int:
+    """The index of the valid viewpoint that is the last chosen goal again, -1 where none is."""
+    current = (observation["viewpoints"][:, CURRENT_GOAL_COLUMN] > 0.5) & (
+        observation["action_mask"] > 0
+    )
+    indices = np.flatnonzero(current)
+    return int(indices[0]) if len(indices) else -1
 
 
 def _one_hot(scores: np.ndarray) -> np.ndarray:

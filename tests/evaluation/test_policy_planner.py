@@ -2,12 +2,14 @@
 
 import json
 from dataclasses import replace
+from importlib import resources
 
 import numpy as np
 import pytest
 import torch
 
 from l2e.common.model import obs_to_torch
+from l2e.common.policy import DEFAULT_CHECKPOINT
 from l2e.learner.learner import Learner, LearnerConfig
 from l2e.sim.env import SimConfig
 from tests.conftest import SIM, TINY
@@ -65,6 +67,76 @@ def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
                           ("l2e@warm", "got 'warm'"), ("l2e-greedy@0.5", "only the sampled")]:  # fmt: skip
         with pytest.raises(ValueError, match=message):
             make_planner(spec)
+
+
+def test_the_holding_policy_keeps_its_goal_until_it_is_reached_or_gone():
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
+    from l2e.evaluation.policy_planner import held_goal
+
+    holding, sampled = make_planner("l2e-hold@1"), make_planner("l2e@1")
+    assert holding.keep_goal == "reached" and holding.sampled and holding.temperature == 1.0
+    assert sampled.keep_goal == "never"
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=60), holding)
+    held = run_episode(env, holding, seed=3)
+    free = run_episode(env, sampled, seed=3)
+    # a switch is a decision that leaves a goal still on offer: holding never makes one
+    assert held.goal_switches == 0 < free.goal_switches
+    assert held.explored_m2 > 10 and held.collisions == 0
+    observation, _ = env.reset(seed=3)
+    holding.reset(seed=3)
+    assert held_goal(observation) == -1  # no goal before the first decision
+    observation, *_ = env.step(holding.select(env.decision.viewpoints, observation))
+    kept = held_goal(observation)
+    assert kept >= 0 and holding.select(env.decision.viewpoints, observation) == kept
+
+
+def test_the_preferring_policy_leaves_its_goal_only_for_a_likelier_one():
+    from l2e.common.policy import draw
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
+    from l2e.evaluation.policy_planner import held_goal
+
+    better, sampled = make_planner("l2e-better@1"), make_planner("l2e@1")
+    assert better.keep_goal == "preferred" and better.sampled
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=60), better)
+    observation, _ = env.reset(seed=3)
+    better.reset(seed=3)
+    switched = kept_over_a_draw = 0
+    done = False
+    while not done:
+        kept = held_goal(observation)
+        probs = better.actor.probabilities(observation, better.temperature)
+        replay = np.random.default_rng()
+        replay.bit_generator.state = better.rng.bit_generator.state
+        drawn = draw(probs, observation, replay)  # what the plain policy would have drawn
+        choice = better.select(env.decision.viewpoints, observation)
+        if kept >= 0 and choice != kept:
+            assert choice == drawn and probs[choice] > probs[kept]  # left for a likelier goal
+            switched += 1
+        elif kept >= 0:
+            kept_over_a_draw += int(drawn != kept)
+        else:
+            assert choice == drawn  # no goal yet: the policy's own draw
+        observation, _, terminated, truncated, _ = env.step(choice)
+        done = terminated or truncated
+    assert switched > 0 and kept_over_a_draw > 0  # it does switch, and it does keep
+    free = run_episode(env, sampled, seed=3)
+    assert run_episode(env, better, seed=3).goal_switches < free.goal_switches
+
+
+def test_goal_keeping_is_checked_and_ensembles_keep_it_too():
+    from l2e.evaluation.planners import make_planner
+    from l2e.evaluation.policy_planner import PolicyPlanner
+
+    with pytest.raises(ValueError, match="unknown goal keeping 'always'"):
+        PolicyPlanner.from_checkpoint(None, sampled=True, keep_goal="always")
+    with pytest.raises(ValueError, match="only the sampled"):
+        make_planner("l2e-greedy@0.5")
+    shipped = resources.files("l2e") / "checkpoints" / DEFAULT_CHECKPOINT
+    ensemble = make_planner(f"l2e-better:{shipped}+{shipped}")
+    assert ensemble.keep_goal == "preferred" and ensemble.sampled
+    assert make_planner(f"l2e-hold@0.5:{shipped}+{shipped}").keep_goal == "reached"
 
 
 def test_a_checkpoint_from_another_feature_set_is_refused_with_a_clear_message(tmp_path):
