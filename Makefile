@@ -169,7 +169,9 @@ table2-eval: setup
 # map the homes (SENSOR_SCALE); the rules' episodes come from make baselines where they were played
 # on the same seeds and budgets. Then the table over the seeds (runs/goals/table.md).
 GOAL_RUNS ?= train_mix_plans_tour train_mix_plans_tour_seed1 train_mix_plans_tour_seed2
-GOAL_POLICIES = $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),l2e:runs/$(a)/best.pt))
+# how each is played: l2e (as trained, re-deciding every second), l2e-better or l2e-hold (its goal kept)
+GOAL_PLANNER ?= l2e
+GOAL_POLICIES = $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),$(GOAL_PLANNER):runs/$(a)/best.pt))
 # played beside them and tabulated apart: the policy shipped before (one run of its config)
 GOAL_REFERENCE ?= l2e:l2e/checkpoints/l2e_default.pt
 GOAL_PLAYED = $(GOAL_POLICIES)$(if $(GOAL_REFERENCE),$(comma)$(GOAL_REFERENCE))
