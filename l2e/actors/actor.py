@@ -7,7 +7,7 @@ import numpy as np
 
 from l2e.common.messages import Weights
 from l2e.common.model import ModelConfig
-from l2e.common.policy import Policy, draw
+from l2e.common.policy import Policy, check_keep_goal, choose
 from l2e.explore.planners import NearestFrontier
 from l2e.explore.tour import RULES
 
@@ -18,16 +18,29 @@ class Actor(Policy):
     observation, _ = env.reset(seed=seed)
     action = actor.act(observation)
     actor.load(weights)   # whenever new Weights arrive
+
+    `keep_goal` (actors.keep_goal, common.policy.KEEP_GOAL) keeps the last goal over some draws,
+    as `--planner l2e-hold` / `l2e-better` do in evaluation: the transition records the goal the
+    robot drove to, which is what off-policy SAC learns from.
     """
 
-    def __init__(self, model_config: ModelConfig | None = None, seed: int = 0) -> None:
+    def __init__(
+        self, model_config: ModelConfig | None = None, seed: int = 0, keep_goal: str = "never"
+    ) -> None:
         super().__init__(model_config)
         self.rng = np.random.default_rng(seed)
+        self.keep_goal = check_keep_goal(keep_goal)
 
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
         if greedy or temperature == 0:  # T 0 is the limit of sharpening: the argmax
             return int(np.argmax(self.probabilities(observation)))
-        return draw(self.probabilities(observation, temperature), observation, self.rng)
+        return choose(
+            self.keep_goal,
+            observation,
+            lambda o: self.probabilities(o, temperature),
+            True,
+            self.rng,
+        )
 
 
 class ExpertActor:

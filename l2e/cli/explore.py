@@ -161,7 +161,7 @@ def _add_explore(sub) -> None:
         "--planner",
         default="nf",
         help="nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT] (the tour planner), l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
-        "checkpoint's), l2e-hold[@T][:CHECKPOINT] (its goal kept until reached or gone), "
+        "checkpoint's, keeping goals as it trained), l2e-hold[@T][:CHECKPOINT] (its goal kept until reached or gone), "
         "l2e-better[@T][:CHECKPOINT] (its goal left only for one the policy prefers), "
         "l2e-greedy[:CHECKPOINT] or l2e-q[:CHECKPOINT] (the critics' argmax); "
         "A.pt+B.pt as CHECKPOINT averages the policies",

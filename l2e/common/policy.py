@@ -15,11 +15,13 @@ import torch
 
 from l2e.common.messages import Weights, load_policy_state
 from l2e.common.model import L2EModel, ModelConfig, masked_policy, obs_to_torch
+from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
 
 DEFAULT_CHECKPOINT = "l2e_default.pt"
 """the checkpoint shipped in l2e/checkpoints/"""
 TEMPERATURE_KEY = "temperature"
 """where a checkpoint's `extra` records the sampling temperature model selection chose"""
+CURRENT_GOAL_COLUMN = VIEWPOINT_FEATURE_NAMES.index("is current goal")
 
 
 class Policy:
@@ -54,3 +56,51 @@ def draw(probs: np.ndarray, observation: dict, rng: np.random.Generator) -> int:
     """A viewpoint drawn from `probs`, restricted to the valid ones of the observation."""
     probs = probs * (observation["action_mask"] > 0)
     return int(rng.choice(len(probs), p=probs / probs.sum()))
+
+
+KEEP_GOAL = {
+    "never": "the policy decides every second, as it trained (`l2e`)",
+    "reached": "the last goal is kept while it is still a viewpoint: the policy decides only when "
+    "its goal is reached, gone or blacklisted (`l2e-hold`)",
+    "preferred": "the policy draws every second, but the robot leaves its goal only for one the "
+    "policy gives a higher probability than it gives the goal (`l2e-better`)",
+}
+"""when a learned planner keeps its last goal instead of the policy's new choice. A policy that
+samples among viewpoints of near-equal probability can switch goals every second and drive back
+and forth between them (docs/results.md: hundreds of switches per episode in large homes); the
+rules re-decide every second too, but a rule's choice changes only when the map does"""
+
+
+def check_keep_goal(keep_goal: str) -> str:
+    if keep_goal not in KEEP_GOAL:
+        raise ValueError(f"unknown goal keeping '{keep_goal}' (one of {', '.join(KEEP_GOAL)})")
+    return keep_goal
+
+
+def choose(keep_goal: str, observation: dict, distribution, sampled: bool, rng) -> int:
+    """The viewpoint a learned planner goes to: drawn from `distribution(observation)` (or its
+    argmax), unless `keep_goal` keeps the last goal."""
+    kept = held_goal(observation) if keep_goal != "never" else -1
+    if kept >= 0 and keep_goal == "reached":
+        return kept
+    probs = distribution(observation)
+    choice = draw(probs, observation, rng) if sampled else int(np.argmax(probs))
+    if kept >= 0 and probs[choice] <= probs[kept]:
+        return kept
+    return choice
+
+
+def held_goal(observation: dict) -> int:
+    """The index of the valid viewpoint that is the last chosen goal again, -1 where none is."""
+    current = (observation["viewpoints"][:, CURRENT_GOAL_COLUMN] > 0.5) & (
+        observation["action_mask"] > 0
+    )
+    indices = np.flatnonzero(current)
+    return int(indices[0]) if len(indices) else -1
+
+
+def trained_keep_goal(state: dict) -> str:
+    """How the checkpoint's actors kept their goals in training (actors.keep_goal; "never" for a
+    checkpoint from before the option): `--planner l2e` plays a policy as it trained."""
+    config = state.get("extra", {}).get("config", {})
+    return check_keep_goal(str(config.get("actors", {}).get("keep_goal", "never")))

@@ -12,14 +12,15 @@ LEARNED = ("l2e", "l2e-hold", "l2e-better", "l2e-greedy", "l2e-q")
 """the learned planners' names: the policy sampled as in training, sampled with its goal kept
 until reached or gone, sampled leaving its goal only for a preferred one, its argmax, and the
 critics' argmax"""
-SAMPLED_KEEPING = {"l2e": "never", "l2e-hold": "reached", "l2e-better": "preferred"}
-"""the sampled learned planners and how each keeps its goal (policy_planner.KEEP_GOAL)"""
+SAMPLED_KEEPING = {"l2e": None, "l2e-hold": "reached", "l2e-better": "preferred"}
+"""the sampled learned planners and how each keeps its goal (common.policy.KEEP_GOAL; None: as
+the checkpoint's actors did in training, "never" unless actors.keep_goal said otherwise)"""
 
 
 def make_planner(spec: str) -> Planner:
     """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, `tour`, `tour:DETOUR_WEIGHT`, or the learned policy: `l2e[@T][:CHECKPOINT]`
     (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
-    T 0 is argmax)
+    T 0 is argmax; its goal kept as its actors kept it in training, actors.keep_goal)
     or `l2e-hold[@T][:CHECKPOINT]` (the same, its goal kept until reached or gone) or
     `l2e-better[@T][:CHECKPOINT]` (the same, its goal left only for one the policy prefers) or
     `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
@@ -52,7 +53,7 @@ def make_planner(spec: str) -> Planner:
         from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
 
         sampled, temperature = name in SAMPLED_KEEPING, _temperature(spec, temperature)
-        keep_goal = SAMPLED_KEEPING.get(name, "never")
+        keep_goal = SAMPLED_KEEPING[name] if name in SAMPLED_KEEPING else "never"
         paths = argument.split("+") if argument else [None]
         if "" in paths:
             raise ValueError(f"planner '{spec}': an empty checkpoint path in '{argument}'")

@@ -9,11 +9,15 @@ import numpy as np
 import torch
 
 from l2e.common.model import ModelConfig
-from l2e.common.policy import DEFAULT_CHECKPOINT, TEMPERATURE_KEY, Policy, draw
+from l2e.common.policy import (
+    DEFAULT_CHECKPOINT,
+    TEMPERATURE_KEY,
+    Policy,
+    check_keep_goal,
+    choose,
+    trained_keep_goal,
+)
 from l2e.explore.planners import Planner
-from l2e.explore.state import VIEWPOINT_FEATURE_NAMES
-
-CURRENT_GOAL_COLUMN = VIEWPOINT_FEATURE_NAMES.index("is current goal")
 
 
 class PolicyPlanner(Planner):
@@ -79,10 +83,12 @@ class PolicyPlanner(Planner):
         sampled: bool = False,
         temperature: float | None = None,
         by_value: bool = False,
-        keep_goal: str = "never",
+        keep_goal: str | None = None,
     ) -> PolicyPlanner:
         """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e); with no
-        `temperature`, sample at the one the checkpoint records (1 if none)."""
+        `temperature`, sample at the one the checkpoint records (1 if none), and with no
+        `keep_goal`, keep goals as its actors did in training (never, for a checkpoint from
+        before actors.keep_goal)."""
         if path is None:
             shipped = resources.files("l2e") / "checkpoints" / DEFAULT_CHECKPOINT
             if not shipped.is_file():
@@ -107,6 +113,8 @@ class PolicyPlanner(Planner):
         sim = extra.get("config", {}).get("sim", {})
         if temperature is None:
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
+        if keep_goal is None:
+            keep_goal = trained_keep_goal(state)
         trained = sim.get("state", {})
         draws_path = bool(trained.get("path_in_image", False))
         horizon = trained.get("time_horizon_s")
@@ -128,8 +136,9 @@ class PolicyEnsemble(Planner):
     reads_observation = True
 
     def __init__(
-        self, members: list[PolicyPlanner], sampled: bool = True, keep_goal: str = "never"
+        self, members: list[PolicyPlanner], sampled: bool = True, keep_goal: str | None = None
     ) -> None:
+        """`keep_goal` None: as the members trained, where they all kept goals alike"""
         if len(members) < 2:
             raise ValueError("an ensemble needs at least two checkpoints")
         sizes = {member.image_size_px for member in members}
@@ -148,6 +157,14 @@ class PolicyEnsemble(Planner):
         self.path_in_image = members[0].path_in_image
         self.tour_in_state = members[0].tour_in_state
         self.time_horizon_s = members[0].time_horizon_s
+        if keep_goal is None:
+            trained = {member.keep_goal for member in members}
+            if len(trained) > 1:
+                raise ValueError(
+                    f"ensemble members trained with different goal keeping ({', '.join(sorted(trained))}): "
+                    "name one (l2e-hold, l2e-better)"
+                )
+            keep_goal = trained.pop()
         self.sampled = sampled
         self.keep_goal = check_keep_goal(keep_goal)
         self.rng = np.random.default_rng(0)
@@ -164,47 +181,6 @@ class PolicyEnsemble(Planner):
     def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
         return choose(self.keep_goal, observation, self.probabilities, self.sampled, self.rng)
-
-
-KEEP_GOAL = {
-    "never": "the policy decides every second, as it trained (`l2e`)",
-    "reached": "the last goal is kept while it is still a viewpoint: the policy decides only when "
-    "its goal is reached, gone or blacklisted (`l2e-hold`)",
-    "preferred": "the policy draws every second, but the robot leaves its goal only for one the "
-    "policy gives a higher probability than it gives the goal (`l2e-better`)",
-}
-"""when a learned planner keeps its last goal instead of the policy's new choice. A policy that
-samples among viewpoints of near-equal probability can switch goals every second and drive back
-and forth between them (docs/results.md: hundreds of switches per episode in large homes); the
-rules re-decide every second too, but a rule's choice changes only when the map does"""
-
-
-def check_keep_goal(keep_goal: str) -> str:
-    if keep_goal not in KEEP_GOAL:
-        raise ValueError(f"unknown goal keeping '{keep_goal}' (one of {', '.join(KEEP_GOAL)})")
-    return keep_goal
-
-
-def choose(keep_goal: str, observation: dict, distribution, sampled: bool, rng) -> int:
-    """The viewpoint a learned planner goes to: drawn from `distribution(observation)` (or its
-    argmax), unless `keep_goal` keeps the last goal."""
-    kept = held_goal(observation) if keep_goal != "never" else -1
-    if kept >= 0 and keep_goal == "reached":
-        return kept
-    probs = distribution(observation)
-    choice = draw(probs, observation, rng) if sampled else int(np.argmax(probs))
-    if kept >= 0 and probs[choice] <= probs[kept]:
-        return kept
-    return choice
-
-
-def held_goal(observation: dict) -> int:
-    """The index of the valid viewpoint that is the last chosen goal again, -1 where none is."""
-    current = (observation["viewpoints"][:, CURRENT_GOAL_COLUMN] > 0.5) & (
-        observation["action_mask"] > 0
-    )
-    indices = np.flatnonzero(current)
-    return int(indices[0]) if len(indices) else -1
 
 
 def _one_hot(scores: np.ndarray) -> np.ndarray:

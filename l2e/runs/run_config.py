@@ -9,6 +9,7 @@ from importlib import resources
 from pathlib import Path
 
 from l2e.common.config import INF, check_ranges, load_config
+from l2e.common.policy import KEEP_GOAL
 from l2e.common.transport import TransportConfig
 from l2e.explore.state import StateConfig
 from l2e.learner.learner import LearnerConfig
@@ -61,8 +62,16 @@ class ActorsConfig:
     """log the occupancy map, pose and viewpoints to MCAP every N steps (1: every step)"""
     max_restarts: int = 5
     """the launcher restarts a crashed actor this many times, with a doubling back-off"""
+    keep_goal: str = "never"
+    """when the acting policy keeps its last goal over a new draw: never (the paper's: a decision
+    every second), reached or preferred (common.policy.KEEP_GOAL; the rules of `--planner
+    l2e-hold` and `l2e-better`). A checkpoint records it, and `--planner l2e` plays it so"""
 
     def __post_init__(self) -> None:
+        if self.keep_goal not in KEEP_GOAL:
+            raise ValueError(
+                f"actors.keep_goal must be one of {', '.join(KEEP_GOAL)}, got '{self.keep_goal}'"
+            )
         if self.on_learner_lost not in ("continue", "wait"):
             raise ValueError(
                 f"actors.on_learner_lost must be continue or wait, got '{self.on_learner_lost}'"

@@ -77,7 +77,9 @@ class SerialRun:
         self.log = McapLog(next_log_path(run_dir, "learner"))
         self.actor_log = McapLog(next_log_path(run_dir, "actor-0"))
         self.runner = EnvRunner(sim, config.schedule.train_homes, config.seed)
-        self.actor = Actor(config.learner.model, actor_seed(config.seed, 0))
+        self.actor = Actor(
+            config.learner.model, actor_seed(config.seed, 0), config.actors.keep_goal
+        )
         self.runner.on_step = step_logger(
             self.actor_log, self.runner, config.actors.log_maps_every, lambda: self.actor.version
         )

@@ -88,3 +88,33 @@ def test_by_default_the_actor_samples_the_policys_own_distribution():
     assert 0.05 < probs.max() < 0.95
     reference = np.random.default_rng(11)
     assert [actor.act(obs) for _ in range(40)] == [draw(probs, obs, reference) for _ in range(40)]
+
+
+def test_an_actor_that_keeps_its_goal_acts_by_the_rule_it_was_given():
+    from l2e.common.policy import CURRENT_GOAL_COLUMN, draw
+
+    obs = {k: v.numpy()[0] for k, v in _obs(1, 6, [5], seed=9).items()}
+    torch.manual_seed(0)
+    weights = Actor(TINY).model.state_dict()
+    with pytest.raises(ValueError, match="unknown goal keeping 'sometimes'"):
+        Actor(TINY, keep_goal="sometimes")
+    actors = {
+        rule: Actor(TINY, seed=11, keep_goal=rule) for rule in ("never", "reached", "preferred")
+    }
+    for actor in actors.values():
+        actor.model.load_state_dict(weights)
+        with torch.no_grad():
+            actor.model.policy.net[-1].weight.mul_(30.0)
+    probs = actors["never"].probabilities(obs)
+    held = int(np.argsort(probs[:5])[2])  # a goal some draws are likelier than, some less
+    obs["viewpoints"][:, CURRENT_GOAL_COLUMN] = 0.0
+    obs["viewpoints"][held, CURRENT_GOAL_COLUMN] = 1.0
+    probs = actors["never"].probabilities(obs)
+    reference = np.random.default_rng(11)
+    drawn = [draw(probs, obs, reference) for _ in range(60)]
+    assert [actors["never"].act(obs) for _ in range(60)] == drawn  # the paper's: every draw
+    assert {actors["reached"].act(obs) for _ in range(20)} == {held}
+    # preferred: the same draws, each kept over unless the policy likes it more than the goal
+    expected = [d if probs[d] > probs[held] else held for d in drawn]
+    assert [actors["preferred"].act(obs) for _ in range(60)] == expected
+    assert held in expected and set(expected) != {held}

@@ -70,9 +70,9 @@ def test_a_lower_temperature_sharpens_the_policy_and_keeps_its_ranking():
 
 
 def test_the_holding_policy_keeps_its_goal_until_it_is_reached_or_gone():
+    from l2e.common.policy import held_goal
     from l2e.evaluation.episode import evaluation_env, run_episode
     from l2e.evaluation.planners import make_planner
-    from l2e.evaluation.policy_planner import held_goal
 
     holding, sampled = make_planner("l2e-hold@1"), make_planner("l2e@1")
     assert holding.keep_goal == "reached" and holding.sampled and holding.temperature == 1.0
@@ -92,10 +92,9 @@ def test_the_holding_policy_keeps_its_goal_until_it_is_reached_or_gone():
 
 
 def test_the_preferring_policy_leaves_its_goal_only_for_a_likelier_one():
-    from l2e.common.policy import draw
+    from l2e.common.policy import draw, held_goal
     from l2e.evaluation.episode import evaluation_env, run_episode
     from l2e.evaluation.planners import make_planner
-    from l2e.evaluation.policy_planner import held_goal
 
     better, sampled = make_planner("l2e-better@1"), make_planner("l2e@1")
     assert better.keep_goal == "preferred" and better.sampled
@@ -260,3 +259,31 @@ def test_a_checkpoint_reads_the_clock_with_the_horizon_it_was_trained_with(tmp_p
     assert evaluation_env("empty_home_1", SimConfig(), old).config.state.time_horizon_s == default
     with pytest.raises(ValueError, match="clock horizons"):
         PolicyEnsemble([planner, PolicyPlanner.from_checkpoint(str(paths["h60"]))])
+
+
+def test_the_learned_planner_keeps_goals_as_the_checkpoint_trained(tmp_path):
+    from l2e.evaluation.planners import make_planner
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    model = {
+        "cnn_channels": [8, 8, 8, 8],
+        "image_feature_dim": 16,
+        "robot_feature_dim": 8,
+        "hidden_dim": 16,
+    }
+    learner = Learner(config, 32, SIM.viewpoints.max_viewpoints)
+    paths = {}
+    for rule in ("never", "preferred", "reached"):
+        extra = {"config": {"learner": {"model": dict(model)}, "actors": {"keep_goal": rule}}}
+        paths[rule] = str(learner.save(tmp_path / f"{rule}.pt", extra))
+    assert {rule: make_planner(f"l2e:{p}").keep_goal for rule, p in paths.items()} == {
+        "never": "never", "preferred": "preferred", "reached": "reached"}  # fmt: skip
+    assert make_planner(f"l2e:{paths['preferred']}+{paths['preferred']}").keep_goal == "preferred"
+    with pytest.raises(ValueError, match=r"different goal keeping \(never, preferred\)"):
+        make_planner(f"l2e:{paths['never']}+{paths['preferred']}")
+    mixed = make_planner(f"l2e-hold:{paths['never']}+{paths['preferred']}")  # a named rule: one
+    assert mixed.keep_goal == "reached"
+    broken = {"config": {"learner": {"model": dict(model)}, "actors": {"keep_goal": "maybe"}}}
+    learner.save(tmp_path / "broken.pt", broken)
+    with pytest.raises(ValueError, match="unknown goal keeping 'maybe'"):
+        make_planner(f"l2e:{tmp_path / 'broken.pt'}")

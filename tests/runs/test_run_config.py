@@ -68,6 +68,10 @@ def test_drawing_the_path_and_reading_it_go_together():
         ("schedule.train_homes=[]", "schedule.train_homes must name at least one home"),
         ("actors.steps_per_rollout=0", "actors.steps_per_rollout must be in [1, 4096]"),
         ("actors.window=0", "actors.window must be in [1, 1024]"),
+        (
+            "actors.keep_goal=always",
+            "actors.keep_goal must be one of never, reached, preferred, got 'always'",
+        ),
         ("actors.count=100000", "actors.count must be in [0, 4096]"),
         ("actors.count=true", "expected int, got True"),
         ("learner.replay_capacity=-1", "learner.replay_capacity must be in"),

@@ -104,3 +104,26 @@ def test_the_tour_demonstrates_and_its_features_reach_the_trained_policy(tmp_pat
     planner = PolicyPlanner.from_checkpoint(str(tmp_path / "run" / "checkpoint.pt"))
     assert planner.tour_in_state and planner.actor.model.config.tour_features
     assert evaluation_env("empty_home_1", planner=planner).config.state.tour_features
+
+
+def test_goal_keeping_trains_into_the_checkpoint_and_plays_from_it(tmp_path):
+    # actors.keep_goal reaches the actor, and the checkpoint's `l2e` plays the same rule
+    from l2e.evaluation.planners import make_planner
+
+    config = apply_overrides(RunConfig(sim=SIM), {
+        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
+                              "hidden_dim": 16},
+                    "bc": {"demo_episodes": 1, "updates": 2, "batch_size": 16},
+                    "sac": {"batch_size": 16}, "replay_capacity": 1000, "threads": 1},
+        "schedule": {"sac_env_steps": 24, "epoch_env_steps": 24, "min_replay": 16, "weights_every_updates": 20,
+                     "train_homes": ["empty_home_1"], "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+        "actors": {"keep_goal": "preferred"},
+    })  # fmt: skip
+    summary = run_serial(config, tmp_path / "run", progress=False)
+    assert summary["counters"]["sac_env_steps"] >= 24
+    checkpoint = tmp_path / "run" / "checkpoint.pt"
+    snapshot = tmp_path / "run" / "epochs" / "epoch-001.pt"
+    for path in (checkpoint, snapshot):
+        assert make_planner(f"l2e:{path}").keep_goal == "preferred"
+    assert make_planner(f"l2e-hold:{checkpoint}").keep_goal == "reached"  # a named rule wins
+    assert make_planner("l2e").keep_goal == "never"  # trained before the option: re-decides

@@ -1,0 +1,5 @@
+# As deploy/experiments/train_mix_plans_attention_better.yaml, with seed 1: #26 judges a config on
+# three training seeds, not one run.
+base: train_mix_plans_attention_better.yaml
+run_name: train_mix_plans_attention_better_seed1
+seed: 1
