@@ -30,6 +30,7 @@ import torch  # noqa: E402
 sys.path.insert(0, str(Path(__file__).parent))
 from common import add_out, report  # noqa: E402
 
+from l2e.cli.options import parse_seeds, positive  # noqa: E402
 from l2e.evaluation.episode import evaluation_env, run_episode  # noqa: E402
 from l2e.evaluation.planners import make_planner  # noqa: E402
 from l2e.sim.env import SimConfig  # noqa: E402
@@ -45,31 +46,7 @@ POLICIES = (
 the distributions they learned, not the ones their temperatures sharpen"""
 
 
-def seed_range(text: str) -> list[int]:
-    """`A` or `A-B` (inclusive): the --seeds of `l2e bench`."""
-    first, _, last = text.partition("-")
-    try:
-        seeds = list(range(int(first), int(last or first) + 1))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds must be N or A-B, got '{text}'") from None
-    if not seeds:
-        raise argparse.ArgumentTypeError(f"seeds '{text}' is an empty range")
-    return seeds
-
-
-def positive(text: str) -> float:
-    """--budget-scale: a number above 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be a number above 0, got '{text}'")
-    return value
-
-
-def measure(spec: str, seeds: list[int], budget_scale: float) -> list:
-    planner = make_planner(spec)
+def measure(spec: str, planner, seeds: list[int], budget_scale: float) -> list:
     entropies, tops = [], []
     select = planner.select
 
@@ -91,21 +68,23 @@ def measure(spec: str, seeds: list[int], budget_scale: float) -> list:
 
 def main() -> None:
     parser = add_out(argparse.ArgumentParser(description=__doc__.split("\n\n")[0]))
-    parser.add_argument("--seeds", type=seed_range, default="1024-1025",
-                        help="large-train seeds, N or A-B (default 1024-1025)")  # fmt: skip
+    parser.add_argument("--seeds", default="1024-1025",
+                        help="large-train seeds, as l2e bench's --seeds (default 1024-1025)")  # fmt: skip
     parser.add_argument("--budget-scale", type=positive, default=6.0,
                         help="times each home's budget (default 6, where the thrashing showed)")  # fmt: skip
     parser.add_argument("--policies", default=",".join(POLICIES), help="planner specs, comma list")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    seeds = args.seeds
     specs = args.policies.split(",")
-    try:
-        for spec in specs:  # every spec loads before the first episode: a bad one costs nothing
-            make_planner(spec)
+    try:  # every argument checked, every checkpoint loaded, before the first episode
+        seeds = parse_seeds(args.seeds)
+        if not seeds:
+            raise ValueError(f"--seeds '{args.seeds}' is an empty range")
+        planners = [make_planner(spec) for spec in specs]
     except ValueError as error:
         parser.exit(2, f"policy_entropy.py: {error}\n")
-    rows = [measure(spec, seeds, args.budget_scale) for spec in specs]
+    rows = [measure(spec, planner, seeds, args.budget_scale)
+            for spec, planner in zip(specs, planners, strict=True)]  # fmt: skip
     columns = ["policy", "decisions", "entropy / log(valid)", "top probability",
                "goal switches per episode"]  # fmt: skip
     extra = {"seeds": seeds, "budget_scale": args.budget_scale}

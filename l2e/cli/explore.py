@@ -7,7 +7,7 @@ import json
 import os
 from pathlib import Path
 
-from l2e.cli.options import add_config_args, sim_config
+from l2e.cli.options import add_config_args, parse_seeds, sim_config
 from l2e.sim.homes import BUILTIN_HOMES
 from l2e.sim.sensor_profiles import SENSOR_PROFILES
 
@@ -67,27 +67,6 @@ def cmd_explore(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parse_seeds(text: str) -> list[int]:
-    try:
-        if "," in text or "-" in text.lstrip("-"):
-            seeds: list[int] = []
-            for part in text.split(","):
-                if "-" in part.lstrip("-"):
-                    lo, hi = part.split("-")
-                    seeds += list(range(int(lo), int(hi) + 1))
-                else:
-                    seeds.append(int(part))
-            return seeds
-        count = int(text)
-    except ValueError:
-        raise ValueError(
-            f"--seeds expects a count (10), a list (0,3,5) or a range (0-9), got '{text}'"
-        ) from None
-    if count < 1:
-        raise ValueError(f"--seeds must be at least 1, got {count}")
-    return list(range(count))
-
-
 def cmd_bench(args: argparse.Namespace) -> int:
     from l2e.evaluation.bench import (
         best_lambda,
@@ -117,7 +96,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
                 f"--lambdas expects numbers separated by commas, got '{args.lambdas}'"
             ) from None
         planners = [p for p in planners if p != "nfig"] + [f"nfig:{x:g}" for x in lambdas]
-    seeds = _parse_seeds(args.seeds)
+    seeds = parse_seeds(args.seeds)
     config = _sim_config(args)
     earlier = load_results(args.include) if args.include else []  # a bad path fails before the run
     if not planners:  # --planners "": the tables of the included episodes, nothing run

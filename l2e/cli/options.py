@@ -49,3 +49,37 @@ def sim_config(args: argparse.Namespace):
     from l2e.runs.run_config import RunConfig
 
     return load_config(RunConfig(sim=SimConfig()), args.config, tuple(args.sets)).sim
+
+
+def parse_seeds(text: str) -> list[int]:
+    """`--seeds` of `l2e bench` and the bench scripts: a count (10: 0..9), a list (0,3,5) or a
+    range (0-9); ValueError with one line for anything else."""
+    try:
+        if "," in text or "-" in text.lstrip("-"):
+            seeds: list[int] = []
+            for part in text.split(","):
+                if "-" in part.lstrip("-"):
+                    lo, hi = part.split("-")
+                    seeds += list(range(int(lo), int(hi) + 1))
+                else:
+                    seeds.append(int(part))
+            return seeds
+        count = int(text)
+    except ValueError:
+        raise ValueError(
+            f"--seeds expects a count (10), a list (0,3,5) or a range (0-9), got '{text}'"
+        ) from None
+    if count < 1:
+        raise ValueError(f"--seeds must be at least 1, got {count}")
+    return list(range(count))
+
+
+def positive(text: str) -> float:
+    """An argparse type: a number above 0, or one line naming the value."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got '{text}'")
+    return value

@@ -10,6 +10,7 @@ import sys
 import threading
 from dataclasses import asdict
 
+from l2e.cli.options import positive
 from l2e.sim.sensor_profiles import SENSOR_PROFILES
 
 SERVE_HELP = """\
@@ -134,16 +135,6 @@ def _domain_id(text: str) -> int:
     return value
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be a number > 0, got '{text}'")
-    return value
-
-
 def _endpoints(parser: argparse.ArgumentParser, listen_default: str, connect_default: str) -> None:
     parser.add_argument("--listen", action="append", metavar="ENDPOINT",
                         help=f"zenoh endpoint to listen on (repeatable; default: {listen_default})")  # fmt: skip
@@ -171,10 +162,10 @@ def add_robot_commands(sub) -> None:
     serve.add_argument("--goal-topic", default="/goal_pose")
     serve.add_argument("--use-sim-time", action="store_true",
                        help="decide on /clock's time (a simulator's), as the ROS parameter of that name")  # fmt: skip
-    serve.add_argument("--period", type=_positive, default=1.0, help="seconds between decisions")
-    serve.add_argument("--stuck-timeout", type=_positive, default=10.0,
+    serve.add_argument("--period", type=positive, default=1.0, help="seconds between decisions")
+    serve.add_argument("--stuck-timeout", type=positive, default=10.0,
                        help="blacklist a goal that brought no new area and no approach for this many seconds")  # fmt: skip
-    serve.add_argument("--budget", type=_positive, default=600.0,
+    serve.add_argument("--budget", type=positive, default=600.0,
                        help="the episode length in s that a learned planner's time features count down from")  # fmt: skip
     serve.add_argument("--goal-tolerance", type=float, default=0.0,
                        help="m a new goal must move before it is sent (0: every changed goal)")  # fmt: skip
@@ -196,7 +187,7 @@ def add_robot_commands(sub) -> None:
         "--seed", type=int, default=0, help="the episode's seed: start pose as in l2e explore"
     )
     robot.add_argument("--sensor", choices=list(SENSOR_PROFILES), help="robot sensor profile")
-    robot.add_argument("--budget", type=_positive, help="time budget in s (default: the home's)")
+    robot.add_argument("--budget", type=positive, help="time budget in s (default: the home's)")
     robot.add_argument("--domain-id", type=_domain_id, default=0, help="ROS_DOMAIN_ID")
     robot.add_argument("--realtime", action="store_true",
                        help="run in real time, driving to whatever goal came last (default: lockstep with the decisions)")  # fmt: skip

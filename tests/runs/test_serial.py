@@ -10,14 +10,22 @@ from l2e.runs.serial import run_serial
 from tests.conftest import SIM
 
 
-def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
-    config = apply_overrides(RunConfig(sim=SIM), {
+def tiny_serial_run() -> RunConfig:
+    """A serial run small enough for a test: a tiny network, one demonstration episode, a few BC
+    updates, empty_home_1 for training and evaluation (each test sets its schedule's length)."""
+    return apply_overrides(RunConfig(sim=SIM), {
         "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
                               "hidden_dim": 16},
                     "bc": {"demo_episodes": 1, "updates": 5, "batch_size": 16},
                     "sac": {"batch_size": 16}, "replay_capacity": 1000, "threads": 1},
-        "schedule": {"sac_env_steps": 200, "epoch_env_steps": 100, "min_replay": 32, "weights_every_updates": 20,
-                     "train_homes": ["empty_home_1"], "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+        "schedule": {"weights_every_updates": 20, "train_homes": ["empty_home_1"],
+                     "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+    })  # fmt: skip
+
+
+def test_serial_smoke_run_does_bc_and_sac_updates_and_resumes(tmp_path):
+    config = apply_overrides(tiny_serial_run(), {
+        "schedule": {"sac_env_steps": 200, "epoch_env_steps": 100, "min_replay": 32},
     })  # fmt: skip
     summary = run_serial(config, tmp_path / "run", progress=False)
     assert summary["sac_updates"] >= 1 and summary["counters"]["sac_env_steps"] >= 200
@@ -90,14 +98,10 @@ def test_the_tour_demonstrates_and_its_features_reach_the_trained_policy(tmp_pat
     from l2e.evaluation.episode import evaluation_env
     from l2e.evaluation.policy_planner import PolicyPlanner
 
-    config = apply_overrides(RunConfig(sim=SIM), {
+    config = apply_overrides(tiny_serial_run(), {
         "sim": {"state": {"tour_features": True}},
-        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
-                              "hidden_dim": 16, "tour_features": True},
-                    "bc": {"demo_episodes": 1, "updates": 5, "batch_size": 16, "expert": "tour"},
-                    "sac": {"batch_size": 16}, "replay_capacity": 1000, "threads": 1},
-        "schedule": {"sac_env_steps": 40, "epoch_env_steps": 40, "min_replay": 16, "weights_every_updates": 20,
-                     "train_homes": ["empty_home_1"], "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+        "learner": {"model": {"tour_features": True}, "bc": {"expert": "tour"}},
+        "schedule": {"sac_env_steps": 40, "epoch_env_steps": 40, "min_replay": 16},
     })  # fmt: skip
     summary = run_serial(config, tmp_path / "run", progress=False)
     assert summary["sac_updates"] >= 1 and "holdout_agreement" in summary["bc"]
@@ -110,13 +114,9 @@ def test_goal_keeping_trains_into_the_checkpoint_and_plays_from_it(tmp_path):
     # actors.keep_goal reaches the actor, and the checkpoint's `l2e` plays the same rule
     from l2e.evaluation.planners import make_planner
 
-    config = apply_overrides(RunConfig(sim=SIM), {
-        "learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16, "robot_feature_dim": 8,
-                              "hidden_dim": 16},
-                    "bc": {"demo_episodes": 1, "updates": 2, "batch_size": 16},
-                    "sac": {"batch_size": 16}, "replay_capacity": 1000, "threads": 1},
-        "schedule": {"sac_env_steps": 24, "epoch_env_steps": 24, "min_replay": 16, "weights_every_updates": 20,
-                     "train_homes": ["empty_home_1"], "eval_homes": ["empty_home_1"], "eval_seeds": [7]},
+    config = apply_overrides(tiny_serial_run(), {
+        "learner": {"bc": {"updates": 2}},
+        "schedule": {"sac_env_steps": 24, "epoch_env_steps": 24, "min_replay": 16},
         "actors": {"keep_goal": "preferred"},
     })  # fmt: skip
     summary = run_serial(config, tmp_path / "run", progress=False)
