@@ -27,7 +27,7 @@ from l2e.common.model import L2EModel, ModelConfig
 from l2e.common.policy import TEMPERATURE_KEY
 from l2e.common.spec import Batch
 from l2e.learner.bc import BCConfig, bc_agreement, bc_loss
-from l2e.learner.nstep import NStepWindow
+from l2e.learner.nstep import HeldGoalWindow, NStepWindow
 from l2e.learner.replay import ReplayBuffer
 from l2e.learner.sac import SAC_METRICS, SACConfig, polyak_update, sac_losses
 
@@ -104,7 +104,7 @@ class Learner:
         self.replay = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.demos = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.holdout = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
-        self._windows: dict[int, NStepWindow] = {}
+        self._windows: dict[int, NStepWindow | HeldGoalWindow] = {}
         self.bc_optimizer = torch.optim.Adam(self.model.parameters(), lr=config.bc.lr)
         self.version = 0
         self.bc_updates = 0
@@ -121,13 +121,18 @@ class Learner:
     def add_demonstrations(self, batch: Batch, holdout: bool = False, source: int = 0) -> None:
         """Expert transitions: cloned in the BC phase, and kept in replay for SAC."""
         (self.holdout if holdout else self.demos).add_batch(batch)
-        self.replay.add_batch(batch, self._window(source))
+        # the expert decides every second: its steps are never merged as held goals
+        window = None if self.config.sac.merge_held_goal else self._window(source)
+        self.replay.add_batch(batch, window)
 
-    def _window(self, source: int) -> NStepWindow | None:
-        if self.config.sac.n_step == 1:
+    def _window(self, source: int) -> NStepWindow | HeldGoalWindow | None:
+        c = self.config.sac
+        if c.n_step == 1 and not c.merge_held_goal:
             return None
         if source not in self._windows:
-            self._windows[source] = NStepWindow(self.config.sac.n_step, self.config.sac.gamma)
+            self._windows[source] = (
+                HeldGoalWindow(c.gamma) if c.merge_held_goal else NStepWindow(c.n_step, c.gamma)
+            )
         return self._windows[source]
 
     # --- behaviour cloning -----------------------------------------------------------------

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from l2e.common.spec import OBS_KEYS, Batch, ObservationSpec
-from l2e.learner.nstep import NStepWindow, Transition
+from l2e.learner.nstep import HeldGoalWindow, NStepWindow, Transition
 
 
 class ReplayBuffer:
@@ -57,8 +57,10 @@ class ReplayBuffer:
         self._cursor = (k + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def add_batch(self, batch: Batch, window: NStepWindow | None = None) -> None:
-        """Add a batch in order; through `window` (one per actor) as n-step transitions."""
+    def add_batch(
+        self, batch: Batch, window: NStepWindow | HeldGoalWindow | None = None
+    ) -> None:
+        """Add a batch in order; through `window` (one per actor) as multi-step transitions."""
         for step in transitions(batch):
             for t in window.push(step) if window is not None else [step]:
                 self.add(t.obs, t.action, t.reward, t.next_obs, t.done, t.horizon)

@@ -29,6 +29,11 @@ class SACConfig:
     """rewards are explored m2 per decision (0 to about 4) times this"""
     n_step: int = 1
     """decisions per TD target: rewards summed over n decisions, then gamma ** n bootstrapping"""
+    merge_held_goal: bool = False
+    """the seconds in which the actors held their goal join the decision before them: each
+    transition goes from one decision to the next (learner.nstep.HeldGoalWindow). Only for actors
+    that keep their goal until it is reached (actors.keep_goal: reached); demonstrations stay
+    one step each, since the expert decides every second"""
     tau: float = 0.005
     """Polyak factor of the target networks"""
     critic_lr: float = 3e-4
@@ -50,6 +55,11 @@ class SACConfig:
                      target_entropy_scale=(0, 1), n_step=(1, 1000))  # fmt: skip
         if not 0 < self.gamma <= 1:
             raise ValueError(f"sac.gamma must be in (0, 1], got {self.gamma}")
+        if self.merge_held_goal and self.n_step != 1:
+            raise ValueError(
+                f"sac.merge_held_goal makes each transition one decision long; it takes n_step 1, "
+                f"got {self.n_step}"
+            )
         if self.critic_warmup_updates < 0:
             raise ValueError(
                 f"sac.critic_warmup_updates must be 0 or more, got {self.critic_warmup_updates}"

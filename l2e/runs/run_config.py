@@ -157,6 +157,12 @@ class RunConfig:
                 f"sim.state.path_in_image is {drawn} but learner.model.path_channel is {read}: "
                 "set both, or neither"
             )
+        merged, kept = self.learner.sac.merge_held_goal, self.actors.keep_goal
+        if merged and kept != "reached":
+            raise ValueError(
+                f"learner.sac.merge_held_goal needs actors.keep_goal: reached (got '{kept}'): "
+                "only then is a second with the goal held not a decision"
+            )
         filled, read = self.sim.state.tour_features, self.learner.model.tour_features
         if filled != read:
             raise ValueError(

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from l2e.learner.nstep import NStepWindow, Transition
+from l2e.common.policy import CURRENT_GOAL_COLUMN
+from l2e.learner.nstep import HeldGoalWindow, NStepWindow, Transition
 
 
 def _state(t: int) -> dict:
@@ -46,3 +47,41 @@ def test_n_step_one_is_the_plain_stream():
     assert [window.push(s)[0] for s in steps] == steps
     with pytest.raises(ValueError, match="n_step must be at least 1, got 0"):
         NStepWindow(n=0, gamma=0.5)
+
+
+def _step(t: int, action: int, held: int | None, reward: float = 1.0, done=False) -> Transition:
+    """A step at time t whose observation marks viewpoint `held` as the last goal (None: none)."""
+
+    def obs(at: int) -> dict:
+        viewpoints = np.zeros((4, CURRENT_GOAL_COLUMN + 1), np.float32)
+        if held is not None and at == t:
+            viewpoints[held, CURRENT_GOAL_COLUMN] = 1.0
+        return {"robot": np.array([at], np.float32), "viewpoints": viewpoints,
+                "action_mask": np.ones(4, np.float32)}  # fmt: skip
+
+    return Transition(obs(t), action, reward, obs(t + 1), done)
+
+
+def test_held_goal_seconds_join_the_decision_before_them():
+    window = HeldGoalWindow(gamma=0.5)
+    steps = [_step(0, 2, None, 1.0), _step(1, 2, 2, 2.0), _step(2, 2, 2, 4.0),
+             _step(3, 1, None, 8.0), _step(4, 1, 1, 16.0, done=True)]  # fmt: skip
+    out = [[(t.action, t.reward, t.horizon, t.done) for t in window.push(s)] for s in steps]
+    # nothing comes out while the goal is held; the next decision closes the transition
+    assert out[:3] == [[], [], []]
+    assert out[3] == [(2, 1 + 0.5 * 2 + 0.25 * 4, 3, False)]
+    assert out[4] == [(1, 8 + 0.5 * 16, 2, True)] and len(window) == 0
+
+
+def test_a_new_choice_despite_a_held_goal_or_a_gap_starts_a_new_transition():
+    window = HeldGoalWindow(gamma=0.5)
+    out = window.push(_step(5, 3, 3))  # the stream starts mid-hold: a transition of its own
+    out += window.push(_step(6, 0, 3))  # the goal was valid, but the step went elsewhere
+    out += window.push(_step(7, 0, 0))
+    out += window.push(_step(20, 0, 0))  # steps 8..19 were lost: bootstrap from step 8
+    assert [(t.action, t.horizon, t.done) for t in out] == [(3, 1, False), (0, 2, False)]
+    assert out[1].next_obs["robot"][0] == 8 and len(window) == 1
+    # an invalid held goal (masked) is no goal: the step is a decision
+    masked = _step(21, 0, 0)
+    masked.obs["action_mask"][0] = 0.0
+    assert [t.horizon for t in window.push(masked)] == [1]

@@ -1,15 +1,18 @@
 """The replay buffer fed through the n-step window by a real episode stream."""
 
+import itertools
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from l2e.actors.actor import ExpertActor
+from l2e.actors.actor import Actor, ExpertActor
 from l2e.actors.rollout import EnvRunner
 from l2e.common.messages import rollout_to_batch
+from l2e.common.policy import held_goal
 from l2e.learner.learner import Learner, LearnerConfig
+from l2e.learner.replay import transitions
 from l2e.learner.sac import SACConfig
 from tests.conftest import SIM, TINY
 
@@ -203,3 +206,35 @@ def test_a_saved_replay_holding_a_pickle_is_refused_without_running_it(tmp_path)
     with pytest.raises(ValueError):
         _buffer(4).load(path)
     assert not marker.exists()
+
+
+def test_merged_held_goals_replay_one_transition_per_decision_of_a_real_stream():
+    # actors that keep their goal until it is reached (actors.keep_goal: reached): the replay
+    # holds one transition per decision, its reward the discounted sum of the seconds driven
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=500, threads=1,
+                           sac=SACConfig(batch_size=16, gamma=0.9, merge_held_goal=True))  # fmt: skip
+    learner = Learner(config, 32, SIM.viewpoints.max_viewpoints)
+    runner = EnvRunner(replace(SIM, time_budget_s=40.0), ("empty_home_1",), seed=2)
+    actor = Actor(TINY, seed=3, keep_goal="reached")
+    steps = []
+    for _ in range(8):  # several messages per episode, and an episode end
+        batch = rollout_to_batch(runner.collect(6, lambda obs, env: actor.act(obs)))
+        learner.add(batch, source=7)
+        steps += list(transitions(batch))
+    end = [s.done for s in steps].index(True)
+    decided = [t for t in range(end + 1) if held_goal(steps[t].obs) != steps[t].action]
+    assert 1 < len(decided) < end / 2  # most seconds drove on to a held goal
+    replay = learner.replay
+    starts = decided + [end + 1]
+    for k, (t, stop) in enumerate(itertools.pairwise(starts)):
+        assert replay.action[k] == steps[t].action and replay.horizon[k] == stop - t
+        expected = sum(0.9**j * steps[t + j].reward for j in range(stop - t))
+        assert replay.reward[k] == pytest.approx(expected, rel=1e-5)
+        assert replay.done[k] == (stop == end + 1)
+        assert np.array_equal(replay.next_obs["robot"][k], steps[stop - 1].next_obs["robot"])
+    # demonstrations stay one step each: the expert decides every second
+    before = len(replay)
+    demo = rollout_to_batch(runner.collect(5, ExpertActor().act))
+    learner.add_demonstrations(demo, source=8)
+    assert len(replay) == before + 5 and replay.horizon[before : before + 5].tolist() == [1.0] * 5
+    assert np.isfinite(learner.sac_step()["losses/qf_loss"])

@@ -251,10 +251,10 @@ def test_the_shipped_yaml_with_todays_defaults_is_the_shipped_policys_sac_config
     from l2e.runs.run_config import load_run_config
 
     shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
-    assert (
-        asdict(load_run_config("deploy/train_mix_plans.yaml", ()).learner.sac)
-        == shipped["learner"]["sac"]
-    )
+    config = asdict(load_run_config("deploy/train_mix_plans.yaml", ()).learner.sac)
+    # fields added since are at the value that trains as before
+    added = {key: config.pop(key) for key in set(config) - set(shipped["learner"]["sac"])}
+    assert config == shipped["learner"]["sac"] and added == {"merge_held_goal": False}
     defaults = asdict(SACConfig())
     assert (
         defaults["batch_size"],

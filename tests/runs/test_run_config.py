@@ -72,6 +72,10 @@ def test_drawing_the_path_and_reading_it_go_together():
             "actors.keep_goal=always",
             "actors.keep_goal must be one of never, reached, preferred, got 'always'",
         ),
+        (
+            "learner.sac.merge_held_goal=true",
+            "learner.sac.merge_held_goal needs actors.keep_goal: reached (got 'never')",
+        ),
         ("actors.count=100000", "actors.count must be in [0, 4096]"),
         ("actors.count=true", "expected int, got True"),
         ("learner.replay_capacity=-1", "learner.replay_capacity must be in"),
@@ -112,3 +116,15 @@ def test_filling_the_tour_columns_and_reading_them_go_together():
         {"sim": {"state": {"tour_features": True}}, "learner": {"model": {"tour_features": True}}},
     )
     assert both.sim.state.tour_features and both.learner.model.tour_features
+
+
+def test_merged_held_goals_take_actors_that_hold_and_one_step_targets():
+    held = load_run_config(
+        None, ["actors.keep_goal=reached", "learner.sac.merge_held_goal=true"]
+    )
+    assert held.learner.sac.merge_held_goal and held.actors.keep_goal == "reached"
+    with pytest.raises(ConfigError, match=re.escape("it takes n_step 1, got 3")):
+        load_run_config(
+            None,
+            ["actors.keep_goal=reached", "learner.sac.merge_held_goal=true", "learner.sac.n_step=3"],
+        )

@@ -1,0 +1,23 @@
+# As deploy/experiments/train_mix_plans_attention.yaml (the attention scoring heads), but SAC learns
+# at the decisions the robot makes (#26): the actors keep their goal until it is reached, gone or
+# blacklisted (`actors.keep_goal: reached`, as `--planner l2e-hold` plays), and the seconds a goal
+# was held join the decision before them (`learner.sac.merge_held_goal`): each transition goes
+# from one decision to the next, its reward the discounted area of the seconds driven, gamma **
+# seconds bootstrapping. Trained with `preferred` (train_mix_plans_attention_better.yaml) the
+# policy's first choice still flipped from one second to the next; here no second is a decision
+# unless the goal is done, and the critics' targets are the policy's value at the next decision,
+# as it is played. A decision lasts about 15 s (a random policy in furnished_home_2: 19 in 300 s),
+# so the schedule counts 10x the env steps and a tenth of an update per step: about 9,600 updates
+# on 6,000-10,000 decisions, as the attention config's 9,600 on 9,600. The checkpoint records the
+# rule, and `--planner l2e` plays it.
+# `make train-many RUNS="train_mix_plans_attention_hold train_mix_plans_attention_hold_seed1 train_mix_plans_attention_hold_seed2"`
+base: train_mix_plans_attention.yaml
+run_name: train_mix_plans_attention_hold
+actors:
+  keep_goal: reached
+learner:
+  sac: {merge_held_goal: true}
+schedule:
+  sac_env_steps: 96000
+  epoch_env_steps: 2400    # 40 epochs, as the attention config's
+  updates_per_step: 0.1
