@@ -67,7 +67,6 @@ class NStepWindow:
         return [combine(self.gamma, steps[k:]) for k in range(len(steps))]
 
 
-
 class HeldGoalWindow:
     """Per actor: push 1-step transitions in order, get back decision-to-decision transitions.
 
@@ -85,9 +84,7 @@ class HeldGoalWindow:
 
     def push(self, step: Transition) -> list[Transition]:
         out = []
-        if self._pending and not (
-            _continues(self._pending[-1].next_obs, step.obs) and _held(step)
-        ):
+        if self._pending and not (_continues(self._pending[-1].next_obs, step.obs) and _held(step)):
             out.append(self._close())
         self._pending.append(step)
         if step.done:

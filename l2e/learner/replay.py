@@ -57,9 +57,7 @@ class ReplayBuffer:
         self._cursor = (k + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def add_batch(
-        self, batch: Batch, window: NStepWindow | HeldGoalWindow | None = None
-    ) -> None:
+    def add_batch(self, batch: Batch, window: NStepWindow | HeldGoalWindow | None = None) -> None:
         """Add a batch in order; through `window` (one per actor) as multi-step transitions."""
         for step in transitions(batch):
             for t in window.push(step) if window is not None else [step]:

@@ -119,12 +119,14 @@ def test_filling_the_tour_columns_and_reading_them_go_together():
 
 
 def test_merged_held_goals_take_actors_that_hold_and_one_step_targets():
-    held = load_run_config(
-        None, ["actors.keep_goal=reached", "learner.sac.merge_held_goal=true"]
-    )
+    held = load_run_config(None, ["actors.keep_goal=reached", "learner.sac.merge_held_goal=true"])
     assert held.learner.sac.merge_held_goal and held.actors.keep_goal == "reached"
     with pytest.raises(ConfigError, match=re.escape("it takes n_step 1, got 3")):
         load_run_config(
             None,
-            ["actors.keep_goal=reached", "learner.sac.merge_held_goal=true", "learner.sac.n_step=3"],
+            [
+                "actors.keep_goal=reached",
+                "learner.sac.merge_held_goal=true",
+                "learner.sac.n_step=3",
+            ],
         )
