@@ -3,6 +3,10 @@
 A frontier cell is a known-free cell with an unknown 4-neighbour. The outer BFS runs over known-free
 cells from the robot; each frontier cell it meets starts an inner 8-connected BFS that gathers the
 cluster and its running centroid; the cluster's viewpoint is searched at once (Sec. II-A).
+
+numba's on-disk cache of `_wavefront` holds `find_viewpoint` compiled into it and is keyed on this
+file alone: a change to viewpoints.py's search must come with a change here (or a cleared
+__pycache__), or a warm cache keeps running the old search.
 """
 
 from __future__ import annotations
@@ -54,6 +58,7 @@ def find_frontiers(
         config.min_frontier_distance_m / c,
         config.max_search_radius_m / c,
         with_viewpoints,
+        config.diagonal_fallback,
     )
     frontiers = []
     for k in range(len(midpoints)):
@@ -84,7 +89,16 @@ def _is_frontier(data, i, j):
 
 @numba.njit(cache=True)
 def _wavefront(
-    data, navigable, reachable, ri, rj, min_cells, min_dist, max_radius, with_viewpoints
+    data,
+    navigable,
+    reachable,
+    ri,
+    rj,
+    min_cells,
+    min_dist,
+    max_radius,
+    with_viewpoints,
+    diagonal_fallback,
 ):
     rows, cols = data.shape
     # 0 untouched, 1 map-open, 2 map-closed; frontier marks are separate
@@ -168,6 +182,7 @@ def _wavefront(
                         len(midpoints) + 1,
                         search_i,
                         search_j,
+                        diagonal_fallback,
                     )
                 midpoints.append((mi, mj))
                 viewpoints.append((vi, vj))

@@ -29,6 +29,12 @@ class ViewpointConfig:
     the built-in homes at almost every decision (see docs/exploration.md), so truncation is rare"""
     blacklist_radius_m: float = 0.3
     """a viewpoint this close to a blacklisted goal is dropped (explore_lite's blacklist)"""
+    diagonal_fallback: bool = False
+    """where the search to the 4 neighbours finds no viewpoint, search again to all 8
+    (find_viewpoint). Off by default: it changes most episodes (4 of the 6 replayed ones, by -18
+    to +10 m2) and is not measured yet; on, a frontier on a diagonal ray of free cells (a beam seen
+    through a doorway) gets a viewpoint, where today a last such frontier ends the episode
+    (docs/exploration.md)"""
 
     def __post_init__(self) -> None:
         if self.min_frontier_cells < 1:
@@ -94,17 +100,49 @@ def find_viewpoint(
     stamp,
     queue_i,
     queue_j,
+    diagonal_fallback=False,
 ):
     """BFS over known non-occupied cells from the midpoint (mi, mj) until a cell that is navigable,
     reachable from the robot, at least `min_distance_cells` from the midpoint and in line of sight
     of it. `seen`/`stamp` avoid clearing a visited array per search, and the caller's queues
-    avoid an allocation per frontier. Returns (i, j) or (-1, -1)."""
+    avoid an allocation per frontier. Returns (i, j) or (-1, -1).
+
+    The search steps to the 4 neighbours. With `diagonal_fallback`, where that finds nothing, it
+    searches again to all 8: a frontier on a thin ray of free cells (a beam seen through a doorway, traced as a diagonal line)
+    is connected only diagonally, and a 4-connected search from its midpoint never leaves it. Such
+    a frontier got no viewpoint, and where it was the last one the episode ended with the home
+    beyond the door unexplored (docs/exploration.md). The stamp of the second search is -stamp."""
+    found = _search(data, navigable, reachable, mi, mj, min_distance_cells, max_radius_cells,
+                    seen, stamp, queue_i, queue_j, False)  # fmt: skip
+    if found[0] >= 0 or not diagonal_fallback:
+        return found
+    return _search(data, navigable, reachable, mi, mj, min_distance_cells, max_radius_cells,
+                   seen, -stamp, queue_i, queue_j, True)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _search(
+    data,
+    navigable,
+    reachable,
+    mi,
+    mj,
+    min_distance_cells,
+    max_radius_cells,
+    seen,
+    stamp,
+    queue_i,
+    queue_j,
+    diagonal,
+):
+    """find_viewpoint's BFS, to the 4 neighbours or (`diagonal`) to all 8."""
     rows, cols = data.shape
     head, tail = 0, 1
     queue_i[0], queue_j[0] = mi, mj
     seen[mi, mj] = stamp
     min_d2 = min_distance_cells * min_distance_cells
     max_d2 = max_radius_cells * max_radius_cells
+    steps = 8 if diagonal else 4
     while head < tail:
         i, j = queue_i[head], queue_j[head]
         head += 1
@@ -112,9 +150,9 @@ def find_viewpoint(
         if d2 >= min_d2 and navigable[i, j] and reachable[i, j]:
             if line_of_sight(data, i, j, mi, mj):
                 return i, j
-        for n in range(4):
-            a = i + (n == 0) - (n == 1)
-            b = j + (n == 2) - (n == 3)
+        for n in range(steps):
+            a = i + NEIGHBOUR_DI[n]
+            b = j + NEIGHBOUR_DJ[n]
             if a < 0 or b < 0 or a >= rows or b >= cols or seen[a, b] == stamp:
                 continue
             if data[a, b] == UNKNOWN or data[a, b] == OCCUPIED:
@@ -125,3 +163,9 @@ def find_viewpoint(
             queue_i[tail], queue_j[tail] = a, b
             tail += 1
     return -1, -1
+
+
+NEIGHBOUR_DI = np.array([1, -1, 0, 0, 1, 1, -1, -1], np.int64)
+NEIGHBOUR_DJ = np.array([0, 0, 1, -1, 1, -1, 1, -1], np.int64)
+"""the search's steps: the 4 neighbours (down, up, right, left, the order of the 4-connected
+search before the fallback), then the 4 diagonals"""

@@ -79,9 +79,21 @@ def sight(data, start, end):
     return all(data[cell] != OCCUPIED for cell in line_cells(start, end))
 
 
-def reference_viewpoint(data, navigable, reachable, mid, min_d, max_r):
-    """4-connected BFS over known non-occupied cells within max_r of the midpoint; the first cell
-    at least min_d away that is navigable, reachable and sees the midpoint."""
+def reference_viewpoint(data, navigable, reachable, mid, min_d, max_r, diagonal_fallback=False):
+    """BFS over known non-occupied cells within max_r of the midpoint; the first cell at least
+    min_d away that is navigable, reachable and sees the midpoint. 4-connected, and with
+    `diagonal_fallback` 8-connected where that finds none."""
+    found = _reference_search(data, navigable, reachable, mid, min_d, max_r, FOUR)
+    if found is not None or not diagonal_fallback:
+        return found
+    return _reference_search(data, navigable, reachable, mid, min_d, max_r, FOUR + DIAGONALS)
+
+
+FOUR = ((1, 0), (-1, 0), (0, 1), (0, -1))
+DIAGONALS = ((1, 1), (1, -1), (-1, 1), (-1, -1))
+
+
+def _reference_search(data, navigable, reachable, mid, min_d, max_r, steps):
     rows, cols = data.shape
     queue, seen = deque([mid]), {mid}
     while queue:
@@ -89,7 +101,7 @@ def reference_viewpoint(data, navigable, reachable, mid, min_d, max_r):
         d2 = (i - mid[0]) ** 2 + (j - mid[1]) ** 2
         if d2 >= min_d**2 and navigable[i, j] and reachable[i, j] and sight(data, (i, j), mid):
             return (i, j)
-        for a, b in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+        for a, b in ((i + di, j + dj) for di, dj in steps):
             if not (0 <= a < rows and 0 <= b < cols) or (a, b) in seen:
                 continue
             if (

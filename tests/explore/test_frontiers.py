@@ -166,7 +166,7 @@ def test_a_robot_index_past_the_grid_never_reads_past_it(robot):
     assert big[robot] == FREE
     navigable = np.ones(data.shape, bool)
     cells, starts, midpoints, _ = _wavefront(
-        data, navigable, navigable, robot[0], robot[1], 1, 0.0, 10.0, False
+        data, navigable, navigable, robot[0], robot[1], 1, 0.0, 10.0, False, False
     )
     assert len(cells) == 0 and len(midpoints) == 0 and starts.tolist() == [0]
 

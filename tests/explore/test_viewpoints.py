@@ -1,7 +1,7 @@
 """Viewpoints: the BFS from a frontier's midpoint to a safe cell that sees it."""
 
 import math
-from dataclasses import FrozenInstanceError, asdict
+from dataclasses import FrozenInstanceError, asdict, replace
 
 import numpy as np
 import pytest
@@ -9,7 +9,13 @@ import torch
 
 from l2e.explore.frontiers import find_frontiers
 from l2e.explore.grid import FREE, OCCUPIED
-from l2e.explore.viewpoints import Viewpoint, ViewpointConfig, find_viewpoint, line_of_sight
+from l2e.explore.viewpoints import (
+    Viewpoint,
+    ViewpointConfig,
+    _search as search_once,
+    find_viewpoint,
+    line_of_sight,
+)
 from tests.conftest import grid_from_ascii
 from tests.explore.reference_wfd import random_grid, reference_viewpoint, sight
 
@@ -94,8 +100,51 @@ def test_line_of_sight_equals_the_textbook_bresenham_both_ways(seed):
     assert 40 < blocked < 360  # both answers are common on these grids
 
 
+def test_a_frontier_on_a_diagonal_ray_seen_through_a_door_gets_a_viewpoint_in_the_room():
+    # a beam through the doorway left a thin diagonal line of free cells in unknown space: its
+    # cells touch only at corners, so the 4-connected search from the ray's midpoint is stuck on
+    # it; the diagonal search walks back through the door to a safe cell that looks up the ray
+    picture = """
+        ????????????????
+        ?????????????.??
+        ????????????.???
+        ???????????.????
+        ??????????.?????
+        ?????????.??????
+        #######..#######
+        ................
+        ................
+        ................
+        ................
+        ................
+        .......R........
+        ................
+    """
+    grid, start = grid_from_ascii(picture, cell_size_m=0.1, inflation_radius_m=0.2)
+    config = ViewpointConfig(
+        min_frontier_cells=1, min_frontier_distance_m=0.3, max_search_radius_m=2.0
+    )
+    (frontier,) = find_frontiers(grid, start, config)
+    assert frontier.midpoint_ij == (4, 10)  # on the ray, beyond the door
+    assert frontier.viewpoint_ij is None  # the default: no viewpoint, the episode would end
+    (frontier,) = find_frontiers(grid, start, replace(config, diagonal_fallback=True))
+    vi, vj = frontier.viewpoint_ij
+    assert vi >= 7 and grid.navigable()[vi, vj]  # inside the room, clear of the wall
+    assert line_of_sight(grid.data, vi, vj, *frontier.midpoint_ij)
+    # the first search alone (4-connected) finds nothing from the midpoint
+    seen = np.zeros(grid.data.shape, np.int32)
+    queues = [np.empty(grid.data.size, np.int64) for _ in range(2)]
+    navigable = grid.navigable()
+    args = (grid.data, navigable, navigable, 4, 10, 3.0, 20.0, seen, 1, *queues)
+    assert tuple(search_once(*args, False)) == (-1, -1) == tuple(find_viewpoint(*args))
+    assert tuple(find_viewpoint(*args, True)) == (vi, vj)
+
+
+@pytest.mark.parametrize("diagonal", [False, True])
 @pytest.mark.parametrize("seed", range(6))
-def test_find_viewpoint_equals_the_reference_bfs_with_one_seen_array_for_all_searches(seed):
+def test_find_viewpoint_equals_the_reference_bfs_with_one_seen_array_for_all_searches(
+    seed, diagonal
+):
     rng = np.random.default_rng(seed)
     grid, _ = random_grid(rng, 24, 24)
     navigable = grid.navigable()
@@ -108,8 +157,10 @@ def test_find_viewpoint_equals_the_reference_bfs_with_one_seen_array_for_all_sea
         mi, mj = (int(v) for v in free[k])
         min_d, max_r = float(rng.uniform(0, 5)), float(rng.uniform(0.5, 10))
         got = find_viewpoint(grid.data, navigable, reachable, mi, mj, min_d, max_r, seen, stamp,
-                             queue_i, queue_j)  # fmt: skip
-        want = reference_viewpoint(grid.data, navigable, reachable, (mi, mj), min_d, max_r)
+                             queue_i, queue_j, diagonal)  # fmt: skip
+        want = reference_viewpoint(
+            grid.data, navigable, reachable, (mi, mj), min_d, max_r, diagonal
+        )
         assert (None if got[0] < 0 else (int(got[0]), int(got[1]))) == want
         found += want is not None
     assert 10 < found < 55
@@ -119,7 +170,10 @@ def test_the_defaults_are_the_shipped_policys():
     """The shipped policy was trained and is evaluated with these; a changed default changes every
     episode (and docs/exploration.md's reasons for them)."""
     shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
-    assert asdict(ViewpointConfig()) == shipped["sim"]["viewpoints"]
+    config = asdict(ViewpointConfig())
+    # fields added since are at the value that explores as before
+    added = {key: config.pop(key) for key in set(config) - set(shipped["sim"]["viewpoints"])}
+    assert config == shipped["sim"]["viewpoints"] and added == {"diagonal_fallback": False}
 
 
 @pytest.mark.parametrize("field", ["min_frontier_cells", "max_viewpoints"])
