@@ -12,10 +12,10 @@ from l2e.explore.grid import FREE, OCCUPIED
 from l2e.explore.viewpoints import (
     Viewpoint,
     ViewpointConfig,
-    _search as search_once,
     find_viewpoint,
     line_of_sight,
 )
+from l2e.explore.viewpoints import _search as search_once
 from tests.conftest import grid_from_ascii
 from tests.explore.reference_wfd import random_grid, reference_viewpoint, sight
 
