@@ -11,8 +11,8 @@
 # on 6,000-10,000 decisions, as the attention config's 9,600 on 9,600. The checkpoint records the
 # rule, and `--planner l2e` plays it.
 # Measured (2026-12-23, docs/results.md "Deciding only when the goal is done"): six large training
-# homes at 6x, AUC 0.726 / 0.763 for seeds 0 / 1 (NF+IG 0.766); seed 0 on the large suite at 6x, AUC
-# -11.9 % against the tour, median T90 -8.9 % against NF+IG, 0 goal switches. Seed 2 untrained.
+# homes at 6x, AUC 0.726 / 0.763 for seeds 0 / 1 (NF+IG 0.766); large suite at 6x, AUC -11.9 / -1.0 %
+# against the tour, median T90 -8.9 / +7.5 % against NF+IG, 0 goal switches. Seed 2 untrained.
 # `make train-many RUNS="train_mix_plans_attention_hold train_mix_plans_attention_hold_seed1 train_mix_plans_attention_hold_seed2"`
 base: train_mix_plans_attention.yaml
 run_name: train_mix_plans_attention_hold
