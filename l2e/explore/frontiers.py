@@ -6,7 +6,7 @@ cluster and its running centroid; the cluster's viewpoint is searched at once (S
 
 numba's on-disk cache of `_wavefront` holds `find_viewpoint` compiled into it and is keyed on this
 file alone: a change to viewpoints.py's search must come with a change here (or a cleared
-__pycache__), or a warm cache keeps running the old search.
+__pycache__), or a warm cache keeps running the old search (it did once, in testing).
 """
 
 from __future__ import annotations

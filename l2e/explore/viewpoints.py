@@ -108,60 +108,39 @@ def find_viewpoint(
     avoid an allocation per frontier. Returns (i, j) or (-1, -1).
 
     The search steps to the 4 neighbours. With `diagonal_fallback`, where that finds nothing, it
-    searches again to all 8: a frontier on a thin ray of free cells (a beam seen through a doorway, traced as a diagonal line)
-    is connected only diagonally, and a 4-connected search from its midpoint never leaves it. Such
-    a frontier got no viewpoint, and where it was the last one the episode ended with the home
-    beyond the door unexplored (docs/exploration.md). The stamp of the second search is -stamp."""
-    found = _search(data, navigable, reachable, mi, mj, min_distance_cells, max_radius_cells,
-                    seen, stamp, queue_i, queue_j, False)  # fmt: skip
-    if found[0] >= 0 or not diagonal_fallback:
-        return found
-    return _search(data, navigable, reachable, mi, mj, min_distance_cells, max_radius_cells,
-                   seen, -stamp, queue_i, queue_j, True)  # fmt: skip
-
-
-@numba.njit(cache=True)
-def _search(
-    data,
-    navigable,
-    reachable,
-    mi,
-    mj,
-    min_distance_cells,
-    max_radius_cells,
-    seen,
-    stamp,
-    queue_i,
-    queue_j,
-    diagonal,
-):
-    """find_viewpoint's BFS, to the 4 neighbours or (`diagonal`) to all 8."""
+    searches again to all 8 (visited marks: -stamp): a frontier on a thin ray of free cells (a beam
+    seen through a doorway, traced as a diagonal line) is connected only diagonally, and a
+    4-connected search from its midpoint never leaves it. Such a frontier got no viewpoint, and
+    where it was the last one the episode ended with the home beyond the door unexplored
+    (docs/exploration.md)."""
     rows, cols = data.shape
-    head, tail = 0, 1
-    queue_i[0], queue_j[0] = mi, mj
-    seen[mi, mj] = stamp
     min_d2 = min_distance_cells * min_distance_cells
     max_d2 = max_radius_cells * max_radius_cells
-    steps = 8 if diagonal else 4
-    while head < tail:
-        i, j = queue_i[head], queue_j[head]
-        head += 1
-        d2 = (i - mi) ** 2 + (j - mj) ** 2
-        if d2 >= min_d2 and navigable[i, j] and reachable[i, j]:
-            if line_of_sight(data, i, j, mi, mj):
-                return i, j
-        for n in range(steps):
-            a = i + NEIGHBOUR_DI[n]
-            b = j + NEIGHBOUR_DJ[n]
-            if a < 0 or b < 0 or a >= rows or b >= cols or seen[a, b] == stamp:
-                continue
-            if data[a, b] == UNKNOWN or data[a, b] == OCCUPIED:
-                continue
-            if (a - mi) ** 2 + (b - mj) ** 2 > max_d2:
-                continue
-            seen[a, b] = stamp
-            queue_i[tail], queue_j[tail] = a, b
-            tail += 1
+    for diagonal in range(2 if diagonal_fallback else 1):
+        mark = -stamp if diagonal else stamp
+        steps = 8 if diagonal else 4
+        head, tail = 0, 1
+        queue_i[0], queue_j[0] = mi, mj
+        seen[mi, mj] = mark
+        while head < tail:
+            i, j = queue_i[head], queue_j[head]
+            head += 1
+            d2 = (i - mi) ** 2 + (j - mj) ** 2
+            if d2 >= min_d2 and navigable[i, j] and reachable[i, j]:
+                if line_of_sight(data, i, j, mi, mj):
+                    return i, j
+            for n in range(steps):
+                a = i + NEIGHBOUR_DI[n]
+                b = j + NEIGHBOUR_DJ[n]
+                if a < 0 or b < 0 or a >= rows or b >= cols or seen[a, b] == mark:
+                    continue
+                if data[a, b] == UNKNOWN or data[a, b] == OCCUPIED:
+                    continue
+                if (a - mi) ** 2 + (b - mj) ** 2 > max_d2:
+                    continue
+                seen[a, b] = mark
+                queue_i[tail], queue_j[tail] = a, b
+                tail += 1
     return -1, -1
 
 

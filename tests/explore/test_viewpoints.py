@@ -15,7 +15,6 @@ from l2e.explore.viewpoints import (
     find_viewpoint,
     line_of_sight,
 )
-from l2e.explore.viewpoints import _search as search_once
 from tests.conftest import grid_from_ascii
 from tests.explore.reference_wfd import random_grid, reference_viewpoint, sight
 
@@ -131,12 +130,12 @@ def test_a_frontier_on_a_diagonal_ray_seen_through_a_door_gets_a_viewpoint_in_th
     vi, vj = frontier.viewpoint_ij
     assert vi >= 7 and grid.navigable()[vi, vj]  # inside the room, clear of the wall
     assert line_of_sight(grid.data, vi, vj, *frontier.midpoint_ij)
-    # the first search alone (4-connected) finds nothing from the midpoint
+    # the 4-connected search alone (the default) finds nothing from the midpoint
     seen = np.zeros(grid.data.shape, np.int32)
     queues = [np.empty(grid.data.size, np.int64) for _ in range(2)]
     navigable = grid.navigable()
     args = (grid.data, navigable, navigable, 4, 10, 3.0, 20.0, seen, 1, *queues)
-    assert tuple(search_once(*args, False)) == (-1, -1) == tuple(find_viewpoint(*args))
+    assert tuple(find_viewpoint(*args)) == (-1, -1)
     assert tuple(find_viewpoint(*args, True)) == (vi, vj)
 
 
