@@ -10,9 +10,11 @@
 # so the schedule counts 10x the env steps and a tenth of an update per step: about 9,600 updates
 # on 6,000-10,000 decisions, as the attention config's 9,600 on 9,600. The checkpoint records the
 # rule, and `--planner l2e` plays it.
-# Measured (2026-12-23, docs/results.md "Deciding only when the goal is done"): six large training
-# homes at 6x, AUC 0.726 / 0.763 for seeds 0 / 1 (NF+IG 0.766); large suite at 6x, AUC -11.9 / -1.0 %
-# against the tour, median T90 -8.9 / +7.5 % against NF+IG, 0 goal switches. Seed 2 untrained.
+# Measured over its three seeds (2026-12-23, docs/results.md "Deciding only when the goal is done"):
+# six large training homes at 6x, AUC 0.742 ± 0.048 (NF+IG 0.766); large suite at 6x, AUC
+# -4.7 ± 15.5 % against the tour, median T90 -4.6 ± 26.5 % against NF+IG, 0 goal switches; at
+# short budgets worse than the attention config: built-in homes -4.3 ± 3.3 %, held-out plans
+# -7.8 ± 1.5 % against the best rule. No #26 goal met; not shipped.
 # `make train-many RUNS="train_mix_plans_attention_hold train_mix_plans_attention_hold_seed1 train_mix_plans_attention_hold_seed2"`
 base: train_mix_plans_attention.yaml
 run_name: train_mix_plans_attention_hold
