@@ -4,7 +4,7 @@ Coverage's denominator (`l2e.sim.raster.explorable_free`) counts what the sensor
 the robot's body fits (its radius); the planner drives on its own map inflated by the radius plus
 `navigation.inflation_margin_m`. A passage between the two widths may count as open for the metric
 and be closed for the planner. This prints, per home, the explorable area both ways: a diagnostic
-for homes where every planner stops early (docs/results.md, large home 15), not a prediction. The
+for homes where the planners stop early (docs/results.md, large home 15), not a prediction. The
 planner's map is not the raster, and large homes 3 and 14 lose 41 and 26 % by this measure yet are
 mapped to 96-98 %.
 
