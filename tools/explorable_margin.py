@@ -1,4 +1,4 @@
-"""How much of a home's explorable area lies behind passages that the planner's map closes.
+"""A home's explorable area counted with the robot's radius and with the planner's inflation margin.
 
 Coverage's denominator (`l2e.sim.raster.explorable_free`) counts what the sensor sees from where
 the robot's body fits (its radius); the planner drives on its own map inflated by the radius plus
@@ -32,16 +32,18 @@ def main(argv: list[str] | None = None) -> int:
     for home in args.homes:
         try:
             env = evaluation_env(home, SimConfig())
-            env.reset(seed=0)
+            env.begin(seed=0)  # the home and its raster; no decision is needed
         except (ValueError, KeyError, FileNotFoundError) as error:
-            print(f"home '{home}': {error}", file=sys.stderr)
+            print(error, file=sys.stderr)
             return 2
-        radius_m = env.config.robot.radius_m
-        margin_m = env.config.navigation.inflation_margin_m
-        range_m = env.sensor.config.max_range_m
-        cell_m2 = env.config.cell_size_m**2
-        body = float(explorable_free(env.raster, radius_m, range_m).sum()) * cell_m2
-        inflated = float(explorable_free(env.raster, radius_m + margin_m, range_m).sum()) * cell_m2
+        body = env.explorable_m2  # coverage's own denominator (the robot's radius)
+        inflated_radius_m = env.config.robot.radius_m + env.config.navigation.inflation_margin_m
+        inflated = (
+            float(
+                explorable_free(env.raster, inflated_radius_m, env.sensor.config.max_range_m).sum()
+            )
+            * env.config.cell_size_m**2
+        )
         print(
             f"| {home} | {body:.1f} | {inflated:.1f} | {inflated / max(body, 1e-9) * 100:.1f} % |"
         )
