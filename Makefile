@@ -193,9 +193,13 @@ goal-table: setup
 # #26's learning curve: each of GOAL_RUNS trained on from its checkpoint to DECISIONS SAC decisions
 # (replay, optimizers and epoch snapshots kept; best.pt, the goal table's policy, untouched), e.g.
 # make extend DECISIONS=19200, then 38400 and 76800 (2x, 4x, 8x; a cut run resumes with the same
-# command); then make curve plays the snapshots at CURVE_POINTS against the rules (runs/curve)
+# command); then make curve plays the snapshots at CURVE_POINTS against the rules (runs/curve).
+# DECISIONS counts the config's schedule.sac_env_steps: the hold config's 1x is 96,000 env steps
+# (CURVE_BASE=96000 DECISIONS=192000 CURVE_POINTS=96000,192000); one below what a run has trained
+# is refused (exit 2), not run as a resume that trains nothing
 DECISIONS ?= 19200
 CURVE_POINTS ?= 9600,19200
+CURVE_BASE ?= 9600
 extend: setup
 	for c in $(foreach a,$(GOAL_RUNS),$(call config,$(a))); do \
 	  a=$$(basename $$c .yaml); \
@@ -203,7 +207,7 @@ extend: setup
 	done
 
 curve: setup
-	$(BIN)/python -m l2e.evaluation.learning_curve --runs $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),runs/$(a))) --points $(CURVE_POINTS) --baselines runs/baselines/episodes.json --out runs/curve
+	$(BIN)/python -m l2e.evaluation.learning_curve --runs $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),runs/$(a))) --points $(CURVE_POINTS) --base $(CURVE_BASE) --baselines runs/baselines/episodes.json --out runs/curve
 	cp runs/curve/curve.png docs/results/learning_curve.png
 
 # the paper's protocol (furnished_home_2 only), and variants: make train RUN=train_fh2_switch, then

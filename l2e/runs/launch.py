@@ -40,6 +40,31 @@ def resolve_launch_config(
     return replace(config, run_name=run_id), run_id
 
 
+def trained_sac_env_steps(run_dir: Path) -> int | None:
+    """The SAC env steps a run's checkpoint records (None where it has no checkpoint)."""
+    from l2e.runs.learner_loop import CHECKPOINT
+
+    path = Path(run_dir) / CHECKPOINT
+    if not path.is_file():
+        return None
+    import torch
+
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    return int(state.get("extra", {}).get("counters", {}).get("sac_env_steps", 0))
+
+
+def check_resumable(run_dir: Path, sac_env_steps: int) -> None:
+    """A resume whose schedule ends before the run's checkpoint would train nothing and exit 0 as
+    if it had (`make extend` with the 9,600-step configs' DECISIONS on a 96,000-step run): refuse
+    it before any process starts or the run's config.yaml is rewritten."""
+    done = trained_sac_env_steps(run_dir)
+    if done is not None and sac_env_steps < done:
+        raise ValueError(
+            f"schedule.sac_env_steps {sac_env_steps} is below the {done} SAC env steps "
+            f"{run_dir} has trained: resuming would train nothing (set it above {done})"
+        )
+
+
 @dataclass
 class Child:
     role: str
@@ -64,6 +89,8 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
            sets: tuple[str, ...] = ()) -> dict:  # fmt: skip
     config, run_id = resolve_launch_config(config_path, run_id, sets)
     run_dir = Path(runs) / run_id
+    if resume:
+        check_resumable(run_dir, config.schedule.sac_env_steps)
     private_dir(run_dir)
     resolved = run_dir / "config.yaml"
     write_private(resolved, yaml.safe_dump(to_dict(config), sort_keys=False))

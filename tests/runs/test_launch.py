@@ -232,3 +232,38 @@ def test_progress_names_the_stage_its_target_percent_and_eta():
         == "SAC env steps 300/1000 (30 %), ETA 2 min 20 s"
     )
     assert progress.line({"phase": "sac", "sac_env_steps": 1000}, 150.0).endswith("(100 %), done")
+
+
+def test_a_resume_whose_schedule_ends_before_the_checkpoint_is_refused_before_anything_starts(
+    tmp_path,
+):
+    from l2e.learner.learner import Learner
+    from l2e.runs.launch import check_resumable
+    from l2e.runs.run_config import seeded_learner
+
+    config = tiny_config("ahead", None)
+    config_path = tmp_path / "config.yaml"
+    config_path.write_text(yaml.safe_dump(to_dict(config)))
+    run_dir = tmp_path / "runs" / "r"
+    run_dir.mkdir(parents=True)
+    learner = Learner(seeded_learner(config), 32, config.sim.viewpoints.max_viewpoints)
+    learner.save(run_dir / "checkpoint.pt", {"counters": {"sac_env_steps": 500}})
+    (run_dir / "config.yaml").write_text("as trained\n")
+
+    def launch(steps: int):
+        return subprocess.run([sys.executable, "-m", "l2e.cli", "launch", str(config_path), "--runs",
+                               str(tmp_path / "runs"), "--run-id", "r", "--quiet", "--resume",
+                               "--set", f"schedule.sac_env_steps={steps}", "--max-seconds", "0"],
+                              capture_output=True, text=True, timeout=120)  # fmt: skip
+
+    refused = launch(400)
+    assert refused.returncode == 2
+    assert refused.stderr.strip().splitlines() == [
+        f"l2e launch: error: schedule.sac_env_steps 400 is below the 500 SAC env steps {run_dir}"
+        " has trained: resuming would train nothing (set it above 500)"
+    ]
+    # nothing started: no process list, no log, and the run's record of its config kept
+    assert not (run_dir / "processes.json").exists() and not (run_dir / "learner.mcap").exists()
+    assert (run_dir / "config.yaml").read_text() == "as trained\n"
+    check_resumable(run_dir, 500)  # its own schedule (a finished run resumed): not refused
+    check_resumable(tmp_path / "fresh", 100)  # no checkpoint: a resume starts from scratch
