@@ -1,0 +1,122 @@
+"""Why one episode stopped short: what it left unmapped, where the robot stood, and the way in.
+
+Plays one episode as `l2e explore` does, then reports at its end: the coverage and how it ended
+(no viewpoint left, or the budget); the cells the robot could reach on its own map with the usual
+inflation margin and with the recovery margin; each frontier left and whether it has a viewpoint
+at either margin; and the explorable area it never mapped, with the narrowest clearance on the
+ground-truth plan between the start and the largest unmapped part. A passage whose clearance is at
+or below the recovery radius (robot radius + `navigation.recovery_margin_m`) is closed to the
+planner on any map the sensor builds, however the policy chooses (docs/results.md, large home 15).
+
+  .venv/bin/python tools/episode_end.py large:15 --planner nfig --seed 0 --budget 1800
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+from scipy import ndimage
+
+from l2e.evaluation.episode import evaluation_env, run_episode
+from l2e.evaluation.planners import make_planner
+from l2e.explore.decision import make_decision_state
+from l2e.explore.grid import FREE
+from l2e.sim.env import SimConfig
+
+CLEARANCE_STEP_M = 0.005
+"""the resolution of the bottleneck search (a tenth of a cell)"""
+
+
+def bottleneck_clearance_m(clearance_m: np.ndarray, a_ij, b_ij, floor_m: float) -> float | None:
+    """The largest t such that cells a and b are 8-connected through cells of clearance > t (the
+    widest way between them, as a half-width); None when no way clears `floor_m`."""
+    best = None
+    for t in np.arange(floor_m, float(clearance_m.max()), CLEARANCE_STEP_M):
+        labels, _ = ndimage.label(clearance_m > t, structure=np.ones((3, 3)))
+        if labels[a_ij] == 0 or labels[a_ij] != labels[b_ij]:
+            break
+        best = float(t)
+    return best
+
+
+def report(home: str, planner_spec: str, seed: int, budget_s: float | None) -> list[str]:
+    planner = make_planner(planner_spec)
+    env = evaluation_env(home, SimConfig(time_budget_s=budget_s), planner)
+    result = run_episode(env, planner, seed)
+    grid, config = env.grid, env.config
+    x, y, _ = env.trajectory[-1]
+    ended = "no reachable viewpoint left" if result.terminated else "the time budget"
+    lines = [
+        f"{home} {planner_spec} seed {seed}: {result.coverage * 100:.1f} % of "
+        f"{result.explorable_m2:.1f} m2 at {result.sim_time_s:.0f} s of {env.budget_s:.0f} "
+        f"(ended by {ended}); the robot at ({x:.2f}, {y:.2f}) m; {result.collisions} collisions"
+    ]
+    radius = config.robot.radius_m
+    inflation_before = grid.inflation_radius_m
+    states = {}
+    for name, margin in (("usual", config.navigation.inflation_margin_m),
+                         ("recovery", config.navigation.recovery_margin_m)):  # fmt: skip
+        grid.inflation_radius_m = radius + margin
+        states[name] = make_decision_state(
+            grid, (x, y), config.viewpoints, [], config.navigation.proximity_weight
+        )
+        field = states[name].field
+        reachable = int(np.isfinite(field.distance_m).sum()) if field is not None else 0
+        lines.append(
+            f"  {name} margin ({radius + margin:.2f} m): {reachable} reachable cells, "
+            f"{len(states[name].frontiers)} frontiers, {len(states[name].viewpoints)} viewpoints"
+        )
+    grid.inflation_radius_m = inflation_before
+    for frontier in states["recovery"].frontiers:
+        fx, fy = grid.ij_to_xy(*frontier.midpoint_ij)
+        usual = [f for f in states["usual"].frontiers if f.midpoint_ij == frontier.midpoint_ij]
+        has_usual = bool(usual and usual[0].viewpoint_ij is not None)
+        lines.append(
+            f"  frontier at ({fx:.2f}, {fy:.2f}) m, {len(frontier.cells)} cells: viewpoint "
+            f"{'yes' if has_usual else 'no'} at the usual margin, "
+            f"{'yes' if frontier.viewpoint_ij is not None else 'no'} at the recovery margin"
+        )
+    missed = env.explorable() & (grid.data != FREE)
+    labels, count = ndimage.label(missed, structure=np.ones((3, 3)))
+    cell_m2 = config.cell_size_m**2
+    lines.append(f"  unmapped explorable area: {missed.sum() * cell_m2:.1f} m2 in {count} parts")
+    if count:
+        sizes = ndimage.sum(missed, labels, range(1, count + 1))
+        largest = int(np.argmax(sizes)) + 1
+        part = np.argwhere(labels == largest)
+        # the part's most open cell: where a robot in it would stand (its corners touch walls)
+        cell = tuple(int(v) for v in part[np.argmax(env.raster.clearance_m[tuple(part.T)])])
+        start = env.raster.xy_to_ij(*env.trajectory[0][:2])
+        width = bottleneck_clearance_m(env.raster.clearance_m, start, cell, radius)
+        where = grid.ij_to_xy(*cell)
+        way = "none clears the robot's radius" if width is None else f"clearance {width:.3f} m"
+        lines.append(
+            f"  largest unmapped part: {sizes[largest - 1] * cell_m2:.1f} m2 (its most open cell at "
+            f"({where[0]:.2f}, {where[1]:.2f}) m); the widest way from the start there: {way} (the "
+            f"recovery radius is {radius + config.navigation.recovery_margin_m:.2f} m)"
+        )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("home", help="a home spec as l2e explore takes it, e.g. large:15")
+    parser.add_argument("--planner", default="nf", help="as l2e explore's --planner (default: nf)")
+    parser.add_argument("--seed", type=int, default=0, help="start-pose seed (default: 0)")
+    parser.add_argument("--budget", type=float, help="time budget in s (default: the home's)")
+    args = parser.parse_args(argv)
+    try:
+        if args.budget is not None and args.budget <= 0:
+            raise ValueError(f"--budget must be positive, got {args.budget}")
+        lines = report(args.home, args.planner, args.seed, args.budget)
+    except (ValueError, KeyError, FileNotFoundError) as error:
+        print(error, file=sys.stderr)
+        return 2
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
