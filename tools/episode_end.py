@@ -42,61 +42,76 @@ def bottleneck_clearance_m(clearance_m: np.ndarray, a_ij, b_ij, floor_m: float) 
 
 
 def report(home: str, planner_spec: str, seed: int, budget_s: float | None) -> list[str]:
+    """Play the episode; the report's lines: how it ended, then the robot's reach, then the area."""
     planner = make_planner(planner_spec)
     env = evaluation_env(home, SimConfig(time_budget_s=budget_s), planner)
     result = run_episode(env, planner, seed)
-    grid, config = env.grid, env.config
     x, y, _ = env.trajectory[-1]
     ended = "no reachable viewpoint left" if result.terminated else "the time budget"
-    lines = [
+    head = (
         f"{home} {planner_spec} seed {seed}: {result.coverage * 100:.1f} % of "
         f"{result.explorable_m2:.1f} m2 at {result.sim_time_s:.0f} s of {env.budget_s:.0f} "
         f"(ended by {ended}); the robot at ({x:.2f}, {y:.2f}) m; {result.collisions} collisions"
-    ]
+    )
+    return [head, *reach_lines(env, (x, y)), *unmapped_lines(env)]
+
+
+def reach_lines(env, robot_xy_m: tuple[float, float]) -> list[str]:
+    """The robot's reach and the frontiers left, decided again at the usual and at the recovery
+    margin (no blacklist); the map's own inflation is put back."""
+    grid, config = env.grid, env.config
     radius = config.robot.radius_m
     inflation_before = grid.inflation_radius_m
-    states = {}
+    lines, states = [], {}
     for name, margin in (("usual", config.navigation.inflation_margin_m),
                          ("recovery", config.navigation.recovery_margin_m)):  # fmt: skip
         grid.inflation_radius_m = radius + margin
-        states[name] = make_decision_state(
-            grid, (x, y), config.viewpoints, [], config.navigation.proximity_weight
+        state = make_decision_state(
+            grid, robot_xy_m, config.viewpoints, [], config.navigation.proximity_weight
         )
-        field = states[name].field
-        reachable = int(np.isfinite(field.distance_m).sum()) if field is not None else 0
+        states[name] = state
+        reachable = int(np.isfinite(state.field.distance_m).sum()) if state.field is not None else 0
         lines.append(
             f"  {name} margin ({radius + margin:.2f} m): {reachable} reachable cells, "
-            f"{len(states[name].frontiers)} frontiers, {len(states[name].viewpoints)} viewpoints"
+            f"{len(state.frontiers)} frontiers, {len(state.viewpoints)} viewpoints"
         )
     grid.inflation_radius_m = inflation_before
+    usual = {f.midpoint_ij: f.viewpoint_ij is not None for f in states["usual"].frontiers}
     for frontier in states["recovery"].frontiers:
         fx, fy = grid.ij_to_xy(*frontier.midpoint_ij)
-        usual = [f for f in states["usual"].frontiers if f.midpoint_ij == frontier.midpoint_ij]
-        has_usual = bool(usual and usual[0].viewpoint_ij is not None)
         lines.append(
             f"  frontier at ({fx:.2f}, {fy:.2f}) m, {len(frontier.cells)} cells: viewpoint "
-            f"{'yes' if has_usual else 'no'} at the usual margin, "
+            f"{'yes' if usual.get(frontier.midpoint_ij) else 'no'} at the usual margin, "
             f"{'yes' if frontier.viewpoint_ij is not None else 'no'} at the recovery margin"
         )
-    missed = env.explorable() & (grid.data != FREE)
+    return lines
+
+
+def unmapped_lines(env) -> list[str]:
+    """The explorable area the map does not know as free, and the widest way on the plan from the
+    start to its largest part."""
+    config, raster = env.config, env.raster
+    missed = env.explorable() & (env.grid.data != FREE)
     labels, count = ndimage.label(missed, structure=np.ones((3, 3)))
     cell_m2 = config.cell_size_m**2
-    lines.append(f"  unmapped explorable area: {missed.sum() * cell_m2:.1f} m2 in {count} parts")
-    if count:
-        sizes = ndimage.sum(missed, labels, range(1, count + 1))
-        largest = int(np.argmax(sizes)) + 1
-        part = np.argwhere(labels == largest)
-        # the part's most open cell: where a robot in it would stand (its corners touch walls)
-        cell = tuple(int(v) for v in part[np.argmax(env.raster.clearance_m[tuple(part.T)])])
-        start = env.raster.xy_to_ij(*env.trajectory[0][:2])
-        width = bottleneck_clearance_m(env.raster.clearance_m, start, cell, radius)
-        where = grid.ij_to_xy(*cell)
-        way = "none clears the robot's radius" if width is None else f"clearance {width:.3f} m"
-        lines.append(
-            f"  largest unmapped part: {sizes[largest - 1] * cell_m2:.1f} m2 (its most open cell at "
-            f"({where[0]:.2f}, {where[1]:.2f}) m); the widest way from the start there: {way} (the "
-            f"recovery radius is {radius + config.navigation.recovery_margin_m:.2f} m)"
-        )
+    lines = [f"  unmapped explorable area: {missed.sum() * cell_m2:.1f} m2 in {count} parts"]
+    if not count:
+        return lines
+    sizes = ndimage.sum(missed, labels, range(1, count + 1))
+    largest = int(np.argmax(sizes)) + 1
+    part = np.argwhere(labels == largest)
+    # the part's most open cell: where a robot in it would stand (its corners touch walls)
+    cell = tuple(int(v) for v in part[np.argmax(raster.clearance_m[tuple(part.T)])])
+    start = raster.xy_to_ij(*env.trajectory[0][:2])
+    radius = config.robot.radius_m
+    width = bottleneck_clearance_m(raster.clearance_m, start, cell, radius)
+    where = env.grid.ij_to_xy(*cell)
+    way = "none clears the robot's radius" if width is None else f"clearance {width:.3f} m"
+    lines.append(
+        f"  largest unmapped part: {sizes[largest - 1] * cell_m2:.1f} m2 (its most open cell at "
+        f"({where[0]:.2f}, {where[1]:.2f}) m); the widest way from the start there: {way} (the "
+        f"recovery radius is {radius + config.navigation.recovery_margin_m:.2f} m)"
+    )
     return lines
 
 
