@@ -41,16 +41,22 @@ def resolve_launch_config(
 
 
 def trained_sac_env_steps(run_dir: Path) -> int | None:
-    """The SAC env steps a run's checkpoint records (None where it has no checkpoint)."""
+    """The SAC env steps a run's checkpoint records; None where it has none, or one that does not
+    load (the learner's own resume then fails on it, and the launcher reports that)."""
     from l2e.runs.learner_loop import CHECKPOINT
 
     path = Path(run_dir) / CHECKPOINT
     if not path.is_file():
         return None
+    import pickle
+
     import torch
 
-    state = torch.load(path, map_location="cpu", weights_only=True)
-    return int(state.get("extra", {}).get("counters", {}).get("sac_env_steps", 0))
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        return int(state.get("extra", {}).get("counters", {}).get("sac_env_steps", 0))
+    except (pickle.UnpicklingError, RuntimeError, EOFError, AttributeError, TypeError, ValueError):
+        return None
 
 
 def check_resumable(run_dir: Path, sac_env_steps: int) -> None:

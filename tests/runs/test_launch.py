@@ -267,3 +267,5 @@ def test_a_resume_whose_schedule_ends_before_the_checkpoint_is_refused_before_an
     assert (run_dir / "config.yaml").read_text() == "as trained\n"
     check_resumable(run_dir, 500)  # its own schedule (a finished run resumed): not refused
     check_resumable(tmp_path / "fresh", 100)  # no checkpoint: a resume starts from scratch
+    (run_dir / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    check_resumable(run_dir, 100)  # unreadable: the learner's resume fails on it, and says so
