@@ -6,7 +6,9 @@ inflation margin and with the recovery margin; each frontier left and whether it
 at either margin; and the explorable area it never mapped, with the narrowest clearance on the
 ground-truth plan between the start and the largest unmapped part. A passage whose clearance is at
 or below the recovery radius (robot radius + `navigation.recovery_margin_m`) is closed to the
-planner on any map the sensor builds, however the policy chooses (docs/results.md, large home 15).
+planner at its usual margin, and open at the recovery margin only where the map's cells happen to
+allow, however the policy chooses (docs/results.md, large home 15). The clearance is a lower bound
+to `CLEARANCE_STEP_M`.
 
   .venv/bin/python tools/episode_end.py large:15 --planner nfig --seed 0 --budget 1800
 """
