@@ -15,8 +15,9 @@
 # -4.7 ± 15.5 % against the tour, median T90 -4.6 ± 26.5 % against NF+IG, 0 goal switches; at
 # short budgets worse than the attention config: built-in homes -4.3 ± 3.3 %, held-out plans
 # -7.8 ± 1.5 % against the best rule. No #26 goal met; not shipped.
-# Seeds 0 and 2 trained on to 2x (192,000 env steps, `make extend ... DECISIONS=192000`,
-# runs/hold2x{,_seed2}): no clear gain, the learning curve -2.0 ± 7.3 % at 1x, -1.8 ± 5.9 % at 2x.
+# All three seeds trained on to 2x (192,000 env steps, `make extend ... DECISIONS=192000`,
+# runs/hold2x{,_seed1,_seed2}): no clear gain and no goal met (suite AUC -3.7 ± 4.2 %, homes
+# -2.8 ± 2.9 %, plans -7.4 ± 2.2 %; the learning curve -0.8 ± 5.6 % at 1x, -2.6 ± 3.5 % at 2x).
 # `make train-many RUNS="train_mix_plans_attention_hold train_mix_plans_attention_hold_seed1 train_mix_plans_attention_hold_seed2"`
 base: train_mix_plans_attention.yaml
 run_name: train_mix_plans_attention_hold
