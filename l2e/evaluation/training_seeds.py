@@ -10,6 +10,9 @@ budgets, held-out plans, the large suite, another sensor).
 
   python -m l2e.evaluation.training_seeds --policies l2e:runs/A/best.pt,l2e:runs/B/best.pt \
       --homes runs/goals/homes/episodes.json --plans runs/goals/plans/episodes.json
+
+An evaluation may come as several bench runs (one per seed, each with the rules' episodes
+included): `--homes runs/A_homes/episodes.json,runs/B_homes/episodes.json`.
 """
 
 from __future__ import annotations
@@ -224,13 +227,36 @@ def markdown(rows: list[SeedMeasure], policies: list[str], crashes: tuple[int, i
     return "\n".join(lines) + "\n"
 
 
+Sources = Path | list[Path]
+"""one evaluation's episodes.json, or several to put together (one bench run per seed)"""
+
+
+def merged_results(paths: Sources) -> list[EpisodeResult]:
+    """The episodes of one or more `l2e bench` runs of the same evaluation, e.g. one run per
+    training seed that each included the rules' episodes: an episode (home, planner, start seed)
+    found in several files is kept once, and must be the same in each, or the runs did not play
+    the same evaluation (other code, budgets or sensor) and one table of them would mislead."""
+    paths = [paths] if isinstance(paths, Path) else paths
+    kept: dict[tuple, tuple[EpisodeResult, Path]] = {}
+    for path in paths:
+        for result in load_results(path):
+            key = (result.home, result.planner, result.seed)
+            first, first_path = kept.setdefault(key, (result, path))
+            if (first.explored_m2, first.budget_s) != (result.explored_m2, result.budget_s):
+                raise ValueError(
+                    f"{key[1]} in {key[0]} (seed {key[2]}) differs between {first_path} and "
+                    f"{path}: not the same evaluation"
+                )
+    return [result for result, _ in kept.values()]
+
+
 def goal_table(
     policies: list[str],
-    homes: Path | None = None,
-    tight: Path | None = None,
-    plans: Path | None = None,
-    large: Path | None = None,
-    sensors: dict[str, Path] | None = None,
+    homes: Sources | None = None,
+    tight: Sources | None = None,
+    plans: Sources | None = None,
+    large: Sources | None = None,
+    sensors: dict[str, Sources] | None = None,
 ) -> str:
     """The goal table from whichever evaluations are given (episodes.json of `l2e bench`)."""
     evaluations: dict[str, list[EpisodeResult]] = {}
@@ -247,18 +273,25 @@ def goal_table(
     ):
         if path is None:
             continue
-        evaluations[label] = load_results(path)
+        evaluations[label] = merged_results(path)
         rows += measure(evaluations[label], label)
     if not rows:
         raise ValueError("no evaluation given (--homes, --tight, --plans, --large, --sensor)")
     return markdown(rows, policies, collisions(evaluations, policies))
 
 
-def _sensor(text: str) -> tuple[str, Path]:
-    name, sep, path = text.partition("=")
-    if not sep or not name or not path:
+def _paths(text: str) -> list[Path]:
+    paths = [Path(p) for p in text.split(",") if p]
+    if not paths:
+        raise argparse.ArgumentTypeError(f"expected EPISODES_JSON[,EPISODES_JSON...], got '{text}'")
+    return paths
+
+
+def _sensor(text: str) -> tuple[str, list[Path]]:
+    name, sep, paths = text.partition("=")
+    if not sep or not name or not paths:
         raise argparse.ArgumentTypeError(f"expected NAME=EPISODES_JSON, got '{text}'")
-    return name, Path(path)
+    return name, _paths(paths)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -267,13 +300,19 @@ def main(argv: list[str] | None = None) -> int:
         description="The goal table of a training config from `l2e bench` runs: each measure per "
         "policy (one per training seed), their mean and 95 % Student-t interval, and whether the "
         "goal is met. The baselines are the bench run's other planners.",
+        epilog="Each EPISODES_JSON may be a comma list of bench runs of the same evaluation (e.g. "
+        "one per training seed, each with the rules' episodes included): their episodes are put "
+        "together, each once.",
     )
     parser.add_argument("--policies", required=True,
                         help="comma list of the learned planners, as named in the bench runs")  # fmt: skip
-    parser.add_argument("--homes", type=Path, help="episodes.json: built-in homes, paper budgets")
-    parser.add_argument("--tight", type=Path, help="episodes.json: built-in homes, half budgets")
-    parser.add_argument("--plans", type=Path, help="episodes.json: the held-out floor plans")
-    parser.add_argument("--large", type=Path, help="episodes.json: the large suite (T90, AUC)")
+    for flag, evaluation in (
+        ("--homes", "built-in homes, paper budgets"),
+        ("--tight", "built-in homes, half budgets"),
+        ("--plans", "the held-out floor plans"),
+        ("--large", "the large suite (T90, AUC)"),
+    ):
+        parser.add_argument(flag, type=_paths, metavar="EPISODES_JSON", help=evaluation)
     parser.add_argument("--sensor", type=_sensor, action="append", default=[],
                         metavar="NAME=EPISODES_JSON", help="another sensor profile (repeatable)")  # fmt: skip
     parser.add_argument("--out", type=Path, help="also write the table here")

@@ -124,3 +124,24 @@ def test_a_policy_without_a_median_t90_shows_a_dash_not_nan(tmp_path):
     row = next(line for line in table.splitlines() if "T90 sooner" in line)
     assert "nan" not in table
     assert "| +20.0 | - | - (a policy has no value) | >= 15 % | no |" in row
+
+
+def test_one_bench_run_per_seed_makes_one_table_with_the_rules_counted_once(tmp_path, capsys):
+    rules = [episode(h, "nf", s, 50.0) for h in "ab" for s in range(2)]
+    for name, area in (("p0", 55.0), ("p1", 45.0)):
+        write_outputs(rules + [episode(h, f"l2e:{name}", s, area) for h in "ab" for s in range(2)],
+                      tmp_path / name)  # fmt: skip
+    paths = f"{tmp_path / 'p0' / 'episodes.json'},{tmp_path / 'p1' / 'episodes.json'}"
+    assert main(["--policies", "l2e:p0,l2e:p1", "--homes", paths]) == 0
+    table = capsys.readouterr().out
+    assert "| +10.0 | -10.0 |" in table
+    assert "Collisions: 0 in 8 episodes" in table  # each policy's 4, the rules' 4 not counted twice
+
+
+def test_bench_runs_that_disagree_on_an_episode_are_refused(tmp_path, capsys):
+    write_outputs([episode("a", "nf", 0, 50.0), episode("a", "l2e:p0", 0, 55.0)], tmp_path / "p0")
+    write_outputs([episode("a", "nf", 0, 48.0), episode("a", "l2e:p1", 0, 45.0)], tmp_path / "p1")
+    paths = f"{tmp_path / 'p0' / 'episodes.json'},{tmp_path / 'p1' / 'episodes.json'}"
+    assert main(["--policies", "l2e:p0,l2e:p1", "--homes", paths]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "nf in a (seed 0) differs between" in error
