@@ -6,6 +6,8 @@ snapshot per epoch (epochs/epoch-NNN.pt), so a point of the curve needs no extra
 `window` snapshots ending at N decisions are each played sampled as trained (T 1) and averaged,
 which steadies a single snapshot's noise. The wall time is the learner's logs' span up to the point
 (each resumed log counted from its own start, so time between a stop and its resume is not).
+A run not trained to a point is left out of that point (a note says so; the table counts the runs
+of each point), so a curve can be drawn while one run of a config has gone further than the others.
 
   python -m l2e.evaluation.learning_curve --runs runs/A,runs/B,runs/C --points 9600,19200 \
       --baselines runs/baselines/episodes.json --out runs/curve
@@ -92,6 +94,28 @@ def epoch_env_steps_of(run_dir: Path) -> int:
     return int(extra.get("config", {}).get("schedule", {}).get("epoch_env_steps", 240))
 
 
+def plan_points(
+    runs: list[Path], points: list[int], window: int
+) -> tuple[dict[tuple[Path, int], list[Path]], list[str]]:
+    """The snapshots of each (run, point), and a line for each run left out of a point because it
+    was not trained that far: runs of one config are often at different lengths mid-experiment
+    (one resumed further than the others), and the curve shows what exists. A point no run
+    reached is an error, as is a run with no snapshots at all."""
+    plan: dict[tuple[Path, int], list[Path]] = {}
+    left_out: dict[int, list[str]] = {n: [] for n in points}
+    for run in runs:
+        epoch_env_steps = epoch_env_steps_of(run)
+        for n in points:
+            try:
+                plan[(run, n)] = snapshots_at(run, n, epoch_env_steps, window)
+            except ValueError as missing:
+                left_out[n].append(f"{missing}; left out of the {n:,} point")
+    for n in points:
+        if not any(point == n for _, point in plan):
+            raise ValueError(f"--points: no run was trained to {n:,} ({left_out[n][0]})")
+    return plan, [line for n in points for line in left_out[n]]
+
+
 def learning_curve(
     runs: list[Path],
     points: list[int],
@@ -101,13 +125,9 @@ def learning_curve(
     window: int = 3,
     progress: bool = True,
 ) -> list[CurvePoint]:
-    """Every run at every point, its snapshots played on `homes` x `seeds` against `baselines`
-    (episodes of the rules on the same homes and seeds)."""
-    plan = {
-        (run, n): snapshots_at(run, n, epoch_env_steps_of(run), window)
-        for run in runs
-        for n in points
-    }
+    """Every run at every point it was trained to, its snapshots played on `homes` x `seeds`
+    against `baselines` (episodes of the rules on the same homes and seeds)."""
+    plan, _ = plan_points(runs, points, window)
     planners = [f"l2e@1:{path}" for paths in plan.values() for path in paths]
     episodes = run_bench(homes, planners, seeds, SimConfig(), progress=progress)
     kept = [r for r in baselines if r.home in homes and r.seed in seeds]
@@ -129,8 +149,9 @@ def learning_curve(
 
 def markdown(curve: list[CurvePoint], base: int) -> str:
     """Per point: each run's margin, their mean with a Student-t interval, area and wall time."""
-    lines = ["| SAC decisions | x | margin over the best rule per home, each run (%) | mean ± 95 % "
-             "| explored m2 (mean) | training wall min (mean) |", "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = ["| SAC decisions | x | runs | margin over the best rule per home, each run (%) "
+             "| mean ± 95 % | explored m2 (mean) | training wall min (mean) |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
     for n in sorted({p.decisions for p in curve}):
         at = [p for p in curve if p.decisions == n]
         margins = np.array([p.margin_pct for p in at])
@@ -138,7 +159,7 @@ def markdown(curve: list[CurvePoint], base: int) -> str:
         walls = [p.wall_min for p in at if p.wall_min is not None]
         wall = f"{np.mean(walls):.0f}" if walls else "-"
         lines.append(
-            f"| {n:,} | {n / base:g} | {' / '.join(f'{m:+.1f}' for m in margins)} | "
+            f"| {n:,} | {n / base:g} | {len(at)} | {' / '.join(f'{m:+.1f}' for m in margins)} | "
             f"{mean} | {np.mean([p.explored_m2 for p in at]):.1f} | "
             f"{wall} |"
         )
@@ -164,6 +185,12 @@ def plot(curve: list[CurvePoint], path: Path, base: int) -> Path:
     points = sorted({p.decisions for p in curve})
     means = [np.mean([p.margin_pct for p in curve if p.decisions == n]) for n in points]
     by_steps.plot([n / base for n in points], means, "k-", linewidth=2, label="mean of the runs")
+    all_runs = len({p.run for p in curve})
+    for n, mean in zip(points, means, strict=True):
+        reached = sum(p.decisions == n for p in curve)
+        if reached < all_runs:  # a mean of fewer runs than the others: say so on the chart
+            by_steps.annotate(f"{reached} of {all_runs} runs", (n / base, mean), fontsize=7,
+                              textcoords="offset points", xytext=(4, -10))  # fmt: skip
     by_steps.set_xscale("log", base=2)
     by_steps.set_xticks([n / base for n in points], [f"{n / base:g}x" for n in points])
     by_steps.set_xlabel(f"SAC decisions (1x = {base:,})")
@@ -225,6 +252,9 @@ def main(argv: list[str] | None = None) -> int:
                 raise ValueError(f"--runs: no such run folder {run}")
         points, seeds = _ints(args.points, "--points", 1), _ints(args.seeds, "--seeds", 0)
         baselines = load_results(args.baselines)
+        _, left_out = plan_points(runs, points, args.window)
+        for line in left_out:
+            print(f"{parser.prog}: note: {line}", file=sys.stderr)
         curve = learning_curve(runs, points, homes, seeds, baselines, args.window)
     except ValueError as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)

@@ -1,6 +1,7 @@
 """The learning curve over a real (serial) training run's snapshots and logs."""
 
 import json
+import shutil
 
 import pytest
 
@@ -10,6 +11,7 @@ from l2e.evaluation.learning_curve import (
     epoch_snapshot,
     learning_curve,
     main,
+    plan_points,
     snapshots_at,
     training_wall_s,
     wall_min_at,
@@ -85,7 +87,7 @@ def test_the_command_writes_the_table_json_and_plot(run, rules, capsys):
             "--base", "100", "--out", str(out)]  # fmt: skip
     assert main(args) == 0
     table = (out / "curve.md").read_text()
-    assert "| 200 | 2 |" in table
+    assert "| 200 | 2 | 1 |" in table
     assert "(one run, no interval)" in table and "nan" not in table
     assert json.loads((out / "curve.json").read_text())[0]["decisions"] == 200
     assert (out / "curve.png").read_bytes()[:4] == b"\x89PNG"
@@ -101,3 +103,37 @@ def test_mistakes_are_one_line_and_exit_2(run, rules, capsys):
     errors = capsys.readouterr().err.strip().splitlines()
     assert len(errors) == 4 and all(": error: " in line for line in errors)
     assert "nowhere" in errors[0] and "none" in errors[1] and "'0'" in errors[2]
+
+
+@pytest.fixture(scope="module")
+def short_run(run):
+    """The same run as if it had been stopped after its first epoch (its later snapshots gone)."""
+    short = run.parent / "short"
+    shutil.copytree(run, short)
+    for later in (2, 3):
+        epoch_snapshot(short, later).unlink()
+    return short
+
+
+def test_a_run_not_trained_to_a_point_is_left_out_of_it_and_said(run, short_run):
+    plan, left_out = plan_points([run, short_run], [100, 300], window=1)
+    assert sorted((r.name, n) for r, n in plan) == [("run", 100), ("run", 300), ("short", 100)]
+    assert len(left_out) == 1 and "short" in left_out[0] and "epoch-003.pt" in left_out[0]
+    assert "300 point" in left_out[0]
+    with pytest.raises(ValueError, match="no run was trained to 400"):
+        plan_points([run, short_run], [100, 400], window=1)
+
+
+def test_the_table_counts_the_runs_of_each_point(run, short_run, rules, capsys):
+    out = run.parent / "out_short"
+    args = ["--runs", f"{run},{short_run}", "--points", "100,300", "--homes", HOME, "--seeds", "0",
+            "--baselines", str(run.parent / "rules" / "episodes.json"), "--window", "1",
+            "--base", "100", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    table = (out / "curve.md").read_text()
+    assert "| 100 | 1 | 2 |" in table and "| 300 | 3 | 1 |" in table
+    assert "(one run, no interval)" in table.splitlines()[-1]
+    notes = capsys.readouterr().err.strip().splitlines()
+    assert len(notes) == 1 and ": note: " in notes[0] and "short" in notes[0]
+    assert main([*args[:2], "--points", "400", *args[4:]]) == 2
+    assert "no run was trained to 400" in capsys.readouterr().err
