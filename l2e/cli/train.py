@@ -103,28 +103,36 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         raise ValueError("--temperatures is for the sampled policy: drop --greedy")
     if args.temperature_seeds < 1:
         raise ValueError(f"--temperature-seeds must be at least 1, got {args.temperature_seeds}")
-    if args.temperature_home is not None:
-        from l2e.sim.home_source import check_home_spec
+    if not args.budget_scale > 0:
+        raise ValueError(f"--budget-scale must be positive, got {args.budget_scale}")
+    from l2e.sim.home_source import check_home_spec
 
+    check_home_spec(args.home)
+    if args.temperature_home is not None:
         check_home_spec(args.temperature_home)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     prefix = "l2e-greedy" if args.greedy else "l2e"
-    areas = mean_scores(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet)
+    areas = mean_scores(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet,
+                        args.budget_scale, SCORES[args.score])  # fmt: skip
     means = dict(zip(snapshots, areas.values(), strict=True))
     scores = dict(zip(means, smoothed(list(means.values()), args.smooth), strict=True))
+    shown = "{:.1f} m2" if args.score == "area" else "AUC {:.3f}"
     for path, mean in means.items():
-        print(f"{path.stem}: {mean:.1f} m2 (with neighbours {scores[path]:.1f})")
+        print(f"{path.stem}: {shown.format(mean)} (with neighbours {shown.format(scores[path])})")
     best = max(scores, key=scores.get)
     out = Path(args.run_dir) / "best.pt"
     shutil.copyfile(best, out)
     summary = {"home": args.home, "seeds": seeds, "greedy": args.greedy, "smooth": args.smooth,
+               "budget_scale": args.budget_scale, "score": args.score,
                "means": {k.stem: v for k, v in means.items()},
                "scores": {k.stem: v for k, v in scores.items()}, "best": best.stem}  # fmt: skip
-    print(f"best: {best.stem} ({means[best]:.1f} m2, {scores[best]:.1f} with neighbours) -> {out}")
+    print(f"best: {best.stem} ({shown.format(means[best])}, {shown.format(scores[best])} with "
+          f"neighbours) -> {out}")  # fmt: skip
     if len(temperatures) > 1:
         first = seeds[-1] + 1
         summary |= pick_temperature(out, temperatures, args.temperature_home or args.home,
-                                    list(range(first, first + args.temperature_seeds)), args.quiet)  # fmt: skip
+                                    list(range(first, first + args.temperature_seeds)), args.quiet,
+                                    args.budget_scale, args.score)  # fmt: skip
     (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
     return 0
 
@@ -309,7 +317,8 @@ def _add_pick_epoch(sub) -> None:
         "evaluation seeds (Table I uses 0-9): the best snapshot is copied to RUN_DIR/best.pt.",
     )
     pick.add_argument("run_dir", help="a training run folder with epochs/epoch-*.pt")
-    pick.add_argument("--home", default="furnished_home_2", help="home to evaluate in")
+    pick.add_argument("--home", default="furnished_home_2",
+                      help="home to evaluate in; `large-train` or `generated` draws one per seed")  # fmt: skip
     pick.add_argument("--seeds", type=int, default=6, help="episodes per snapshot")
     pick.add_argument("--first-seed", type=int, default=1000, help="first start seed")
     pick.add_argument("--last", type=int, help="only the last N snapshots")
@@ -326,6 +335,14 @@ def _add_pick_epoch(sub) -> None:
     pick.add_argument("--temperature-home", metavar="HOME",
                       help="home of the temperature stage (default: --home); `large-train` draws a "
                       "large training home per seed")  # fmt: skip
+    pick.add_argument("--budget-scale", type=float, default=1.0,
+                      help="each episode's budget times this, in both stages (default 1: the "
+                      "home's own)")  # fmt: skip
+    pick.add_argument("--score", choices=sorted(SCORES), default="area",
+                      help="rank snapshots and temperatures by the final explored m2 (area, "
+                      "default) or the area under the coverage curve (auc: what the large suite's "
+                      "goal measures; with --home large-train --budget-scale 6, selection sees the "
+                      "large homes)")  # fmt: skip
     pick.add_argument("--quiet", action="store_true", help="no progress bar")
     pick.set_defaults(func=cmd_pick_epoch)
 

@@ -191,3 +191,42 @@ def test_selection_episodes_play_the_scaled_budget():
 
     short, full = (mean_scores("empty_home_1", ["nf"], [0], True, s)["nf"] for s in (0.2, 1.0))
     assert 0 < short < full
+
+
+def _two_snapshots(run_dir):
+    """Two epoch snapshots of a tiny untrained policy, as a run's learner writes them."""
+    from l2e.learner.learner import epoch_snapshot
+
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=100, threads=1)
+    learner = Learner(config, 32, 4)
+    extra = {"config": {"learner": {"model": {"cnn_channels": [8, 8, 8, 8], "image_feature_dim": 16,
+             "robot_feature_dim": 8, "hidden_dim": 16}}, "sim": {"state": {"image_size_px": 32}}}}  # fmt: skip
+    for epoch in (1, 2):
+        learner.save_policy(epoch_snapshot(run_dir, epoch), extra)
+
+
+def test_pick_epoch_can_rank_by_the_coverage_curve_at_a_scaled_budget(tmp_path, capsys):
+    import json
+
+    from l2e.cli import main
+
+    _two_snapshots(tmp_path)
+    argv = ["pick-epoch", str(tmp_path), "--home", "empty_home_1", "--seeds", "1", "--smooth", "0",
+            "--score", "auc", "--budget-scale", "0.2", "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    picked = json.loads((tmp_path / "pick_epoch.json").read_text())
+    assert picked["score"] == "auc" and picked["budget_scale"] == 0.2
+    assert all(0 < v < 1 for v in picked["means"].values())  # AUCs, not square metres
+    assert picked["means"][picked["best"]] == max(picked["means"].values())
+    assert "AUC 0." in capsys.readouterr().out and (tmp_path / "best.pt").is_file()
+
+
+def test_pick_epoch_refuses_a_bad_budget_or_home_before_any_episode(tmp_path, capsys):
+    from l2e.cli import main
+
+    _two_snapshots(tmp_path)
+    assert main(["pick-epoch", str(tmp_path), "--budget-scale", "0"]) == 2
+    assert main(["pick-epoch", str(tmp_path), "--home", "nowhere"]) == 2
+    errors = capsys.readouterr().err.strip().splitlines()
+    assert len(errors) == 2 and "--budget-scale must be positive, got 0" in errors[0]
+    assert "nowhere" in errors[1] and not (tmp_path / "best.pt").exists()
