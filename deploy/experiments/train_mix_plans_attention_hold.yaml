@@ -18,6 +18,8 @@
 # All three seeds trained on to 2x (192,000 env steps, `make extend ... DECISIONS=192000`,
 # runs/hold2x{,_seed1,_seed2}): no clear gain and no goal met (suite AUC -3.7 ± 4.2 %, homes
 # -2.8 ± 2.9 %, plans -7.4 ± 2.2 %; the learning curve -0.8 ± 5.6 % at 1x, -2.6 ± 3.5 % at 2x).
+# Seed 2 trained on to 4x (384,000, runs/hold4x_seed2): homes -0.5 %, suite AUC -5.8 %, median
+# T90 -30.2 %: worse on the large homes than at 2x (one seed).
 # `make train-many RUNS="train_mix_plans_attention_hold train_mix_plans_attention_hold_seed1 train_mix_plans_attention_hold_seed2"`
 base: train_mix_plans_attention.yaml
 run_name: train_mix_plans_attention_hold
