@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -124,10 +125,14 @@ def learning_curve(
     baselines: list[EpisodeResult],
     window: int = 3,
     progress: bool = True,
+    note: Callable[[str], None] = lambda line: None,
 ) -> list[CurvePoint]:
     """Every run at every point it was trained to, its snapshots played on `homes` x `seeds`
-    against `baselines` (episodes of the rules on the same homes and seeds)."""
-    plan, _ = plan_points(runs, points, window)
+    against `baselines` (episodes of the rules on the same homes and seeds); `note` gets a line
+    for each run left out of a point, before any episode is played."""
+    plan, left_out = plan_points(runs, points, window)
+    for line in left_out:
+        note(line)
     planners = [f"l2e@1:{path}" for paths in plan.values() for path in paths]
     episodes = run_bench(homes, planners, seeds, SimConfig(), progress=progress)
     kept = [r for r in baselines if r.home in homes and r.seed in seeds]
@@ -252,10 +257,10 @@ def main(argv: list[str] | None = None) -> int:
                 raise ValueError(f"--runs: no such run folder {run}")
         points, seeds = _ints(args.points, "--points", 1), _ints(args.seeds, "--seeds", 0)
         baselines = load_results(args.baselines)
-        _, left_out = plan_points(runs, points, args.window)
-        for line in left_out:
-            print(f"{parser.prog}: note: {line}", file=sys.stderr)
-        curve = learning_curve(runs, points, homes, seeds, baselines, args.window)
+        curve = learning_curve(
+            runs, points, homes, seeds, baselines, args.window,
+            note=lambda line: print(f"{parser.prog}: note: {line}", file=sys.stderr),
+        )  # fmt: skip
     except ValueError as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         return 2
