@@ -71,6 +71,10 @@ class ExplorerConfig:
     decision_period_s: float = 1.0
     control_period_s: float = 0.1
     stuck_timeout_s: float = 4.0
+    progress_along_path: bool = False
+    """measure the approach that restarts the stuck clock along the path being followed, not in a
+    straight line (explore_lite's rule): a path that first leads away from its goal (round a wall)
+    then keeps its goal. Off by default, which keeps every recorded episode (see SimConfig)"""
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     viewpoints: ViewpointConfig = field(default_factory=ViewpointConfig)
 
@@ -86,12 +90,18 @@ class Goal:
     """when it last made progress"""
 
     def after(
-        self, xy_m: tuple[float, float], gained_m2: float, now_s: float, stuck_timeout_s: float
+        self,
+        xy_m: tuple[float, float],
+        gained_m2: float,
+        now_s: float,
+        stuck_timeout_s: float,
+        remaining_m: float | None = None,
     ) -> Goal | None:
         """explore_lite's rule: this goal after a decision period that mapped `gained_m2` and left
-        the robot at `xy_m`; its stuck clock restarts with new area or a nearer approach. None
-        when it brought no progress for `stuck_timeout_s` (the caller blacklists it)."""
-        remaining = math.dist(xy_m, self.xy_m)
+        the robot at `xy_m`, `remaining_m` from the goal (None: the straight line); its stuck
+        clock restarts with new area or a nearer approach. None when it brought no progress for
+        `stuck_timeout_s` (the caller blacklists it)."""
+        remaining = math.dist(xy_m, self.xy_m) if remaining_m is None else remaining_m
         if gained_m2 > PROGRESS_AREA_M2 or remaining < self.best_distance_m - PROGRESS_APPROACH_M:
             return Goal(self.xy_m, min(self.best_distance_m, remaining), now_s)
         if now_s - self.progress_s >= stuck_timeout_s:
@@ -304,8 +314,10 @@ class Explorer:
         """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
         goal = self.goal
         gained = self.grid.explored_m2 - explored_before
+        xy_m = self.robot.pose[:2]
+        remaining_m = self.follower.remaining_m(xy_m) if self.config.progress_along_path else None
         self.goal = goal.after(
-            self.robot.pose[:2], gained, self.robot.time_s, self.config.stuck_timeout_s
+            xy_m, gained, self.robot.time_s, self.config.stuck_timeout_s, remaining_m
         )
         if self.goal is None:
             self.blacklist.append(goal.xy_m)

@@ -231,6 +231,15 @@ class PathFollower:
     def done(self) -> bool:
         return len(self.points) == 0
 
+    def remaining_m(self, xy_m: tuple[float, float]) -> float | None:
+        """The way left to the goal along the path from `xy_m`: to the path point the robot last
+        came closest to, then along the path. None once the path is done (or there is none)."""
+        ahead = self.points[self._cursor :]
+        if len(ahead) == 0:
+            return None
+        along = float(np.hypot(*np.diff(ahead, axis=0).T).sum()) if len(ahead) > 1 else 0.0
+        return math.hypot(ahead[0][0] - xy_m[0], ahead[0][1] - xy_m[1]) + along
+
     def upcoming(self, distance_m: float = 1.0) -> np.ndarray:
         """The path points from the robot's position to `distance_m` ahead (for safety checks)."""
         ahead = self.points[self._cursor :]

@@ -52,6 +52,12 @@ class SimConfig:
     """path-follower and sensor period (the sensor's 10 Hz)"""
     stuck_timeout_s: float = 4.0
     """a goal that brings no progress (no new area, no approach) for this long is blacklisted"""
+    progress_along_path: bool = False
+    """the approach that restarts the stuck clock is measured along the path, not in a straight
+    line. Off keeps every recorded episode; on, a goal whose path leads away from it for longer
+    than `stuck_timeout_s` (round a wall) is no longer blacklisted on the way, which in a large
+    home sent a learned policy round a loop of such goals until its budget ran out
+    (docs/results.md, large_5)"""
     switch_penalty_m2: float = 0.0
     """subtracted from the reward when a decision leaves a goal that is still a viewpoint: the
     1 Hz decisions otherwise barely tell keeping a goal from switching, and a learned policy
@@ -271,6 +277,7 @@ class ExplorationEnv(gym.Env):
             decision_period_s=config.decision_period_s,
             control_period_s=config.control_period_s,
             stuck_timeout_s=config.stuck_timeout_s,
+            progress_along_path=config.progress_along_path,
             navigation=config.navigation,
             viewpoints=config.viewpoints,
         )

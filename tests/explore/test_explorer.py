@@ -2,13 +2,14 @@
 
 import math
 
-from l2e.explore.explorer import Explorer, ExplorerConfig
-from l2e.explore.grid import OccupancyGrid
+from l2e.explore.explorer import Explorer, ExplorerConfig, Goal
+from l2e.explore.grid import UNKNOWN, OccupancyGrid
+from l2e.sim.floorplan import PlanBuilder
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
 from l2e.sim.world import HomeWorld
-from tests.conftest import two_room_plan
+from tests.conftest import known_grid, two_room_plan
 
 ROBOT = RobotConfig()
 
@@ -110,3 +111,63 @@ def test_drive_to_an_unreachable_goal_stands_still_and_says_so():
     before = world.robot.pose
     assert not explorer.drive_to((5.0, 1.5), 0.0, seconds=1.0)  # the unseen room
     assert math.isclose(world.time_s, 1.0) and world.robot.pose == before
+
+
+def _u_corridor_explorer(progress_along_path: bool):
+    """A U: two 1.5 m corridors joined at the right end, all of it mapped but the far end of the
+    upper one. The robot starts at the left end of the lower one, facing right: the one goal lies
+    1.5 m above it through the wall, 9 m along the path, which leads away from it for 15 s
+    through mapped space (no new area on the way)."""
+    builder = PlanBuilder().outer(6.0, 3.0).wall(0.0, 1.5, 4.5, 1.5)
+    plan = builder.build("u", 60.0, ((0.6, 0.75, 0.0),))
+    world = HomeWorld(plan, ROBOT, plan.start_poses[0])
+    grid = known_grid(plan, ROBOT.radius_m + 0.08)
+    data = grid.data.copy()
+    (i0, _), (i1, j1) = grid.xy_to_ij(0.0, 1.6), grid.xy_to_ij(0.8, 3.0)
+    data[i0 : i1 + 1, : j1 + 1] = UNKNOWN
+    grid.set_cells(data)
+    robot = SimulatedRobot(world, Rangefinder(SENSOR_PROFILES["narrow"]), grid)
+    robot.sense()
+    config = ExplorerConfig(ROBOT.radius_m, ROBOT.max_speed_mps, ROBOT.max_angular_speed_radps,
+                            progress_along_path=progress_along_path)  # fmt: skip
+    return Explorer(grid, robot, config), world
+
+
+def test_a_path_that_leads_away_from_its_goal_keeps_it_when_progress_is_measured_along_it():
+    explorer, world = _u_corridor_explorer(progress_along_path=True)
+    explorer.start()
+    (goal,) = [v.xy_m for v in explorer.decision.viewpoints]
+    straight_m = [math.dist(world.robot.pose[:2], goal)]
+    for second in range(1, 13):
+        explorer.go_to(0)
+        straight_m.append(math.dist(world.robot.pose[:2], goal))
+        # nearer along the path every second: the clock restarts, nothing is blacklisted
+        assert explorer.goal.xy_m == goal and explorer.goal.progress_s == world.time_s == second
+        assert explorer.blacklist == []
+    assert max(straight_m) > straight_m[0] + 0.8  # while the straight line grew by a metre
+
+
+def test_measured_in_a_straight_line_the_same_goal_is_blacklisted_on_the_way():
+    explorer, world = _u_corridor_explorer(progress_along_path=False)
+    explorer.start()
+    (goal,) = [v.xy_m for v in explorer.decision.viewpoints]
+    lost = []
+    for _ in range(12):
+        explorer.go_to(0)
+        lost.append(explorer.goal is None)
+    # stuck after 4 s of a growing straight line: blacklisted, a look-around, the goal again
+    assert lost[4] and sum(lost) >= 2  # (its first second came nearer than the path length)
+    assert world.time_s > 12 + 8  # each look-around cost a full turn's time
+    assert [v.xy_m for v in explorer.decision.viewpoints] == [goal]
+
+
+def test_progress_is_measured_from_the_remaining_way_when_one_is_given():
+    # each second 0.2 m further from the goal in a straight line and 0.3 m nearer along the path
+    straight = along = Goal((0.0, 0.0), best_distance_m=5.0, progress_s=0.0)
+    for second in range(1, 5):
+        xy_m = (5.0 + 0.2 * second, 0.0)
+        straight = straight.after(xy_m, 0.0, float(second), stuck_timeout_s=4.0)
+        along = along.after(xy_m, 0.0, float(second), 4.0, remaining_m=5.0 - 0.3 * second)
+        assert along.progress_s == second
+        assert math.isclose(along.best_distance_m, 5.0 - 0.3 * second)
+    assert straight is None  # no nearer for 4 s: the caller blacklists it

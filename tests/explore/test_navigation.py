@@ -430,3 +430,12 @@ def test_dijkstra_on_small_costmaps_with_steep_penalties(seed):
         assert _along_parents(parent, penalty, source, (i, j))[0] == pytest.approx(
             want[i, j], rel=1e-12
         )
+
+
+def test_remaining_is_the_way_along_the_path_from_the_point_last_come_closest_to():
+    follower = PathFollower(NavigationConfig())
+    assert follower.remaining_m((0.0, 0.0)) is None  # no path
+    follower.set_path(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]))
+    assert math.isclose(follower.remaining_m((0.0, 0.1)), 0.1 + 2.0)
+    follower.command((0.9, 0.05, 0.0), 0.25, 1.0)  # the cursor moves to (1, 0)
+    assert math.isclose(follower.remaining_m((0.9, 0.05)), math.hypot(0.1, 0.05) + 1.0)

@@ -124,6 +124,15 @@ def test_training_envs_leave_coverage_out_of_each_steps_info():
     assert 0 < env.coverage() < 1  # still there when asked
 
 
+def test_the_stuck_clock_is_measured_in_a_straight_line_unless_the_config_says_along_the_path():
+    for along in (False, True):
+        config = SimConfig(home="empty_home_1", state=SMALL, progress_along_path=along)
+        env = ExplorationEnv(config)
+        env.reset(seed=0)
+        assert env.explorer.config.progress_along_path is along
+    assert SimConfig().progress_along_path is False  # the recorded episodes' rule
+
+
 def test_budget_scale_shortens_the_episode_and_rejects_nonsense():
     env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL, time_budget_scale=0.25))
     result = run_episode(env, "nf", seed=0)  # empty_home_1's budget is 60 s
