@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from l2e.cli.options import add_config_args, run_config
+from l2e.cli.options import add_config_args, run_config, sim_config
 
 
 def resolve_run_config(args: argparse.Namespace):
@@ -112,8 +112,9 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         check_home_spec(args.temperature_home)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     prefix = "l2e-greedy" if args.greedy else "l2e"
+    sim = sim_config(args)
     areas = mean_scores(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet,
-                        args.budget_scale, SCORES[args.score])  # fmt: skip
+                        args.budget_scale, SCORES[args.score], sim)  # fmt: skip
     means = dict(zip(snapshots, areas.values(), strict=True))
     scores = dict(zip(means, smoothed(list(means.values()), args.smooth), strict=True))
     shown = "{:.1f} m2" if args.score == "area" else "AUC {:.3f}"
@@ -123,7 +124,7 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
     out = Path(args.run_dir) / "best.pt"
     shutil.copyfile(best, out)
     summary = {"home": args.home, "seeds": seeds, "greedy": args.greedy, "smooth": args.smooth,
-               "budget_scale": args.budget_scale, "score": args.score,
+               "budget_scale": args.budget_scale, "score": args.score, "sets": args.sets,
                "means": {k.stem: v for k, v in means.items()},
                "scores": {k.stem: v for k, v in scores.items()}, "best": best.stem}  # fmt: skip
     print(f"best: {best.stem} ({shown.format(means[best])}, {shown.format(scores[best])} with "
@@ -132,7 +133,7 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
         first = seeds[-1] + 1
         summary |= pick_temperature(out, temperatures, args.temperature_home or args.home,
                                     list(range(first, first + args.temperature_seeds)), args.quiet,
-                                    args.budget_scale, args.score)  # fmt: skip
+                                    args.budget_scale, args.score, sim)  # fmt: skip
     (Path(args.run_dir) / "pick_epoch.json").write_text(json.dumps(summary, indent=2))
     return 0
 
@@ -186,9 +187,9 @@ def cmd_pick_temperature(args: argparse.Namespace) -> int:
 
     check_home_spec(args.home)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    summary = pick_temperature(
-        path, temperatures, args.home, seeds, args.quiet, args.budget_scale, args.score
-    )
+    summary = pick_temperature(path, temperatures, args.home, seeds, args.quiet,
+                               args.budget_scale, args.score, sim_config(args))  # fmt: skip
+    summary["sets"] = args.sets
     path.with_suffix(".temperature.json").write_text(json.dumps(summary, indent=2))
     return 0
 
@@ -216,6 +217,7 @@ def pick_temperature(
     quiet: bool,
     budget_scale: float = 1.0,
     score: str = "area",
+    sim=None,
 ) -> dict:
     """The sampling temperature with the best mean on fresh seeds of `home` (the ones that picked
     the snapshot would favour the temperature it was picked at), recorded in the checkpoint for
@@ -231,7 +233,7 @@ def pick_temperature(
     from l2e.learner.learner import atomic_save
 
     specs = [f"l2e@{t}:{checkpoint}" for t in temperatures]  # exact: distinct T, distinct spec
-    areas = mean_scores(home, specs, seeds, quiet, budget_scale, SCORES[score])
+    areas = mean_scores(home, specs, seeds, quiet, budget_scale, SCORES[score], sim)
     means = dict(zip(temperatures, areas.values(), strict=True))
     for t, mean in means.items():
         print(f"temperature {t:g}: {mean:.1f} m2" if score == "area" else
@@ -247,6 +249,12 @@ def pick_temperature(
             "temperature": best}  # fmt: skip
 
 
+SELECTION_CONFIG_HELP = (
+    "run config YAML whose sim section sets the episodes; with --set, e.g. --set "
+    "sim.progress_along_path=true for a run trained with that stuck clock (default: SimConfig's "
+    "defaults, as l2e bench)"
+)
+
 # what a selection stage may rank by: the name on the command line -> the EpisodeResult field
 SCORES = {"area": "explored_m2", "auc": "auc"}
 
@@ -258,15 +266,20 @@ def mean_scores(
     quiet: bool,
     budget_scale: float = 1.0,
     field: str = "explored_m2",
+    sim=None,
 ) -> dict[str, float]:
     """Mean of one EpisodeResult `field` (explored m2 by default, or auc) of each planner spec
-    over `seeds` of `home` (at `budget_scale` times its budget), in the order of `specs`."""
+    over `seeds` of `home` (at `budget_scale` times its budget), in the order of `specs`. `sim`
+    (a SimConfig; default its defaults) sets the rest of the episode, e.g. the stuck clock's rule
+    the run was trained with."""
+    from dataclasses import replace
+
     import numpy as np
 
     from l2e.evaluation.bench import run_bench
     from l2e.sim.env import SimConfig
 
-    config = SimConfig(time_budget_scale=budget_scale)
+    config = replace(sim or SimConfig(), time_budget_scale=budget_scale)
     results = run_bench([home], specs, seeds, config, progress=not quiet)
     return {spec: float(np.mean([getattr(r, field) for r in results if r.planner == spec]))
             for spec in specs}  # fmt: skip
@@ -343,6 +356,7 @@ def _add_pick_epoch(sub) -> None:
                       "default) or the area under the coverage curve (auc: what the large suite's "
                       "goal measures; with --home large-train --budget-scale 6, selection sees the "
                       "large homes)")  # fmt: skip
+    add_config_args(pick, positional=False, help=SELECTION_CONFIG_HELP)
     pick.add_argument("--quiet", action="store_true", help="no progress bar")
     pick.set_defaults(func=cmd_pick_epoch)
 
@@ -369,6 +383,7 @@ def _add_pick_temperature(sub) -> None:
     temperature.add_argument("--score", choices=sorted(SCORES), default="area",
                              help="rank by the final explored m2 (area, default) or the area under "
                              "the coverage curve (auc: what the large suite's goal measures)")  # fmt: skip
+    add_config_args(temperature, positional=False, help=SELECTION_CONFIG_HELP)
     temperature.add_argument("--quiet", action="store_true", help="no progress bar")
     temperature.set_defaults(func=cmd_pick_temperature)
 

@@ -230,3 +230,22 @@ def test_pick_epoch_refuses_a_bad_budget_or_home_before_any_episode(tmp_path, ca
     errors = capsys.readouterr().err.strip().splitlines()
     assert len(errors) == 2 and "--budget-scale must be positive, got 0" in errors[0]
     assert "nowhere" in errors[1] and not (tmp_path / "best.pt").exists()
+
+
+def test_pick_epoch_plays_its_episodes_with_the_sim_settings_given(tmp_path, capsys):
+    import json
+
+    from l2e.cli import main
+
+    _two_snapshots(tmp_path)
+    argv = ["pick-epoch", str(tmp_path), "--home", "empty_home_1", "--seeds", "1", "--smooth", "0",
+            "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    full = json.loads((tmp_path / "pick_epoch.json").read_text())
+    sets = ["--set", "sim.time_budget_s=3", "--set", "sim.progress_along_path=true"]
+    assert main([*argv, *sets]) == 0
+    short = json.loads((tmp_path / "pick_epoch.json").read_text())
+    assert short["sets"] == ["sim.time_budget_s=3", "sim.progress_along_path=true"]
+    assert all(short["means"][k] < full["means"][k] for k in full["means"])  # 3 s, not 60
+    assert main([*argv, "--set", "sim.no_such_field=1"]) == 2
+    assert "no_such_field" in capsys.readouterr().err.strip().splitlines()[-1]
