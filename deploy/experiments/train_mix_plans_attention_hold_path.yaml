@@ -1,0 +1,15 @@
+# As deploy/experiments/train_mix_plans_attention_hold.yaml, with the stuck clock measured along the
+# path (`sim.progress_along_path`, #26): a goal whose path leads away from it round a wall is no
+# longer blacklisted on the way after 4 s of a growing straight line. The hold config's actors keep
+# a goal until it is reached, gone or blacklisted, so that rule decided when many of its decisions
+# ended; played with it, the hold config's 2x policies (trained without) gained on the large suite
+# (docs/results.md, "The stuck clock along the path"). Trained, picked (pick-epoch --set
+# sim.progress_along_path=true) and evaluated (bench --set sim.progress_along_path=true, the rules
+# with it too) under the same rule.
+# `make train-many RUNS="train_mix_plans_attention_hold_path train_mix_plans_attention_hold_path_seed1
+#   train_mix_plans_attention_hold_path_seed2" PICK="--home furnished_home_2 --seeds 8 --last 24
+#   --temperatures 1,0.5,0.3 --set sim.progress_along_path=true"`
+base: train_mix_plans_attention_hold.yaml
+run_name: train_mix_plans_attention_hold_path
+sim:
+  progress_along_path: true
