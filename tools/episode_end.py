@@ -11,6 +11,12 @@ allow, however the policy chooses (docs/results.md, large home 15). The clearanc
 to `CLEARANCE_STEP_M`.
 
   .venv/bin/python tools/episode_end.py large:15 --planner nfig --seed 0 --budget 1800
+  .venv/bin/python tools/episode_end.py large:5 --planner l2e:runs/hold4x_seed2/best.pt \
+      --budget 1800 --set sim.progress_along_path=true
+
+The head line also says when the coverage last grew: an episode that ends by its budget long after
+that spent the rest driving between goals that mapped nothing (large_5's loop of goals blacklisted
+on the way, docs/results.md).
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import sys
 import numpy as np
 from scipy import ndimage
 
+from l2e.cli.options import add_config_args, sim_config
 from l2e.evaluation.episode import evaluation_env, run_episode
 from l2e.evaluation.planners import make_planner
 from l2e.explore.decision import make_decision_state
@@ -43,17 +50,32 @@ def bottleneck_clearance_m(clearance_m: np.ndarray, a_ij, b_ij, floor_m: float) 
     return best
 
 
-def report(home: str, planner_spec: str, seed: int, budget_s: float | None) -> list[str]:
-    """Play the episode; the report's lines: how it ended, then the robot's reach, then the area."""
+def last_growth_s(coverage_curve: list[tuple[float, float]]) -> float:
+    """The sim time of the last decision that mapped more (0 if none did)."""
+    last, best = 0.0, coverage_curve[0][1] if coverage_curve else 0.0
+    for time_s, coverage in coverage_curve[1:]:
+        if coverage > best + 1e-9:
+            last, best = time_s, coverage
+    return last
+
+
+def report(
+    home: str, planner_spec: str, seed: int, budget_s: float | None, sim: SimConfig | None = None
+) -> list[str]:
+    """Play the episode; the report's lines: how it ended, then the robot's reach, then the area.
+    `sim` sets the rest of the episode (default SimConfig's defaults)."""
+    from dataclasses import replace
+
     planner = make_planner(planner_spec)
-    env = evaluation_env(home, SimConfig(time_budget_s=budget_s), planner)
+    env = evaluation_env(home, replace(sim or SimConfig(), time_budget_s=budget_s), planner)
     result = run_episode(env, planner, seed)
     x, y, _ = env.trajectory[-1]
     ended = "no reachable viewpoint left" if result.terminated else "the time budget"
     head = (
         f"{home} {planner_spec} seed {seed}: {result.coverage * 100:.1f} % of "
         f"{result.explorable_m2:.1f} m2 at {result.sim_time_s:.0f} s of {env.budget_s:.0f} "
-        f"(ended by {ended}); the robot at ({x:.2f}, {y:.2f}) m; {result.collisions} collisions"
+        f"(ended by {ended}); the robot at ({x:.2f}, {y:.2f}) m; {result.collisions} collisions; "
+        f"the coverage last grew at {last_growth_s(result.coverage_curve):.0f} s"
     )
     return [head, *reach_lines(env, (x, y)), *unmapped_lines(env)]
 
@@ -123,11 +145,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--planner", default="nf", help="as l2e explore's --planner (default: nf)")
     parser.add_argument("--seed", type=int, default=0, help="start-pose seed (default: 0)")
     parser.add_argument("--budget", type=float, help="time budget in s (default: the home's)")
+    add_config_args(parser, positional=False,
+                    help="run config YAML whose sim section sets the episode (as l2e bench)")  # fmt: skip
     args = parser.parse_args(argv)
     try:
         if args.budget is not None and args.budget <= 0:
             raise ValueError(f"--budget must be positive, got {args.budget}")
-        lines = report(args.home, args.planner, args.seed, args.budget)
+        lines = report(args.home, args.planner, args.seed, args.budget, sim_config(args))
     except (ValueError, KeyError, FileNotFoundError) as error:
         print(error, file=sys.stderr)
         return 2
