@@ -36,6 +36,21 @@ def two_rooms() -> FloorPlan:
     return two_room_plan()
 
 
+def u_corridor(inflation_radius_m: float = 0.25) -> tuple[FloorPlan, OccupancyGrid]:
+    """A U: two 1.5 m corridors of a 6 x 3 m box joined at the right end, and its map, all of it
+    known but the far (left) end of the upper corridor. From the left end of the lower one the
+    only frontier's viewpoint lies 1.5 m away through the wall and 9 m along the way round, which
+    leads away from it through mapped space (the stuck clock's test)."""
+    builder = PlanBuilder().outer(6.0, 3.0).wall(0.0, 1.5, 4.5, 1.5)
+    plan = builder.build("u", 60.0, ((0.6, 0.75, 0.0),))
+    grid = known_grid(plan, inflation_radius_m)
+    data = grid.data.copy()
+    (i0, _), (i1, j1) = grid.xy_to_ij(0.0, 1.6), grid.xy_to_ij(0.8, 3.0)
+    data[i0 : i1 + 1, : j1 + 1] = UNKNOWN
+    grid.set_cells(data)
+    return plan, grid
+
+
 def known_grid(plan: FloorPlan, inflation_radius_m: float = 0.22) -> OccupancyGrid:
     """The plan's ground truth as a fully known occupancy grid (for navigation tests)."""
     raster = rasterize(plan)

@@ -70,7 +70,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
         namespace=args.namespace, node_name=args.node_name, map_topic=args.map_topic,
         pose_topic=args.pose_topic, map_frame=args.map_frame, base_frame=args.base_frame,
         goal_topic=args.goal_topic, use_sim_time=args.use_sim_time,
-        decision_period_s=args.period, stuck_timeout_s=args.stuck_timeout, budget_s=args.budget,
+        decision_period_s=args.period, stuck_timeout_s=args.stuck_timeout,
+        progress_along_path=args.progress_along_path, budget_s=args.budget,
         goal_tolerance_m=args.goal_tolerance, transport=_transport(args, default_transport()),
     )  # fmt: skip
     if args.planner.startswith("l2e"):
@@ -165,6 +166,9 @@ def add_robot_commands(sub) -> None:
     serve.add_argument("--period", type=positive, default=1.0, help="seconds between decisions")
     serve.add_argument("--stuck-timeout", type=positive, default=10.0,
                        help="blacklist a goal that brought no new area and no approach for this many seconds")  # fmt: skip
+    serve.add_argument("--progress-along-path", action="store_true",
+                       help="measure a goal's approach along the way on the map, not in a straight line: "
+                       "a goal round a wall is not blacklisted on the way round")  # fmt: skip
     serve.add_argument("--budget", type=positive, default=600.0,
                        help="the episode length in s that a learned planner's time features count down from")  # fmt: skip
     serve.add_argument("--goal-tolerance", type=float, default=0.0,

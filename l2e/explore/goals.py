@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from l2e.explore.decision import DecisionState, make_decision_state
 from l2e.explore.explorer import Goal
 from l2e.explore.grid import OccupancyGrid
-from l2e.explore.navigation import NavigationConfig
+from l2e.explore.navigation import NavigationConfig, compute_distance_field
 from l2e.explore.planners import Planner
 from l2e.explore.viewpoints import Viewpoint, ViewpointConfig
 
@@ -34,6 +34,10 @@ class GoalExplorerConfig:
     robot_radius_m: float
     stuck_timeout_s: float = 4.0
     """a goal that brings no new area and no approach for this long is blacklisted"""
+    progress_along_path: bool = False
+    """measure the approach along the way on the current map (one more Dijkstra pass per
+    decision) instead of in a straight line, as `ExplorerConfig.progress_along_path`: a goal round
+    a wall is not blacklisted while the robot drives the way round"""
     look_around_s: float = 8.0
     """how long to turn on the spot looking for a viewpoint before the recovery margin and giving
     up: a full turn (`Explorer`'s limit; 7.9 s for the default robot at 0.8 rad/s)"""
@@ -141,9 +145,22 @@ class GoalExplorer:
         if goal is None or explored_before is None:
             return
         gained = grid.explored_m2 - explored_before
-        self.goal = goal.after(pose[:2], gained, time_s, self.config.stuck_timeout_s)
+        remaining_m = (
+            self._way_m(grid, pose, goal.xy_m) if self.config.progress_along_path else None
+        )
+        self.goal = goal.after(pose[:2], gained, time_s, self.config.stuck_timeout_s, remaining_m)
         if self.goal is None:
             self.blacklist.append(goal.xy_m)
+
+    def _way_m(self, grid: OccupancyGrid, pose, xy_m: tuple[float, float]) -> float | None:
+        """The path distance from the robot to `xy_m` on the current map (the viewpoints'
+        distance); None where there is no way (the straight line stands in)."""
+        field = compute_distance_field(grid, pose[:2], self.config.navigation.proximity_weight)
+        i, j = grid.xy_to_ij(*xy_m)
+        if field is None or not grid.contains(i, j):
+            return None
+        way_m = field.distance_to(i, j)
+        return way_m if math.isfinite(way_m) else None
 
     def _update(self, grid: OccupancyGrid, pose) -> DecisionState:
         """The usual margin; while recovering and that finds no viewpoint, the recovery margin."""

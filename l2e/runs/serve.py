@@ -94,6 +94,9 @@ class ServeConfig:
     stuck_timeout_s: float = 10.0
     """explore_lite's progress timeout (30 s there, whose progress is approach only; here new area
     counts too)"""
+    progress_along_path: bool = False
+    """the approach measured along the way on the map, not in a straight line
+    (GoalExplorerConfig.progress_along_path)"""
     goal_tolerance_m: float = 0.0
     goal_tolerance_rad: float = 0.0
     """a decision whose goal moves by no more than these keeps the goal Nav2 is driving to (no
@@ -160,6 +163,7 @@ class Serve:
         self.explorer = GoalExplorer(
             GoalExplorerConfig(
                 robot_radius_m=config.robot_radius_m, stuck_timeout_s=config.stuck_timeout_s,
+                progress_along_path=config.progress_along_path,
                 look_around_s=2 * math.pi / config.max_angular_speed_radps,
                 navigation=config.navigation, viewpoints=config.viewpoints,
             ),

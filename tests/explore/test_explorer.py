@@ -3,13 +3,12 @@
 import math
 
 from l2e.explore.explorer import Explorer, ExplorerConfig, Goal
-from l2e.explore.grid import UNKNOWN, OccupancyGrid
-from l2e.sim.floorplan import PlanBuilder
+from l2e.explore.grid import OccupancyGrid
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
 from l2e.sim.world import HomeWorld
-from tests.conftest import known_grid, two_room_plan
+from tests.conftest import two_room_plan, u_corridor
 
 ROBOT = RobotConfig()
 
@@ -114,18 +113,11 @@ def test_drive_to_an_unreachable_goal_stands_still_and_says_so():
 
 
 def _u_corridor_explorer(progress_along_path: bool):
-    """A U: two 1.5 m corridors joined at the right end, all of it mapped but the far end of the
-    upper one. The robot starts at the left end of the lower one, facing right: the one goal lies
-    1.5 m above it through the wall, 9 m along the path, which leads away from it for 15 s
-    through mapped space (no new area on the way)."""
-    builder = PlanBuilder().outer(6.0, 3.0).wall(0.0, 1.5, 4.5, 1.5)
-    plan = builder.build("u", 60.0, ((0.6, 0.75, 0.0),))
+    """The robot at the left end of the U's lower corridor, facing right, its one goal through
+    the wall (tests.conftest.u_corridor): the way there leads away from it for 15 s with no new
+    area on the way."""
+    plan, grid = u_corridor(ROBOT.radius_m + 0.08)
     world = HomeWorld(plan, ROBOT, plan.start_poses[0])
-    grid = known_grid(plan, ROBOT.radius_m + 0.08)
-    data = grid.data.copy()
-    (i0, _), (i1, j1) = grid.xy_to_ij(0.0, 1.6), grid.xy_to_ij(0.8, 3.0)
-    data[i0 : i1 + 1, : j1 + 1] = UNKNOWN
-    grid.set_cells(data)
     robot = SimulatedRobot(world, Rangefinder(SENSOR_PROFILES["narrow"]), grid)
     robot.sense()
     config = ExplorerConfig(ROBOT.radius_m, ROBOT.max_speed_mps, ROBOT.max_angular_speed_radps,

@@ -15,7 +15,7 @@ from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
 from l2e.sim.world import HomeWorld
-from tests.conftest import two_room_plan
+from tests.conftest import two_room_plan, u_corridor
 
 ROBOT = RobotConfig()
 CONFIG = GoalExplorerConfig(robot_radius_m=ROBOT.radius_m, stuck_timeout_s=4.0, look_around_s=3.0)
@@ -156,3 +156,20 @@ def test_invalid_configs_are_refused():
         GoalExplorerConfig(robot_radius_m=0.0)
     with pytest.raises(ValueError):
         GoalExplorerConfig(robot_radius_m=0.2, stuck_timeout_s=-1)
+
+
+@pytest.mark.parametrize("along", [True, False])
+def test_a_goal_round_a_wall_is_kept_while_the_way_to_it_shrinks_if_measured_along_it(along):
+    _, grid = u_corridor(ROBOT.radius_m + 0.08)
+    explorer = GoalExplorer(replace(CONFIG, progress_along_path=along), NearestFrontier())
+    first = explorer.decide(grid, (0.6, 0.75, 0.0), 0.0).goal
+    lost = []
+    for second in range(1, 9):  # driving right along the lower corridor: away from the goal
+        decision = explorer.decide(grid, (0.6 + 0.25 * second, 0.75, 0.0), float(second))
+        lost.append(
+            decision.goal is None or decision.goal[:2] != first[:2] or explorer.goal is None
+        )
+    if along:  # nearer along the way every second: kept, its clock restarted each time
+        assert not any(lost) and explorer.blacklist == [] and explorer.goal.progress_s == 8.0
+    else:  # the straight line grew: blacklisted on the way (then a look around)
+        assert any(lost)

@@ -255,3 +255,9 @@ def test_the_pose_can_come_from_a_pose_topic():
 def test_invalid_serve_configs_are_refused(field, value):
     with pytest.raises(ValueError):
         ServeConfig(**{field: value})
+
+
+def test_the_approach_along_the_way_reaches_the_goal_explorer():
+    for along in (False, True):
+        serve = Serve(ServeConfig(planner="nf", progress_along_path=along))
+        assert serve.explorer.config.progress_along_path is along and serve.session is None
