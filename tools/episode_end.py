@@ -14,9 +14,9 @@ to `CLEARANCE_STEP_M`.
   .venv/bin/python tools/episode_end.py large:5 --planner l2e:runs/hold4x_seed2/best.pt \
       --budget 1800 --set sim.progress_along_path=true
 
-The head line also says when the coverage last grew: an episode that ends by its budget long after
-that spent the rest driving between goals that mapped nothing (large_5's loop of goals blacklisted
-on the way, docs/results.md).
+The head line also says when the coverage came within a point of its end: an episode that ends by
+its budget long after that spent the rest driving between goals that mapped almost nothing
+(large_5's loop of goals blacklisted on the way, docs/results.md).
 """
 
 from __future__ import annotations
@@ -50,13 +50,15 @@ def bottleneck_clearance_m(clearance_m: np.ndarray, a_ij, b_ij, floor_m: float) 
     return best
 
 
-def last_growth_s(coverage_curve: list[tuple[float, float]]) -> float:
-    """The sim time of the last decision that mapped more (0 if none did)."""
-    last, best = 0.0, coverage_curve[0][1] if coverage_curve else 0.0
-    for time_s, coverage in coverage_curve[1:]:
-        if coverage > best + 1e-9:
-            last, best = time_s, coverage
-    return last
+WITHIN_OF_END = 0.01
+"""a point of coverage: what a loop of goals that map a cell here and there still adds"""
+
+
+def time_within_of_end_s(coverage_curve: list[tuple[float, float]]) -> float:
+    """The sim time of the first decision whose coverage came within `WITHIN_OF_END` of the
+    episode's last (a loop maps a cell now and then: the last growth itself says little)."""
+    final = coverage_curve[-1][1]
+    return next(t for t, coverage in coverage_curve if coverage >= final - WITHIN_OF_END)
 
 
 def report(
@@ -75,7 +77,7 @@ def report(
         f"{home} {planner_spec} seed {seed}: {result.coverage * 100:.1f} % of "
         f"{result.explorable_m2:.1f} m2 at {result.sim_time_s:.0f} s of {env.budget_s:.0f} "
         f"(ended by {ended}); the robot at ({x:.2f}, {y:.2f}) m; {result.collisions} collisions; "
-        f"the coverage last grew at {last_growth_s(result.coverage_curve):.0f} s"
+        f"within a point of its end at {time_within_of_end_s(result.coverage_curve):.0f} s"
     )
     return [head, *reach_lines(env, (x, y)), *unmapped_lines(env)]
 

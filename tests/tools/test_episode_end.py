@@ -6,7 +6,7 @@ import re
 
 import numpy as np
 
-from tools.episode_end import bottleneck_clearance_m, last_growth_s, main
+from tools.episode_end import bottleneck_clearance_m, main, time_within_of_end_s
 
 
 def test_the_widest_way_between_two_rooms_is_the_corridor_joining_them():
@@ -42,16 +42,17 @@ def test_an_unknown_home_or_a_bad_budget_is_one_line_and_exit_2(capsys):
     assert len(errors) == 2 and "no_such_home" in errors[0] and "-5" in errors[1]
 
 
-def test_the_last_growth_is_the_last_decision_that_mapped_more():
-    curve = [(0.0, 0.1), (1.0, 0.2), (2.0, 0.2), (3.0, 0.35), (4.0, 0.35), (5.0, 0.35)]
-    assert last_growth_s(curve) == 3.0
-    assert last_growth_s([(0.0, 0.5), (1.0, 0.5)]) == 0.0
+def test_the_end_is_reached_where_the_coverage_comes_within_a_point_of_it():
+    curve = [(0.0, 0.1), (1.0, 0.2), (2.0, 0.345), (3.0, 0.35), (4.0, 0.351), (5.0, 0.352)]
+    assert time_within_of_end_s(curve) == 2.0  # the growth after it is under a point
+    assert time_within_of_end_s([(0.0, 0.5), (1.0, 0.5)]) == 0.0
 
 
-def test_the_episode_takes_sim_settings_and_says_when_its_coverage_last_grew(capsys):
+def test_the_episode_takes_sim_settings_and_says_when_its_coverage_neared_its_end(capsys):
     argv = ["empty_home_1", "--planner", "nf", "--budget", "12"]
     assert main([*argv, "--set", "sim.progress_along_path=true"]) == 0
-    grew = float(re.search(r"the coverage last grew at (\d+) s", capsys.readouterr().out).group(1))
+    out = capsys.readouterr().out
+    grew = float(re.search(r"within a point of its end at (\d+) s", out).group(1))
     assert 0 < grew <= 12
     assert main([*argv, "--set", "sim.no_such_field=1"]) == 2
     assert "no_such_field" in capsys.readouterr().err
