@@ -7,7 +7,7 @@ import numpy as np
 
 from l2e.common.messages import Weights
 from l2e.common.model import ModelConfig
-from l2e.common.policy import Policy, check_keep_goal, choose
+from l2e.common.policy import GoalKeeper, Policy
 from l2e.explore.planners import NearestFrontier
 from l2e.explore.tour import RULES
 
@@ -29,17 +29,13 @@ class Actor(Policy):
     ) -> None:
         super().__init__(model_config)
         self.rng = np.random.default_rng(seed)
-        self.keep_goal = check_keep_goal(keep_goal)
+        self.keeper = GoalKeeper(keep_goal)
 
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
         if greedy or temperature == 0:  # T 0 is the limit of sharpening: the argmax
             return int(np.argmax(self.probabilities(observation)))
-        return choose(
-            self.keep_goal,
-            observation,
-            lambda o: self.probabilities(o, temperature),
-            True,
-            self.rng,
+        return self.keeper.choose(
+            observation, lambda o: self.probabilities(o, temperature), True, self.rng
         )
 
 

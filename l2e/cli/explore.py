@@ -140,7 +140,7 @@ def _add_explore(sub) -> None:
         "--planner",
         default="nf",
         help="nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT] (the tour planner), l2e[@T][:CHECKPOINT] (sampled, at temperature T or the "
-        "checkpoint's, keeping goals as it trained), l2e-hold[@T][:CHECKPOINT] (its goal kept until reached or gone), "
+        "checkpoint's, keeping goals as it trained), l2e-hold[/N][@T][:CHECKPOINT] (its goal kept until reached or gone, or for N decisions at most), "
         "l2e-better[@T][:CHECKPOINT] (its goal left only for one the policy prefers), "
         "l2e-greedy[:CHECKPOINT] or l2e-q[:CHECKPOINT] (the critics' argmax); "
         "A.pt+B.pt as CHECKPOINT averages the policies",
@@ -180,7 +180,7 @@ def _add_bench(sub) -> None:
     bench.add_argument(
         "--planners",
         default="nf,ig,nfig,rs",
-        help="comma list: nf,ig,nfig[:L],rs,tour[:W],l2e[@T][:PATH],l2e-hold[@T][:PATH],"
+        help="comma list: nf,ig,nfig[:L],rs,tour[:W],l2e[@T][:PATH],l2e-hold[/N][@T][:PATH],"
         "l2e-better[@T][:PATH],l2e-greedy[:PATH],l2e-q[:PATH]; PATH may be "
         "A.pt+B.pt+... (an ensemble: the mean of the policies' distributions)",
     )

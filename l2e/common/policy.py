@@ -77,17 +77,45 @@ def check_keep_goal(keep_goal: str) -> str:
     return keep_goal
 
 
-def choose(keep_goal: str, observation: dict, distribution, sampled: bool, rng) -> int:
-    """The viewpoint a learned planner goes to: drawn from `distribution(observation)` (or its
-    argmax), unless `keep_goal` keeps the last goal."""
-    kept = held_goal(observation) if keep_goal != "never" else -1
-    if kept >= 0 and keep_goal == "reached":
-        return kept
-    probs = distribution(observation)
-    choice = draw(probs, observation, rng) if sampled else int(np.argmax(probs))
-    if kept >= 0 and probs[choice] <= probs[kept]:
-        return kept
-    return choice
+class GoalKeeper:
+    """When a learned planner keeps its last goal instead of the policy's new choice (`keep_goal`,
+    KEEP_GOAL), and, holding (`reached`), after how many decisions it asks the policy again.
+
+    Holding to the end pays in a large home and costs in a small one, where a goal chosen a few
+    seconds ago is often worth less than one that has appeared since (docs/results.md, "Holding
+    with a recheck"): `recheck_decisions` N keeps the held goal for N - 1 decisions, then draws
+    again (the held goal among the others), so the policy still decides at its own pace but sees
+    the map that has grown since (`--planner l2e-hold/N`). None: hold until reached, gone or
+    blacklisted."""
+
+    def __init__(self, keep_goal: str = "never", recheck_decisions: int | None = None) -> None:
+        self.keep_goal = check_keep_goal(keep_goal)
+        if recheck_decisions is not None and (keep_goal != "reached" or recheck_decisions < 1):
+            raise ValueError(
+                f"a recheck after {recheck_decisions} decisions needs goal keeping 'reached' and "
+                "at least 1 decision"
+            )
+        self.recheck_decisions = recheck_decisions
+        self.held_decisions = 0
+        """decisions since the policy last drew (holding)"""
+
+    def reset(self) -> None:
+        self.held_decisions = 0
+
+    def choose(self, observation: dict, distribution, sampled: bool, rng) -> int:
+        """The viewpoint to go to: drawn from `distribution(observation)` (or its argmax), unless
+        the last goal is kept."""
+        kept = held_goal(observation) if self.keep_goal != "never" else -1
+        if kept >= 0 and self.keep_goal == "reached":
+            self.held_decisions += 1
+            if self.recheck_decisions is None or self.held_decisions < self.recheck_decisions:
+                return kept
+        self.held_decisions = 0
+        probs = distribution(observation)
+        choice = draw(probs, observation, rng) if sampled else int(np.argmax(probs))
+        if kept >= 0 and self.keep_goal == "preferred" and probs[choice] <= probs[kept]:
+            return kept
+        return choice
 
 
 def held_goal(observation: dict) -> int:

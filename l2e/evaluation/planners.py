@@ -21,7 +21,8 @@ def make_planner(spec: str) -> Planner:
     """`nf`, `ig`, `rs`, `nfig`, `nfig:LAMBDA`, `tour`, `tour:DETOUR_WEIGHT`, or the learned policy: `l2e[@T][:CHECKPOINT]`
     (actions drawn from it, seeded per episode, at temperature T or the one the checkpoint records;
     T 0 is argmax; its goal kept as its actors kept it in training, actors.keep_goal)
-    or `l2e-hold[@T][:CHECKPOINT]` (the same, its goal kept until reached or gone) or
+    or `l2e-hold[/N][@T][:CHECKPOINT]` (the same, its goal kept until reached or gone, or with /N
+    for N decisions at most, then drawn again: common.policy.GoalKeeper) or
     `l2e-better[@T][:CHECKPOINT]` (the same, its goal left only for one the policy prefers) or
     `l2e-greedy[:CHECKPOINT]` (argmax) or `l2e-q[:CHECKPOINT]` (argmax of the critics' min(Q1,
     Q2)). `CHECKPOINT+CHECKPOINT+...` makes an ensemble: the mean of the members' distributions."""
@@ -43,6 +44,7 @@ def make_planner(spec: str) -> Planner:
                 f"planner '{spec}': the detour weight must be a number >= 0 or inf, got '{argument}'"
             ) from None
     name, at, temperature = name.partition("@")
+    name, recheck = _recheck(spec, name)
     if at and name not in SAMPLED_KEEPING:
         raise ValueError(
             f"planner '{spec}': only the sampled policy has a temperature (l2e@T, l2e-hold@T, "
@@ -64,19 +66,36 @@ def make_planner(spec: str) -> Planner:
                 temperature=temperature,
                 by_value=name == "l2e-q",
                 keep_goal=keep_goal,
+                recheck_decisions=recheck,
             )
             for path in paths
         ]
         if len(members) == 1:
             return members[0]
-        return PolicyEnsemble(members, sampled=sampled, keep_goal=keep_goal)
+        return PolicyEnsemble(
+            members, sampled=sampled, keep_goal=keep_goal, recheck_decisions=recheck
+        )
     if name not in RULES:
         close = difflib.get_close_matches(name, [*RULES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ValueError(
-            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT], l2e[@T][:PATH], l2e-hold[@T][:PATH], l2e-better[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
+            f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT], l2e[@T][:PATH], l2e-hold[/N][@T][:PATH], l2e-better[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
         )
     return RULES[name]()
+
+
+def _recheck(spec: str, name: str) -> tuple[str, int | None]:
+    """`l2e-hold/N`: the name and N, a whole number of decisions >= 1 (None when there is none)."""
+    name, slash, text = name.partition("/")
+    if not slash:
+        return name, None
+    if name != "l2e-hold":
+        raise ValueError(f"planner '{spec}': only l2e-hold takes /N (a recheck every N decisions)")
+    if not text.isdigit() or int(text) < 1:
+        raise ValueError(
+            f"planner '{spec}': N of l2e-hold/N must be a whole number >= 1, got '{text}'"
+        )
+    return name, int(text)
 
 
 def _temperature(spec: str, text: str) -> float | None:

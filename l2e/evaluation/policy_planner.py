@@ -12,9 +12,8 @@ from l2e.common.model import ModelConfig
 from l2e.common.policy import (
     DEFAULT_CHECKPOINT,
     TEMPERATURE_KEY,
+    GoalKeeper,
     Policy,
-    check_keep_goal,
-    choose,
     trained_keep_goal,
 )
 from l2e.explore.planners import Planner
@@ -41,10 +40,13 @@ class PolicyPlanner(Planner):
         tour_in_state: bool = False,
         time_horizon_s: float | None = None,
         keep_goal: str = "never",
+        recheck_decisions: int | None = None,
     ) -> None:
         self.actor = actor
-        self.keep_goal = check_keep_goal(keep_goal)
-        """when the last chosen goal is kept instead of the policy's new draw (KEEP_GOAL)"""
+        self.keeper = GoalKeeper(keep_goal, recheck_decisions)
+        self.keep_goal = keep_goal
+        """when the last chosen goal is kept instead of the policy's new draw (KEEP_GOAL), and
+        holding, after how many decisions the policy draws again (GoalKeeper)"""
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
         self.path_in_image = path_in_image
@@ -62,10 +64,11 @@ class PolicyPlanner(Planner):
 
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
+        self.keeper.reset()
 
     def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        return choose(self.keep_goal, observation, self.distribution, self.sampled, self.rng)
+        return self.keeper.choose(observation, self.distribution, self.sampled, self.rng)
 
     def distribution(self, observation: dict) -> np.ndarray:
         """What it samples from: the policy at its temperature (one-hot at T 0, the argmax; for
@@ -84,6 +87,7 @@ class PolicyPlanner(Planner):
         temperature: float | None = None,
         by_value: bool = False,
         keep_goal: str | None = None,
+        recheck_decisions: int | None = None,
     ) -> PolicyPlanner:
         """Load a training checkpoint (or, with no path, the checkpoint shipped with l2e); with no
         `temperature`, sample at the one the checkpoint records (1 if none), and with no
@@ -120,7 +124,8 @@ class PolicyPlanner(Planner):
         horizon = trained.get("time_horizon_s")
         return cls(actor, trained.get("image_size_px"), sampled, temperature, by_value, draws_path,
                    bool(trained.get("tour_features", False)),
-                   None if horizon is None else float(horizon), keep_goal)  # fmt: skip
+                   None if horizon is None else float(horizon), keep_goal,
+                   recheck_decisions)  # fmt: skip
 
 
 class PolicyEnsemble(Planner):
@@ -136,7 +141,11 @@ class PolicyEnsemble(Planner):
     reads_observation = True
 
     def __init__(
-        self, members: list[PolicyPlanner], sampled: bool = True, keep_goal: str | None = None
+        self,
+        members: list[PolicyPlanner],
+        sampled: bool = True,
+        keep_goal: str | None = None,
+        recheck_decisions: int | None = None,
     ) -> None:
         """`keep_goal` None: as the members trained, where they all kept goals alike"""
         if len(members) < 2:
@@ -166,11 +175,13 @@ class PolicyEnsemble(Planner):
                 )
             keep_goal = trained.pop()
         self.sampled = sampled
-        self.keep_goal = check_keep_goal(keep_goal)
+        self.keeper = GoalKeeper(keep_goal, recheck_decisions)
+        self.keep_goal = keep_goal
         self.rng = np.random.default_rng(0)
 
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
+        self.keeper.reset()
 
     def probabilities(self, observation: dict) -> np.ndarray:
         """The members' mean distribution over viewpoints."""
@@ -180,7 +191,7 @@ class PolicyEnsemble(Planner):
 
     def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
-        return choose(self.keep_goal, observation, self.probabilities, self.sampled, self.rng)
+        return self.keeper.choose(observation, self.probabilities, self.sampled, self.rng)
 
 
 def _one_hot(scores: np.ndarray) -> np.ndarray:

@@ -61,3 +61,50 @@ def test_a_draw_never_picks_a_masked_viewpoint():
     rng = np.random.default_rng(0)
     picks = {draw(probs, observation, rng) for _ in range(200)}
     assert picks == {0, 2}
+
+
+def _holding_observation(current: int, valid=4, k=6):
+    """An observation whose viewpoint `current` is the goal being driven to (-1: none)."""
+    from l2e.common.policy import CURRENT_GOAL_COLUMN
+
+    observation = _observation(valid=valid, k=k)
+    observation["viewpoints"][:, CURRENT_GOAL_COLUMN] = 0.0
+    if current >= 0:
+        observation["viewpoints"][current, CURRENT_GOAL_COLUMN] = 1.0
+    return observation
+
+
+def test_holding_with_a_recheck_draws_again_after_n_decisions():
+    from l2e.common.policy import GoalKeeper
+
+    draws = []
+
+    def distribution(observation):  # the policy's draw: always viewpoint 3
+        draws.append(1)
+        return np.eye(6)[3]
+
+    keeper, rng = GoalKeeper("reached", recheck_decisions=3), np.random.default_rng(0)
+    chosen = [keeper.choose(_holding_observation(-1), distribution, True, rng)]  # no goal: draws
+    chosen += [keeper.choose(_holding_observation(1), distribution, True, rng) for _ in range(6)]
+    # goal 1 is held for two decisions, the third draws again (3), and so on
+    assert chosen == [3, 1, 1, 3, 1, 1, 3] and len(draws) == 3
+    keeper.reset()
+    assert keeper.choose(_holding_observation(1), distribution, True, rng) == 1
+    forever = GoalKeeper("reached")
+    assert {
+        forever.choose(_holding_observation(1), distribution, True, rng) for _ in range(50)
+    } == {1}
+    assert len(draws) == 3  # holding to the end never asks the policy
+
+
+def test_a_recheck_needs_holding_and_at_least_one_decision():
+    import pytest
+
+    from l2e.common.policy import GoalKeeper
+
+    with pytest.raises(ValueError, match="needs goal keeping 'reached'"):
+        GoalKeeper("preferred", recheck_decisions=3)
+    with pytest.raises(ValueError, match="at least 1 decision"):
+        GoalKeeper("reached", recheck_decisions=0)
+    with pytest.raises(ValueError, match="unknown goal keeping 'sometimes'"):
+        GoalKeeper("sometimes")

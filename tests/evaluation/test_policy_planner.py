@@ -287,3 +287,37 @@ def test_the_learned_planner_keeps_goals_as_the_checkpoint_trained(tmp_path):
     learner.save(tmp_path / "broken.pt", broken)
     with pytest.raises(ValueError, match="unknown goal keeping 'maybe'"):
         make_planner(f"l2e:{tmp_path / 'broken.pt'}")
+
+
+def test_holding_with_a_recheck_sits_between_holding_and_re_deciding():
+    """`l2e-hold/N`: N = 1 draws at every decision, as the re-deciding policy does (the same
+    episode); a larger N switches goals less often than re-deciding, and more than holding."""
+    from l2e.evaluation.episode import evaluation_env, run_episode
+    from l2e.evaluation.planners import make_planner
+
+    every, free = make_planner("l2e-hold/1@1"), make_planner("l2e@1")
+    assert (
+        every.keeper.recheck_decisions == 1
+        and make_planner("l2e-hold@1").keeper.recheck_decisions is None
+    )
+    env = evaluation_env("furnished_home_1", SimConfig(time_budget_s=60), every)
+    a, b = run_episode(env, every, seed=3), run_episode(env, free, seed=3)
+    assert a.area_curve == b.area_curve and a.goal_switches == b.goal_switches > 0
+    rechecked = run_episode(env, make_planner("l2e-hold/5@1"), seed=3)
+    assert 0 < rechecked.goal_switches < b.goal_switches
+    assert rechecked.collisions == 0
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("l2e/5", "only l2e-hold takes /N"),
+        ("l2e-hold/0", "whole number >= 1, got '0'"),
+        ("l2e-hold/two@1", "whole number >= 1, got 'two'"),
+    ],
+)
+def test_a_bad_recheck_is_one_line_naming_it(spec, message):
+    from l2e.evaluation.planners import make_planner
+
+    with pytest.raises(ValueError, match=message):
+        make_planner(spec)
