@@ -6,9 +6,10 @@
 # (docs/results.md, "The stuck clock along the path"). Trained, picked (pick-epoch --set
 # sim.progress_along_path=true) and evaluated (bench --set sim.progress_along_path=true, the rules
 # with it too) under the same rule.
-# Measured, seed 0 only (2026-12-24, docs/results.md "Trained with it: seed 0"): 48 min; large suite
-# at 6x AUC -0.3 % against the tour, median T90 +11.8 % against NF+IG; built-in homes -2.8 %,
-# held-out plans -7.1 % against the best rule; 0 collisions. Seeds 1 and 2 not trained yet.
+# Measured, seeds 0 and 1 (2026-12-24, docs/results.md "Trained with it: seeds 0 and 1"): large
+# suite at 6x AUC -0.3 / -5.1 % against the tour, median T90 +11.8 / +5.0 % against NF+IG;
+# built-in homes -2.8 / -4.1 %, held-out plans -7.1 / -8.8 % against the best rule; 0 collisions.
+# Seed 2 not trained yet (resumable as above).
 # `make train-many RUNS="train_mix_plans_attention_hold_path train_mix_plans_attention_hold_path_seed1
 #   train_mix_plans_attention_hold_path_seed2" PICK="--home furnished_home_2 --seeds 8 --last 24
 #   --temperatures 1,0.5,0.3 --set sim.progress_along_path=true"`
