@@ -82,8 +82,8 @@ class GoalKeeper:
     KEEP_GOAL), and, holding (`reached`), after how many decisions it asks the policy again.
 
     Holding to the end pays in a large home and costs in a small one, where a goal chosen a few
-    seconds ago is often worth less than one that has appeared since (docs/results.md, "Holding
-    with a recheck"): `recheck_decisions` N keeps the held goal for N - 1 decisions, then draws
+    seconds ago is often worth less than one that has appeared since (docs/results.md, "Re-asking
+    a held policy"): `recheck_decisions` N keeps the held goal for N - 1 decisions, then draws
     again (the held goal among the others), so the policy still decides at its own pace but sees
     the map that has grown since (`--planner l2e-hold/N`). None: hold until reached, gone or
     blacklisted."""
