@@ -51,30 +51,7 @@ def make_planner(spec: str) -> Planner:
             "l2e-better@T)"
         )
     if name in LEARNED:
-        # torch comes in only here: a rule's episode starts without its 1.7 s of imports
-        from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
-
-        sampled, temperature = name in SAMPLED_KEEPING, _temperature(spec, temperature)
-        keep_goal = SAMPLED_KEEPING[name] if name in SAMPLED_KEEPING else "never"
-        paths = argument.split("+") if argument else [None]
-        if "" in paths:
-            raise ValueError(f"planner '{spec}': an empty checkpoint path in '{argument}'")
-        members = [
-            PolicyPlanner.from_checkpoint(
-                path,
-                sampled=sampled,
-                temperature=temperature,
-                by_value=name == "l2e-q",
-                keep_goal=keep_goal,
-                recheck_decisions=recheck,
-            )
-            for path in paths
-        ]
-        if len(members) == 1:
-            return members[0]
-        return PolicyEnsemble(
-            members, sampled=sampled, keep_goal=keep_goal, recheck_decisions=recheck
-        )
+        return _learned_planner(spec, name, argument, temperature, recheck)
     if name not in RULES:
         close = difflib.get_close_matches(name, [*RULES, *LEARNED], n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
@@ -82,6 +59,34 @@ def make_planner(spec: str) -> Planner:
             f"unknown planner '{spec}'{hint} (planners: nf, ig, nfig[:LAMBDA], rs, tour[:DETOUR_WEIGHT], l2e[@T][:PATH], l2e-hold[/N][@T][:PATH], l2e-better[@T][:PATH], l2e-greedy[:PATH], l2e-q[:PATH])"
         )
     return RULES[name]()
+
+
+def _learned_planner(
+    spec: str, name: str, argument: str, temperature_text: str, recheck: int | None
+) -> Planner:
+    """The learned planner `name` (one of LEARNED) over the checkpoint(s) of `argument`."""
+    # torch comes in only here: a rule's episode starts without its 1.7 s of imports
+    from l2e.evaluation.policy_planner import PolicyEnsemble, PolicyPlanner
+
+    sampled, temperature = name in SAMPLED_KEEPING, _temperature(spec, temperature_text)
+    keep_goal = SAMPLED_KEEPING[name] if name in SAMPLED_KEEPING else "never"
+    paths = argument.split("+") if argument else [None]
+    if "" in paths:
+        raise ValueError(f"planner '{spec}': an empty checkpoint path in '{argument}'")
+    members = [
+        PolicyPlanner.from_checkpoint(
+            path,
+            sampled=sampled,
+            temperature=temperature,
+            by_value=name == "l2e-q",
+            keep_goal=keep_goal,
+            recheck_decisions=recheck,
+        )
+        for path in paths
+    ]
+    if len(members) == 1:
+        return members[0]
+    return PolicyEnsemble(members, sampled=sampled, keep_goal=keep_goal, recheck_decisions=recheck)
 
 
 def _recheck(spec: str, name: str) -> tuple[str, int | None]:

@@ -44,9 +44,8 @@ class PolicyPlanner(Planner):
     ) -> None:
         self.actor = actor
         self.keeper = GoalKeeper(keep_goal, recheck_decisions)
-        self.keep_goal = keep_goal
         """when the last chosen goal is kept instead of the policy's new draw (KEEP_GOAL), and
-        holding, after how many decisions the policy draws again (GoalKeeper)"""
+        holding, after how many decisions the policy draws again"""
         self.image_size_px = image_size_px
         """the image size the policy was trained on; evaluation envs render at this size"""
         self.path_in_image = path_in_image
@@ -65,6 +64,10 @@ class PolicyPlanner(Planner):
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
         self.keeper.reset()
+
+    @property
+    def keep_goal(self) -> str:
+        return self.keeper.keep_goal
 
     def select(self, viewpoints, observation=None, decision=None) -> int:
         assert observation is not None, "the learned planner needs the observation"
@@ -176,12 +179,15 @@ class PolicyEnsemble(Planner):
             keep_goal = trained.pop()
         self.sampled = sampled
         self.keeper = GoalKeeper(keep_goal, recheck_decisions)
-        self.keep_goal = keep_goal
         self.rng = np.random.default_rng(0)
 
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
         self.keeper.reset()
+
+    @property
+    def keep_goal(self) -> str:
+        return self.keeper.keep_goal
 
     def probabilities(self, observation: dict) -> np.ndarray:
         """The members' mean distribution over viewpoints."""
