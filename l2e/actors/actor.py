@@ -21,15 +21,20 @@ class Actor(Policy):
 
     `keep_goal` (actors.keep_goal, common.policy.KEEP_GOAL) keeps the last goal over some draws,
     as `--planner l2e-hold` / `l2e-better` do in evaluation: the transition records the goal the
-    robot drove to, which is what off-policy SAC learns from.
+    robot drove to, which is what off-policy SAC learns from. `recheck_decisions`
+    (actors.recheck_decisions) draws again after so many decisions holding, as `l2e-hold/N` does.
     """
 
     def __init__(
-        self, model_config: ModelConfig | None = None, seed: int = 0, keep_goal: str = "never"
+        self,
+        model_config: ModelConfig | None = None,
+        seed: int = 0,
+        keep_goal: str = "never",
+        recheck_decisions: int | None = None,
     ) -> None:
         super().__init__(model_config)
         self.rng = np.random.default_rng(seed)
-        self.keeper = GoalKeeper(keep_goal)
+        self.keeper = GoalKeeper(keep_goal, recheck_decisions)
 
     def act(self, observation: dict, greedy: bool = False, temperature: float = 1.0) -> int:
         if greedy or temperature == 0:  # T 0 is the limit of sharpening: the argmax

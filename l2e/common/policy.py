@@ -132,3 +132,17 @@ def trained_keep_goal(state: dict) -> str:
     checkpoint from before the option): `--planner l2e` plays a policy as it trained."""
     config = state.get("extra", {}).get("config", {})
     return check_keep_goal(str(config.get("actors", {}).get("keep_goal", "never")))
+
+
+def trained_recheck(state: dict) -> int | None:
+    """After how many decisions holding the checkpoint's actors drew again in training
+    (actors.recheck_decisions; None: they held to the end, or trained before the option)."""
+    config = state.get("extra", {}).get("config", {})
+    value = config.get("actors", {}).get("recheck_decisions")
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(
+            f"the checkpoint's actors.recheck_decisions is not a whole number >= 1: {value!r}"
+        )
+    return value

@@ -15,6 +15,7 @@ from l2e.common.policy import (
     GoalKeeper,
     Policy,
     trained_keep_goal,
+    trained_recheck,
 )
 from l2e.explore.planners import Planner
 
@@ -120,8 +121,10 @@ class PolicyPlanner(Planner):
         sim = extra.get("config", {}).get("sim", {})
         if temperature is None:
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
-        if keep_goal is None:
+        if keep_goal is None:  # as its actors played in training
             keep_goal = trained_keep_goal(state)
+            if recheck_decisions is None and keep_goal == "reached":
+                recheck_decisions = trained_recheck(state)
         trained = sim.get("state", {})
         draws_path = bool(trained.get("path_in_image", False))
         horizon = trained.get("time_horizon_s")
@@ -170,13 +173,16 @@ class PolicyEnsemble(Planner):
         self.tour_in_state = members[0].tour_in_state
         self.time_horizon_s = members[0].time_horizon_s
         if keep_goal is None:
-            trained = {member.keep_goal for member in members}
+            trained = {(m.keep_goal, m.keeper.recheck_decisions) for m in members}
             if len(trained) > 1:
+                kinds = ", ".join(sorted(_keeping_name(*t) for t in trained))
                 raise ValueError(
-                    f"ensemble members trained with different goal keeping ({', '.join(sorted(trained))}): "
-                    "name one (l2e-hold, l2e-better)"
+                    f"ensemble members trained with different goal keeping ({kinds}): "
+                    "name one (l2e-hold, l2e-hold/N, l2e-better)"
                 )
-            keep_goal = trained.pop()
+            keep_goal, trained_recheck_decisions = trained.pop()
+            if recheck_decisions is None:
+                recheck_decisions = trained_recheck_decisions
         self.sampled = sampled
         self.keeper = GoalKeeper(keep_goal, recheck_decisions)
         self.rng = np.random.default_rng(0)
@@ -214,3 +220,8 @@ def _model_config(state: dict) -> dict:
     if "cnn_channels" in config:
         config["cnn_channels"] = tuple(config["cnn_channels"])
     return config
+
+
+def _keeping_name(keep_goal: str, recheck_decisions: int | None) -> str:
+    """How a policy keeps its goal, as an error message names it: `reached/5` for a recheck."""
+    return keep_goal if recheck_decisions is None else f"{keep_goal}/{recheck_decisions}"

@@ -89,8 +89,17 @@ def to_tensors(batch: Batch, device: torch.device | None = None) -> dict:
 
 
 class Learner:
-    def __init__(self, config: LearnerConfig, image_size_px: int, max_viewpoints: int) -> None:
+    def __init__(
+        self,
+        config: LearnerConfig,
+        image_size_px: int,
+        max_viewpoints: int,
+        held_goal_steps: int | None = None,
+    ) -> None:
+        """`held_goal_steps`: with learner.sac.merge_held_goal, the most steps one merged
+        transition spans (actors.recheck_decisions: the actors draw again after so many)."""
         self.config = config
+        self.held_goal_steps = held_goal_steps
         seed = 0 if config.seed is None else config.seed  # RunConfig fills in the run's seed
         torch.manual_seed(seed)
         torch.set_num_threads(config.threads)
@@ -131,7 +140,9 @@ class Learner:
             return None
         if source not in self._windows:
             self._windows[source] = (
-                HeldGoalWindow(c.gamma) if c.merge_held_goal else NStepWindow(c.n_step, c.gamma)
+                HeldGoalWindow(c.gamma, self.held_goal_steps)
+                if c.merge_held_goal
+                else NStepWindow(c.n_step, c.gamma)
             )
         return self._windows[source]
 

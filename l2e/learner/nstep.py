@@ -76,20 +76,32 @@ class HeldGoalWindow:
     A step whose action is the held goal of its observation (common.policy.held_goal: the last
     goal, still a valid viewpoint) joins the transition before it; any other step starts a new one.
     An episode's end or a gap in the stream (as NStepWindow) closes the open transition.
+
+    `max_steps` N (actors.recheck_decisions): the actors draw again after a goal was held N - 1
+    decisions, and may draw the same goal; that step looks held but was a decision, so a
+    transition closes once it spans N steps and the recheck starts its own.
     """
 
-    def __init__(self, gamma: float) -> None:
-        self.gamma = gamma
+    def __init__(self, gamma: float, max_steps: int | None = None) -> None:
+        if max_steps is not None and max_steps < 1:
+            raise ValueError(f"a held-goal transition spans at least 1 step, got {max_steps}")
+        self.gamma, self.max_steps = gamma, max_steps
         self._pending: list[Transition] = []
 
     def push(self, step: Transition) -> list[Transition]:
         out = []
-        if self._pending and not (_continues(self._pending[-1].next_obs, step.obs) and _held(step)):
+        if self._pending and not self._joins(step):
             out.append(self._close())
         self._pending.append(step)
         if step.done:
             out.append(self._close())
         return out
+
+    def _joins(self, step: Transition) -> bool:
+        """The step continues the open transition with its goal held, and the transition is not
+        yet as long as a hold may last."""
+        full = self.max_steps is not None and len(self._pending) >= self.max_steps
+        return not full and _continues(self._pending[-1].next_obs, step.obs) and _held(step)
 
     def _close(self) -> Transition:
         merged = combine(self.gamma, self._pending)

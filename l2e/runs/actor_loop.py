@@ -102,7 +102,10 @@ class ActorProcess:
         self.flow = {"epoch": None, "sent": 0, "acked": 0}
         """credits: rollouts sent and taken by the learner of `epoch`"""
         self.actor = Actor(
-            config.learner.model, actor_seed(config.seed, actor_id), config.actors.keep_goal
+            config.learner.model,
+            actor_seed(config.seed, actor_id),
+            config.actors.keep_goal,
+            config.actors.recheck_decisions,
         )
         self.expert = ExpertActor(config.learner.bc.expert)
         self.runner = EnvRunner(config.sim, config.schedule.train_homes, config.seed, actor_id)

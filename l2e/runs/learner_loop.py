@@ -110,7 +110,10 @@ class LearnerProcess:
         self.key = run_key(config.run_name, [config.transport, config.actor_transport])
         self.updates = UpdateSchedule(config.schedule.updates_per_step, config.schedule.min_replay)
         self.learner = Learner(
-            seeded_learner(config), sim.state.image_size_px, sim.viewpoints.max_viewpoints
+            seeded_learner(config),
+            sim.state.image_size_px,
+            sim.viewpoints.max_viewpoints,
+            held_goal_steps=config.actors.recheck_decisions,
         )
         self.counters = {"sac_env_steps": 0, "epoch": 0, "demo_episodes": 0, "episodes": 0,
                          "received": 0, "rejected": 0}  # fmt: skip

@@ -66,12 +66,24 @@ class ActorsConfig:
     """when the acting policy keeps its last goal over a new draw: never (the paper's: a decision
     every second), reached or preferred (common.policy.KEEP_GOAL; the rules of `--planner
     l2e-hold` and `l2e-better`). A checkpoint records it, and `--planner l2e` plays it so"""
+    recheck_decisions: int | None = None
+    """with keep_goal: reached, the policy draws again after holding a goal this many decisions
+    (common.policy.GoalKeeper; `--planner l2e-hold/N`); the learner's held-goal merge
+    (learner.sac.merge_held_goal) ends its transitions there too, so a recheck that keeps the same
+    goal is a decision of its own. None: hold until reached, gone or blacklisted"""
 
     def __post_init__(self) -> None:
         if self.keep_goal not in KEEP_GOAL:
             raise ValueError(
                 f"actors.keep_goal must be one of {', '.join(KEEP_GOAL)}, got '{self.keep_goal}'"
             )
+        if self.recheck_decisions is not None:
+            if self.keep_goal != "reached":
+                raise ValueError(
+                    "actors.recheck_decisions needs actors.keep_goal: reached "
+                    f"(got '{self.keep_goal}')"
+                )
+            check_ranges(self, "actors", recheck_decisions=(1, INF))
         if self.on_learner_lost not in ("continue", "wait"):
             raise ValueError(
                 f"actors.on_learner_lost must be continue or wait, got '{self.on_learner_lost}'"

@@ -63,7 +63,10 @@ class SerialRun:
         private_dir(run_dir)
         write_private(run_dir / "config.json", json.dumps(to_dict(config), indent=2))
         self.learner = Learner(
-            seeded_learner(config), sim.state.image_size_px, sim.viewpoints.max_viewpoints
+            seeded_learner(config),
+            sim.state.image_size_px,
+            sim.viewpoints.max_viewpoints,
+            held_goal_steps=config.actors.recheck_decisions,
         )
         megabytes = self.learner.replay.nbytes / 1e6
         print(f"replay: {config.learner.replay_capacity} transitions, {megabytes:.0f} MB")
@@ -78,7 +81,10 @@ class SerialRun:
         self.actor_log = McapLog(next_log_path(run_dir, "actor-0"))
         self.runner = EnvRunner(sim, config.schedule.train_homes, config.seed)
         self.actor = Actor(
-            config.learner.model, actor_seed(config.seed, 0), config.actors.keep_goal
+            config.learner.model,
+            actor_seed(config.seed, 0),
+            config.actors.keep_goal,
+            config.actors.recheck_decisions,
         )
         self.runner.on_step = step_logger(
             self.actor_log, self.runner, config.actors.log_maps_every, lambda: self.actor.version

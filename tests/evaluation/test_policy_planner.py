@@ -283,6 +283,22 @@ def test_the_learned_planner_keeps_goals_as_the_checkpoint_trained(tmp_path):
         make_planner(f"l2e:{paths['never']}+{paths['preferred']}")
     mixed = make_planner(f"l2e-hold:{paths['never']}+{paths['preferred']}")  # a named rule: one
     assert mixed.keep_goal == "reached"
+    # trained with a recheck (actors.recheck_decisions): `l2e` plays it so, `l2e-hold` holds
+    recheck = {"config": {"learner": {"model": dict(model)},
+                          "actors": {"keep_goal": "reached", "recheck_decisions": 4}}}  # fmt: skip
+    paths["recheck"] = str(learner.save(tmp_path / "recheck.pt", recheck))
+    assert make_planner(f"l2e:{paths['recheck']}").keeper.recheck_decisions == 4
+    assert make_planner(f"l2e-hold:{paths['recheck']}").keeper.recheck_decisions is None
+    assert make_planner(f"l2e:{paths['reached']}").keeper.recheck_decisions is None
+    both = make_planner(f"l2e:{paths['recheck']}+{paths['recheck']}")
+    assert both.keep_goal == "reached" and both.keeper.recheck_decisions == 4
+    with pytest.raises(ValueError, match=r"different goal keeping \(reached, reached/4\)"):
+        make_planner(f"l2e:{paths['reached']}+{paths['recheck']}")
+    bad = {"config": {"learner": {"model": dict(model)},
+                      "actors": {"keep_goal": "reached", "recheck_decisions": "often"}}}  # fmt: skip
+    learner.save(tmp_path / "bad.pt", bad)
+    with pytest.raises(ValueError, match="recheck_decisions is not a whole number >= 1: 'often'"):
+        make_planner(f"l2e:{tmp_path / 'bad.pt'}")
     broken = {"config": {"learner": {"model": dict(model)}, "actors": {"keep_goal": "maybe"}}}
     learner.save(tmp_path / "broken.pt", broken)
     with pytest.raises(ValueError, match="unknown goal keeping 'maybe'"):

@@ -85,3 +85,19 @@ def test_a_new_choice_despite_a_held_goal_or_a_gap_starts_a_new_transition():
     masked = _step(21, 0, 0)
     masked.obs["action_mask"][0] = 0.0
     assert [t.horizon for t in window.push(masked)] == [1]
+
+
+def test_a_capped_hold_closes_its_transition_where_the_actors_draw_again():
+    # actors.recheck_decisions 3: the actor draws after holding two decisions, and may draw the
+    # same goal; that step looks held, but it starts a transition of its own
+    window = HeldGoalWindow(gamma=0.5, max_steps=3)
+    steps = [_step(t, 2, None if t == 0 else 2, float(2**t)) for t in range(7)]
+    out = [t for s in steps for t in window.push(s)]
+    assert [(t.obs["robot"][0], t.horizon) for t in out] == [(0, 3), (3, 3)]
+    assert out[0].reward == pytest.approx(1 + 0.5 * 2 + 0.25 * 4)
+    assert len(window) == 1  # step 6 opened the third
+    # a new choice before the cap still closes early
+    out = window.push(_step(7, 1, 2))
+    assert [(t.obs["robot"][0], t.horizon) for t in out] == [(6, 1)]
+    with pytest.raises(ValueError, match="at least 1 step, got 0"):
+        HeldGoalWindow(gamma=0.5, max_steps=0)

@@ -238,3 +238,37 @@ def test_merged_held_goals_replay_one_transition_per_decision_of_a_real_stream()
     learner.add_demonstrations(demo, source=8)
     assert len(replay) == before + 5 and replay.horizon[before : before + 5].tolist() == [1.0] * 5
     assert np.isfinite(learner.sac_step()["losses/qf_loss"])
+
+
+def test_a_rechecking_actor_replays_one_transition_per_draw_of_a_real_stream():
+    # actors.recheck_decisions 3: the actor draws at most every third second; the learner's
+    # merge (held_goal_steps) closes each transition at the actor's next draw, even where the
+    # draw keeps the same goal, so a transition is the policy's decision and nothing else
+    config = LearnerConfig(model=TINY, pretrain=False, replay_capacity=500, threads=1,
+                           sac=SACConfig(batch_size=16, gamma=0.9, merge_held_goal=True))  # fmt: skip
+    learner = Learner(config, 32, SIM.viewpoints.max_viewpoints, held_goal_steps=3)
+    runner = EnvRunner(replace(SIM, time_budget_s=40.0), ("empty_home_1",), seed=2)
+    actor = Actor(TINY, seed=3, keep_goal="reached", recheck_decisions=3)
+    drew = []  # whether the actor's policy drew at each step (its keeper counts the holds)
+
+    def act(obs, env):
+        action = actor.act(obs)
+        drew.append(actor.keeper.held_decisions == 0)
+        return action
+
+    steps = []
+    for _ in range(8):
+        batch = rollout_to_batch(runner.collect(6, act))
+        learner.add(batch, source=7)
+        steps += list(transitions(batch))
+    end = [s.done for s in steps].index(True)
+    draws = [t for t in range(end + 1) if drew[t]]
+    same = [t for t in draws if held_goal(steps[t].obs) == steps[t].action]
+    assert same, "no recheck kept its goal: the stream tests nothing the plain merge misses"
+    starts = draws + [end + 1]
+    assert max(b - a for a, b in itertools.pairwise(starts)) <= 3
+    replay = learner.replay
+    for k, (t, stop) in enumerate(itertools.pairwise(starts)):
+        assert replay.action[k] == steps[t].action and replay.horizon[k] == stop - t
+        assert np.array_equal(replay.obs["robot"][k], steps[t].obs["robot"])
+        assert replay.done[k] == (stop == end + 1)

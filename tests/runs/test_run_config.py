@@ -76,6 +76,14 @@ def test_drawing_the_path_and_reading_it_go_together():
             "learner.sac.merge_held_goal=true",
             "learner.sac.merge_held_goal needs actors.keep_goal: reached (got 'never')",
         ),
+        (
+            "actors.recheck_decisions=5",
+            "actors.recheck_decisions needs actors.keep_goal: reached (got 'never')",
+        ),
+        (
+            ["actors.keep_goal=reached", "actors.recheck_decisions=0"],
+            "actors.recheck_decisions must be >= 1, got 0",
+        ),
         ("actors.count=100000", "actors.count must be in [0, 4096]"),
         ("actors.count=true", "expected int, got True"),
         ("learner.replay_capacity=-1", "learner.replay_capacity must be in"),
@@ -89,7 +97,7 @@ def test_drawing_the_path_and_reading_it_go_together():
 )
 def test_every_bad_value_is_refused_naming_the_field(flag, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
-        load_run_config(None, [flag])
+        load_run_config(None, flag if isinstance(flag, list) else [flag])
 
 
 def test_a_bad_value_in_a_file_names_the_file_and_the_field(tmp_path):
