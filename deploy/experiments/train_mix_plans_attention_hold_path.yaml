@@ -6,10 +6,11 @@
 # (docs/results.md, "The stuck clock along the path"). Trained, picked (pick-epoch --set
 # sim.progress_along_path=true) and evaluated (bench --set sim.progress_along_path=true, the rules
 # with it too) under the same rule.
-# Measured, seeds 0 and 1 (2026-12-24, docs/results.md "Trained with it: seeds 0 and 1"): large
-# suite at 6x AUC -0.3 / -5.1 % against the tour, median T90 +11.8 / +5.0 % against NF+IG;
-# built-in homes -2.8 / -4.1 %, held-out plans -7.1 / -8.8 % against the best rule; 0 collisions.
-# Seed 2 stands at epoch 14 of 40 (stopped cleanly; the command below resumes and picks it).
+# Measured, three seeds (2026-12-24, docs/results.md "Trained with it: three seeds"): large suite
+# at 6x AUC -0.3 / -5.1 / -2.1 % against the tour (-2.5 ± 6.0 %), median T90 +11.8 / +5.0 / -5.2 %
+# against NF+IG (+3.8 ± 21.2 %); built-in homes -4.1 ± 3.2 %, held-out plans -8.2 ± 2.5 % against
+# the best rule; 0 collisions. Level with the straight-line config's 2x seeds played with the rule:
+# no goal met, and the rule stays off by default.
 # `make train-many RUNS="train_mix_plans_attention_hold_path train_mix_plans_attention_hold_path_seed1
 #   train_mix_plans_attention_hold_path_seed2" PICK="--home furnished_home_2 --seeds 8 --last 24
 #   --temperatures 1,0.5,0.3 --set sim.progress_along_path=true"`
