@@ -127,22 +127,17 @@ def held_goal(observation: dict) -> int:
     return int(indices[0]) if len(indices) else -1
 
 
-def trained_keep_goal(state: dict) -> str:
-    """How the checkpoint's actors kept their goals in training (actors.keep_goal; "never" for a
-    checkpoint from before the option): `--planner l2e` plays a policy as it trained."""
-    config = state.get("extra", {}).get("config", {})
-    return check_keep_goal(str(config.get("actors", {}).get("keep_goal", "never")))
-
-
-def trained_recheck(state: dict) -> int | None:
-    """After how many decisions holding the checkpoint's actors drew again in training
-    (actors.recheck_decisions; None: they held to the end, or trained before the option)."""
-    config = state.get("extra", {}).get("config", {})
-    value = config.get("actors", {}).get("recheck_decisions")
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+def trained_keeping(state: dict) -> tuple[str, int | None]:
+    """How the checkpoint's actors kept their goals in training: actors.keep_goal ("never" for a
+    checkpoint from before the option) and, holding, actors.recheck_decisions (None: held to the
+    end). `--planner l2e` plays a policy as it trained."""
+    actors = state.get("extra", {}).get("config", {}).get("actors", {})
+    keep_goal = check_keep_goal(str(actors.get("keep_goal", "never")))
+    recheck = actors.get("recheck_decisions")
+    if recheck is None or keep_goal != "reached":
+        return keep_goal, None
+    if isinstance(recheck, bool) or not isinstance(recheck, int) or recheck < 1:
         raise ValueError(
-            f"the checkpoint's actors.recheck_decisions is not a whole number >= 1: {value!r}"
+            f"the checkpoint's actors.recheck_decisions is not a whole number >= 1: {recheck!r}"
         )
-    return value
+    return keep_goal, recheck

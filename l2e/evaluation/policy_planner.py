@@ -14,8 +14,7 @@ from l2e.common.policy import (
     TEMPERATURE_KEY,
     GoalKeeper,
     Policy,
-    trained_keep_goal,
-    trained_recheck,
+    trained_keeping,
 )
 from l2e.explore.planners import Planner
 
@@ -122,9 +121,9 @@ class PolicyPlanner(Planner):
         if temperature is None:
             temperature = float(extra.get(TEMPERATURE_KEY, 1.0))
         if keep_goal is None:  # as its actors played in training
-            keep_goal = trained_keep_goal(state)
-            if recheck_decisions is None and keep_goal == "reached":
-                recheck_decisions = trained_recheck(state)
+            keep_goal, trained_recheck = trained_keeping(state)
+            if recheck_decisions is None:
+                recheck_decisions = trained_recheck
         trained = sim.get("state", {})
         draws_path = bool(trained.get("path_in_image", False))
         horizon = trained.get("time_horizon_s")
