@@ -41,6 +41,27 @@ PROGRESS_AREA_M2 = 0.05
 PROGRESS_APPROACH_M = 0.1
 """so does coming this much nearer the goal than ever before"""
 TIME_EPSILON_S = 1e-9
+RETRACE_PROGRESS_M, RETRACE_PROGRESS_RAD = 0.02, 0.1
+"""a decision period of retracing that moved and turned the robot less than these ends the
+retrace (the driving guard holds it)"""
+TRAIL_SPACING_M = 0.05
+"""the spacing of the retraced trail's points (a cell)"""
+
+
+def trail_back(trajectory_xy_m: np.ndarray, limit_m: float) -> np.ndarray:
+    """The robot's trail from where it stands back towards its start: `trajectory_xy_m` (oldest
+    first) reversed, thinned to points `TRAIL_SPACING_M` apart, up to `limit_m` long."""
+    points = [trajectory_xy_m[-1]]
+    length_m = 0.0
+    for xy in trajectory_xy_m[-2::-1]:
+        step = math.dist(points[-1], xy)
+        if step < TRAIL_SPACING_M:
+            continue
+        if length_m + step > limit_m:
+            break
+        points.append(xy)
+        length_m += step
+    return np.array(points)
 
 
 class Robot(Protocol):
@@ -221,6 +242,8 @@ class Explorer:
             self._update_decision()
             if not self.decision.viewpoints and not self.recovering:
                 self._recover()
+        if not self.decision.viewpoints and self.decision.frontiers:
+            self._retrace()
         self.robot.drive(0.0, 0.0)
 
     # --- driving ---------------------------------------------------------------------------
@@ -242,6 +265,62 @@ class Explorer:
             if check_path and self._path_ahead_blocked():
                 self._replan()
 
+    def _retrace(self) -> None:
+        """No viewpoint is reachable, even at the recovery margin, and frontiers remain. Where no
+        path reaches part of the robot's own trail either, the way in has closed behind it: drive
+        back along the trail, up to `navigation.retrace_m`, deciding again after each decision
+        period, until a decision finds viewpoints (or the trail, the budget or the robot's
+        progress ends)."""
+        limit_m = self.config.navigation.retrace_m
+        if limit_m <= 0:
+            return
+        trail = trail_back(np.array([pose[:2] for pose in self.trajectory]), limit_m)
+        if len(trail) < 2 or not self._shut_off(trail):
+            return
+        self.follower.set_path(trail)
+        config = self.config
+        while not self.follower.done and self.robot.time_s < self.deadline_s - TIME_EPSILON_S:
+            start = self.robot.pose
+            end = min(self.robot.time_s + config.decision_period_s, self.deadline_s)
+            while self.robot.time_s < end - TIME_EPSILON_S:
+                pose = self.robot.pose
+                # careful: the next trail point, turning on the spot first, so the robot keeps to
+                # where it has been instead of cutting the inside of a bend
+                v, w = self.follower.command(
+                    pose, config.max_speed_mps, config.max_angular_speed_radps, careful=True
+                )
+                # the trail fitted the robot, but the map's obstacle cells can lie up to half a
+                # cell nearer than the surfaces they stand for: guard at that tolerance
+                if v > 0 and self._closes_in(pose, v, w, margin_m=-0.5 * self.grid.cell_size_m):
+                    v = 0.0
+                self.robot.drive(v, w)
+                self.robot.advance(config.control_period_s)
+                self.trajectory.append(self.robot.pose)
+            self._update_decision()
+            if not self.decision.viewpoints:
+                self._recover()
+            if self.decision.viewpoints or not self.decision.frontiers:
+                break
+            moved_m = math.dist(start[:2], self.robot.pose[:2])
+            turned_rad = abs(math.remainder(self.robot.pose[2] - start[2], math.tau))
+            if moved_m < RETRACE_PROGRESS_M and turned_rad < RETRACE_PROGRESS_RAD:
+                break
+        self.follower.set_path(np.zeros((0, 2)))
+
+    def _shut_off(self, trail: np.ndarray) -> bool:
+        """Does no path reach some point of `trail`, even at the recovery margin? Only then can
+        retracing open a way the planner does not have already; otherwise the frontiers left are
+        out of reach, not shut off behind the robot."""
+        navigation, grid = self.config.navigation, self.grid
+        inflation_radius_m = grid.inflation_radius_m
+        grid.inflation_radius_m = self.config.robot_radius_m + navigation.recovery_margin_m
+        field = compute_distance_field(grid, self.robot.pose[:2], navigation.proximity_weight)
+        grid.inflation_radius_m = inflation_radius_m
+        if field is None:
+            return True
+        ij = ((trail - grid.origin_xy_m) // grid.cell_size_m).astype(int)[:, ::-1]
+        return bool(not np.isfinite(field.distance_m[ij[:, 0], ij[:, 1]]).all())
+
     def _drive_open_loop(self, seconds: float) -> None:
         """Keep the current command for `seconds` (bounded by the deadline), sensing as usual."""
         end = min(self.robot.time_s + seconds, self.deadline_s)
@@ -249,7 +328,7 @@ class Explorer:
             self.robot.advance(self.config.control_period_s)
             self.trajectory.append(self.robot.pose)
 
-    def _closes_in(self, pose, v: float, w: float) -> bool:
+    def _closes_in(self, pose, v: float, w: float, margin_m: float = CLOSE_MARGIN_M) -> bool:
         """Would (v, w), held for two control periods, bring the robot nearer than its radius plus
         CLOSE_MARGIN_M to a mapped obstacle, and nearer than it is now? An obstacle first seen
         beside the robot (outside the narrow view) can leave it closer to a wall than any path
@@ -262,7 +341,7 @@ class Explorer:
         if not (grid.contains(*here) and grid.contains(*there)):
             return False
         now, then = grid.obstacle_distance_m[here], grid.obstacle_distance_m[there]
-        return bool(then < self.config.robot_radius_m + CLOSE_MARGIN_M and then < now)
+        return bool(then < self.config.robot_radius_m + margin_m and then < now)
 
     def _path_ahead_blocked(self) -> bool:
         """An obstacle seen since the last decision may now lie on the path just ahead."""

@@ -35,6 +35,11 @@ class NavigationConfig:
     """the clearance kept on cells the robot's centre has already passed: it fitted there, so a
     door jamb seen after the robot went through does not close the way back. Set it to
     `inflation_margin_m` to plan with the usual margin everywhere"""
+    retrace_m: float = 0.0
+    """how far back along its own trail the robot may drive when frontiers remain and no viewpoint
+    is reachable even at the recovery margin (0: never; the episode ends there). The trail is
+    where the robot's centre has been, so it fits; a passage the map has since closed (a table
+    leg seen only after the robot passed it) then opens the way out of the pocket behind it"""
     proximity_weight: float = 2.0
     """extra step cost next to an obstacle, decaying to 0 at the grid's soft radius"""
     lookahead_m: float = 0.25
@@ -49,6 +54,8 @@ class NavigationConfig:
                 f"recovery_margin_m must lie in [0, inflation_margin_m = {self.inflation_margin_m}],"
                 f" got {self.recovery_margin_m}"
             )
+        if not 0 <= self.retrace_m < 1e4:
+            raise ValueError(f"retrace_m must lie in [0, 1e4), got {self.retrace_m}")
         if not 0 <= self.traversed_margin_m <= self.inflation_margin_m:
             raise ValueError(
                 f"traversed_margin_m must lie in [0, inflation_margin_m = {self.inflation_margin_m}],"

@@ -1,9 +1,14 @@
-"""The Explorer on a real pymunk world: goals, the stuck clock and its blacklist, turning, retries."""
+"""The Explorer on a real pymunk world: goals, the stuck clock and its blacklist, turning, retries,
+the retrace out of a pocket."""
 
 import math
 
-from l2e.explore.explorer import Explorer, ExplorerConfig, Goal
+import numpy as np
+
+from l2e.explore.explorer import TRAIL_SPACING_M, Explorer, ExplorerConfig, Goal, trail_back
 from l2e.explore.grid import OccupancyGrid
+from l2e.explore.navigation import NavigationConfig
+from l2e.sim.floorplan import PlanBuilder
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
@@ -163,3 +168,84 @@ def test_progress_is_measured_from_the_remaining_way_when_one_is_given():
         assert along.progress_s == second
         assert math.isclose(along.best_distance_m, 5.0 - 0.3 * second)
     assert straight is None  # no nearer for 4 s: the caller blacklists it
+
+
+def test_the_trail_back_is_the_trajectory_reversed_thinned_and_capped():
+    # 1 m east in 1 cm steps, then 1 m north
+    east = [(x / 100, 0.0) for x in range(101)]
+    north = [(1.0, y / 100) for y in range(1, 101)]
+    trajectory = np.array(east + north)
+    trail = trail_back(trajectory, limit_m=1.5)
+    assert tuple(trail[0]) == (1.0, 1.0)  # from where the robot stands
+    steps = np.hypot(*np.diff(trail, axis=0).T)
+    assert np.all(steps >= TRAIL_SPACING_M - 1e-9) and np.all(steps < TRAIL_SPACING_M + 0.011)
+    assert 1.45 <= steps.sum() <= 1.5  # capped at the limit
+    assert trail[-1][1] == 0.0 and 0.45 <= trail[-1][0] <= 0.55  # half-way back along the east leg
+    assert len(trail_back(trajectory[:1], limit_m=5.0)) == 1  # a robot that never moved: no trail
+
+
+DOOR_X_M = 8.0
+
+
+def _pocket_explorer(retrace_m: float):
+    """A robot that drove from the middle of an 8 x 3 m room straight through a 0.4 m doorway
+    (0.5 m between the wall pieces' centres, less their 5 cm caps) into a 1.2 m deep closet and
+    looked round there. The robot (0.34 m wide) fitted, but on the map the doorway is closed even at
+    the recovery margin, and the room's unseen corners lie further than a viewpoint's search radius
+    (2.5 m) from the closet: frontiers remain, and no viewpoint is reachable."""
+    builder = PlanBuilder().outer(DOOR_X_M + 1.2, 3.0)
+    builder.wall(DOOR_X_M, 0.0, DOOR_X_M, 3.0, (1.5, 0.5))
+    builder.room(0, 0, DOOR_X_M, 3).room(DOOR_X_M, 0, DOOR_X_M + 1.2, 3)
+    plan = builder.build("closet", 60.0, ((3.0, 1.5, 0.0),))
+    world = HomeWorld(plan, ROBOT, plan.start_poses[0])
+    grid = OccupancyGrid(plan.bounds_m(), 0.05, inflation_radius_m=ROBOT.radius_m + 0.08,
+                         traversed_radius_m=ROBOT.radius_m + 0.05)  # fmt: skip
+    robot = SimulatedRobot(world, Rangefinder(SENSOR_PROFILES["narrow"]), grid)
+    robot.sense()
+    config = ExplorerConfig(ROBOT.radius_m, ROBOT.max_speed_mps, ROBOT.max_angular_speed_radps,
+                            navigation=NavigationConfig(retrace_m=retrace_m))  # fmt: skip
+    explorer = Explorer(grid, robot, config)
+    robot.drive(ROBOT.max_speed_mps, 0.0)
+    while world.robot.pose[0] < DOOR_X_M + 0.7:
+        robot.advance(0.1)
+        explorer.trajectory.append(world.robot.pose)
+    robot.drive(0.0, ROBOT.max_angular_speed_radps)
+    for _ in range(90):  # a full turn and more: the closet is mapped
+        robot.advance(0.1)
+        explorer.trajectory.append(world.robot.pose)
+    assert world.collisions == 0
+    return explorer, world
+
+
+def test_without_the_retrace_a_robot_in_a_pocket_whose_way_in_closed_stops_there():
+    explorer, world = _pocket_explorer(retrace_m=0.0)
+    explorer.decide(spin_if_empty=False)
+    assert explorer.decision.frontiers and not explorer.decision.viewpoints  # the episode ends
+    assert world.robot.pose[0] > DOOR_X_M + 0.5
+
+
+def test_the_retrace_drives_back_along_the_trail_until_a_viewpoint_is_reachable():
+    explorer, world = _pocket_explorer(retrace_m=10.0)
+    explorer.decide(spin_if_empty=False)
+    assert explorer.decision.viewpoints  # out of the pocket, the room's frontiers have viewpoints
+    x, y, _ = world.robot.pose
+    assert x < DOOR_X_M + 0.1 and abs(y - 1.5) < 0.05  # through the doorway, on the trail
+    assert world.collisions == 0 and explorer.follower.done
+
+
+def test_the_retrace_goes_no_further_back_than_its_limit():
+    retrace_m = 0.3
+    explorer, world = _pocket_explorer(retrace_m)
+    start = world.robot.pose
+    explorer.decide(spin_if_empty=False)
+    assert not explorer.decision.viewpoints
+    assert math.dist(start[:2], world.robot.pose[:2]) <= retrace_m + 0.05
+    assert world.robot.pose[0] > DOOR_X_M + 0.3
+
+
+def test_the_retrace_starts_only_where_part_of_the_trail_is_shut_off():
+    explorer, world = _pocket_explorer(retrace_m=10.0)
+    trail = trail_back(np.array([pose[:2] for pose in explorer.trajectory]), 10.0)
+    assert explorer._shut_off(trail)  # beyond the doorway, no path reaches the trail
+    inside = trail[trail[:, 0] > DOOR_X_M + 0.3]  # where the closet's own paths reach
+    assert len(inside) > 2 and not explorer._shut_off(inside)

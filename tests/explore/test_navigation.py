@@ -232,12 +232,13 @@ def test_nearest_navigable_is_the_closest_cell_in_the_square_first_in_scan_order
 
 
 def test_the_defaults_are_the_shipped_policys():
-    """The shipped policy was trained with these (the two margins came later, at 0.05 m: with
-    them its episodes replay as recorded, tests/evaluation/test_episode_replay.py)."""
+    """The shipped policy was trained with these (the two margins came later, at 0.05 m, and the
+    retrace, off: with them its episodes replay as recorded, tests/evaluation/test_episode_replay.py)."""
     shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
     defaults = asdict(NavigationConfig())
-    assert {k: defaults.pop(k) for k in ("recovery_margin_m", "traversed_margin_m")} == {
-        "recovery_margin_m": 0.05, "traversed_margin_m": 0.05,
+    later = ("recovery_margin_m", "traversed_margin_m", "retrace_m")
+    assert {k: defaults.pop(k) for k in later} == {
+        "recovery_margin_m": 0.05, "traversed_margin_m": 0.05, "retrace_m": 0.0,
     }  # fmt: skip
     assert defaults == shipped["sim"]["navigation"]
 
@@ -249,6 +250,13 @@ def test_a_margin_must_lie_between_zero_and_the_inflation_margin(field):
     for bad in (-0.01, 0.0801):
         with pytest.raises(ValueError, match=f"{field} must lie in .* got {bad}"):
             NavigationConfig(**{field: bad})
+
+
+def test_the_retrace_limit_must_be_a_distance_of_zero_or_more():
+    assert NavigationConfig(retrace_m=20.0).retrace_m == 20.0
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match=f"retrace_m must lie in .* got {bad}"):
+            NavigationConfig(retrace_m=bad)
 
 
 def _follower(points, heading=None, **config):
