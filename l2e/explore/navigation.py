@@ -35,11 +35,12 @@ class NavigationConfig:
     """the clearance kept on cells the robot's centre has already passed: it fitted there, so a
     door jamb seen after the robot went through does not close the way back. Set it to
     `inflation_margin_m` to plan with the usual margin everywhere"""
-    retrace_m: float = 0.0
-    """how far back along its own trail the robot may drive when frontiers remain and no viewpoint
-    is reachable even at the recovery margin (0: never; the episode ends there). The trail is
-    where the robot's centre has been, so it fits; a passage the map has since closed (a table
-    leg seen only after the robot passed it) then opens the way out of the pocket behind it"""
+    retrace_m: float = 20.0
+    """how far back along its own trail the robot may drive when frontiers remain, no viewpoint is
+    reachable even at the recovery margin, and no path reaches part of the trail (0: never; the
+    episode ends there). The trail is where the robot's centre has been, so it fits; a passage the
+    map has since closed (a table leg seen only after the robot passed it) then opens the way out
+    of the pocket behind it. 20 m bounds what a retrace that finds nothing costs (about 90 s)"""
     proximity_weight: float = 2.0
     """extra step cost next to an obstacle, decaying to 0 at the grid's soft radius"""
     lookahead_m: float = 0.25

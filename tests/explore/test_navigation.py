@@ -233,12 +233,13 @@ def test_nearest_navigable_is_the_closest_cell_in_the_square_first_in_scan_order
 
 def test_the_defaults_are_the_shipped_policys():
     """The shipped policy was trained with these (the two margins came later, at 0.05 m, and the
-    retrace, off: with them its episodes replay as recorded, tests/evaluation/test_episode_replay.py)."""
+    retrace, 20 m: with them its episodes replay as recorded,
+    tests/evaluation/test_episode_replay.py)."""
     shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
     defaults = asdict(NavigationConfig())
     later = ("recovery_margin_m", "traversed_margin_m", "retrace_m")
     assert {k: defaults.pop(k) for k in later} == {
-        "recovery_margin_m": 0.05, "traversed_margin_m": 0.05, "retrace_m": 0.0,
+        "recovery_margin_m": 0.05, "traversed_margin_m": 0.05, "retrace_m": 20.0,
     }  # fmt: skip
     assert defaults == shipped["sim"]["navigation"]
 
