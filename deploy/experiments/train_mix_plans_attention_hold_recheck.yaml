@@ -14,7 +14,7 @@
 # Measured, seed 0 (2026-12-24, docs/results.md "Trained with the recheck"): built-in homes -0.5 %,
 # half budgets +1.1 %, held-out plans -3.4 % against the best rule (level with `l2e-hold/5` on the
 # hold config's 2x seeds); large suite at 6x AUC -26.3 % against the tour, 6 of 20 reached 90 %.
-# One seed: an anecdote until seeds 1 and 2 (seed 1 stands at epoch 25 of 40, resumable).
+# One seed: an anecdote until seeds 1 and 2 (not trained; seed 1's partial run was lost between sittings).
 # `make train-many RUNS="train_mix_plans_attention_hold_recheck train_mix_plans_attention_hold_recheck_seed1
 #   train_mix_plans_attention_hold_recheck_seed2" PICK="--home furnished_home_2 --seeds 8 --last 24
 #   --temperatures 1,0.5,0.3 --set sim.progress_along_path=true"`

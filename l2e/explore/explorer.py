@@ -247,17 +247,28 @@ class Explorer:
         self.robot.drive(0.0, 0.0)
 
     # --- driving ---------------------------------------------------------------------------
-    def _drive(self, seconds: float, check_path: bool = True) -> None:
+    def _drive(
+        self,
+        seconds: float,
+        check_path: bool = True,
+        careful: bool = False,
+        guard_margin_m: float = CLOSE_MARGIN_M,
+    ) -> None:
+        """Follow the path for `seconds`, the driving guard at `guard_margin_m`; `careful` from
+        the start instead of only where the guard would stop the robot."""
         config = self.config
         end = min(self.robot.time_s + seconds, self.deadline_s)
         while self.robot.time_s < end - TIME_EPSILON_S:
             pose = self.robot.pose
-            v, w = self.follower.command(pose, config.max_speed_mps, config.max_angular_speed_radps)
-            if v > 0 and self._closes_in(pose, v, w):
-                v, w = self.follower.command(
-                    pose, config.max_speed_mps, config.max_angular_speed_radps, careful=True
-                )
-                if v > 0 and self._closes_in(pose, v, w):
+            v, w = self.follower.command(
+                pose, config.max_speed_mps, config.max_angular_speed_radps, careful=careful
+            )
+            if v > 0 and self._closes_in(pose, v, w, guard_margin_m):
+                if not careful:
+                    v, w = self.follower.command(
+                        pose, config.max_speed_mps, config.max_angular_speed_radps, careful=True
+                    )
+                if v > 0 and self._closes_in(pose, v, w, guard_margin_m):
                     v = 0.0
             self.robot.drive(v, w)
             self.robot.advance(config.control_period_s)
@@ -278,24 +289,18 @@ class Explorer:
         if len(trail) < 2 or not self._shut_off(trail):
             return
         self.follower.set_path(trail)
-        config = self.config
         while not self.follower.done and self.robot.time_s < self.deadline_s - TIME_EPSILON_S:
             start = self.robot.pose
-            end = min(self.robot.time_s + config.decision_period_s, self.deadline_s)
-            while self.robot.time_s < end - TIME_EPSILON_S:
-                pose = self.robot.pose
-                # careful: the next trail point, turning on the spot first, so the robot keeps to
-                # where it has been instead of cutting the inside of a bend
-                v, w = self.follower.command(
-                    pose, config.max_speed_mps, config.max_angular_speed_radps, careful=True
-                )
-                # the trail fitted the robot, but the map's obstacle cells can lie up to half a
-                # cell nearer than the surfaces they stand for: guard at that tolerance
-                if v > 0 and self._closes_in(pose, v, w, margin_m=-0.5 * self.grid.cell_size_m):
-                    v = 0.0
-                self.robot.drive(v, w)
-                self.robot.advance(config.control_period_s)
-                self.trajectory.append(self.robot.pose)
+            # careful: the next trail point, turning on the spot first, so the robot keeps to where
+            # it has been instead of cutting the inside of a bend. The trail fitted the robot, but
+            # the map's obstacle cells can lie up to half a cell nearer than the surfaces they
+            # stand for: the guard allows that much
+            self._drive(
+                self.config.decision_period_s,
+                check_path=False,
+                careful=True,
+                guard_margin_m=-0.5 * self.grid.cell_size_m,
+            )
             self._update_decision()
             if not self.decision.viewpoints:
                 self._recover()
