@@ -29,12 +29,13 @@ class ViewpointConfig:
     the built-in homes at almost every decision (see docs/exploration.md), so truncation is rare"""
     blacklist_radius_m: float = 0.3
     """a viewpoint this close to a blacklisted goal is dropped (explore_lite's blacklist)"""
-    diagonal_fallback: bool = False
+    diagonal_fallback: bool = True
     """where the search to the 4 neighbours finds no viewpoint, search again to all 8
-    (find_viewpoint). Off by default: it changes most episodes (4 of the 6 replayed ones, by -18
-    to +10 m2) and is not measured yet; on, a frontier on a diagonal ray of free cells (a beam seen
-    through a doorway) gets a viewpoint, where today a last such frontier ends the episode
-    (docs/exploration.md)"""
+    (find_viewpoint): a frontier on a diagonal ray of free cells (a beam seen through a doorway)
+    then gets a viewpoint, where without it a last such frontier ended the episode with the home
+    beyond the door unexplored. On by default since 2026-12-24: measured on every planner, it moves
+    no mean beyond its noise on the built-in homes and the held-out plans and removes the large
+    suite's early ends of that kind (docs/exploration.md); false plays earlier episodes again"""
 
     def __post_init__(self) -> None:
         if self.min_frontier_cells < 1:

@@ -2,7 +2,8 @@
 
 Any change to the simulator, the explorer, the planners or the shipped policy that changes
 behaviour fails here; update the values only knowingly, naming the change in the commit.
-`l2e explore --planner l2e --home furnished_home_3 --seed 0` is a Table I episode (67.1 m2).
+`l2e explore --planner l2e --home furnished_home_3 --seed 0` is a Table I episode (57.6 m2;
+67.1 before the diagonal fallback, `--set sim.viewpoints.diagonal_fallback=false`).
 """
 
 import pytest
@@ -12,12 +13,12 @@ from l2e.evaluation.episode import evaluation_env, run_episode
 from l2e.evaluation.planners import make_planner
 
 RECORDED = [
-    ("l2e", "furnished_home_3", 0, 67.13500000000002, 200),
+    ("l2e", "furnished_home_3", 0, 57.63500000000001, 200),
     ("l2e", "empty_home_1", 1, 34.995000000000005, 59),
-    ("nfig", "furnished_home_1", 0, 96.66000000000003, 300),
-    ("nfig", "empty_home_2", 3, 231.98000000000005, 300),
-    ("nf", "furnished_home_2", 2, 90.33500000000002, 250),
-    ("tour", "furnished_home_2", 1, 80.03750000000001, 250),
+    ("nfig", "furnished_home_1", 0, 106.65500000000002, 300),
+    ("nfig", "empty_home_2", 3, 214.03750000000005, 300),
+    ("nf", "furnished_home_2", 2, 71.50500000000001, 250),
+    ("tour", "furnished_home_2", 1, 80.97250000000001, 250),
 ]
 
 

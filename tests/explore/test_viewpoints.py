@@ -123,14 +123,14 @@ def test_a_frontier_on_a_diagonal_ray_seen_through_a_door_gets_a_viewpoint_in_th
     config = ViewpointConfig(
         min_frontier_cells=1, min_frontier_distance_m=0.3, max_search_radius_m=2.0
     )
-    (frontier,) = find_frontiers(grid, start, config)
+    (frontier,) = find_frontiers(grid, start, replace(config, diagonal_fallback=False))
     assert frontier.midpoint_ij == (4, 10)  # on the ray, beyond the door
-    assert frontier.viewpoint_ij is None  # the default: no viewpoint, the episode would end
-    (frontier,) = find_frontiers(grid, start, replace(config, diagonal_fallback=True))
+    assert frontier.viewpoint_ij is None  # without the fallback: the episode would end here
+    (frontier,) = find_frontiers(grid, start, config)  # the default, with the fallback
     vi, vj = frontier.viewpoint_ij
     assert vi >= 7 and grid.navigable()[vi, vj]  # inside the room, clear of the wall
     assert line_of_sight(grid.data, vi, vj, *frontier.midpoint_ij)
-    # the 4-connected search alone (the default) finds nothing from the midpoint
+    # the 4-connected search alone finds nothing from the midpoint
     seen = np.zeros(grid.data.shape, np.int32)
     queues = [np.empty(grid.data.size, np.int64) for _ in range(2)]
     navigable = grid.navigable()
@@ -167,12 +167,13 @@ def test_find_viewpoint_equals_the_reference_bfs_with_one_seen_array_for_all_sea
 
 def test_the_defaults_are_the_shipped_policys():
     """The shipped policy was trained and is evaluated with these; a changed default changes every
-    episode (and docs/exploration.md's reasons for them)."""
+    episode (and docs/exploration.md's reasons for them). One field added since changes how it
+    explores, on purpose and measured: the diagonal fallback (on since 2026-12-24)."""
     shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
     config = asdict(ViewpointConfig())
-    # fields added since are at the value that explores as before
+    # fields added since: the fallback, which it was not trained with
     added = {key: config.pop(key) for key in set(config) - set(shipped["sim"]["viewpoints"])}
-    assert config == shipped["sim"]["viewpoints"] and added == {"diagonal_fallback": False}
+    assert config == shipped["sim"]["viewpoints"] and added == {"diagonal_fallback": True}
 
 
 @pytest.mark.parametrize("field", ["min_frontier_cells", "max_viewpoints"])
