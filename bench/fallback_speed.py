@@ -61,6 +61,17 @@ def time_ms(decisions, config) -> float:
     return (time.perf_counter() - start) * 1e3 / len(decisions)
 
 
+def rescued_frontiers(decision, off, on) -> int:
+    """Frontiers of one decision with a viewpoint only thanks to the fallback."""
+    grid, robot_ij, reachable, navigable = decision
+    without = find_frontiers(grid, robot_ij, off, reachable, navigable=navigable)
+    with_it = find_frontiers(grid, robot_ij, on, reachable, navigable=navigable)
+    return sum(
+        a.viewpoint_ij is None and b.viewpoint_ij is not None
+        for a, b in zip(without, with_it, strict=True)
+    )
+
+
 def main() -> None:
     out = parse_out(__doc__)
     on = ViewpointConfig()
@@ -73,19 +84,20 @@ def main() -> None:
         for _ in range(REPEATS):
             best["off"] = min(best["off"], time_ms(decisions, off))
             best["on"] = min(best["on"], time_ms(decisions, on))
-        rescued = sum(
-            sum(a.viewpoint_ij is None and b.viewpoint_ij is not None for a, b in zip(
-                find_frontiers(g, r, off, m, navigable=n), find_frontiers(g, r, on, m, navigable=n),
-                strict=True))  # fmt: skip
-            for g, r, m, n in decisions
-        )
+        rescued = sum(rescued_frontiers(decision, off, on) for decision in decisions)
         rows.append([home, len(decisions), best["off"], best["on"], best["on"] / best["off"],
                      rescued])  # fmt: skip
         print(rows[-1], flush=True)
     report(
         "fallback_speed",
-        ["home", "decisions", "find_frontiers ms, off", "find_frontiers ms, on", "x off",
-         "frontiers rescued"],  # fmt: skip
+        [
+            "home",
+            "decisions",
+            "find_frontiers ms, off",
+            "find_frontiers ms, on",
+            "x off",
+            "frontiers rescued",
+        ],  # fmt: skip
         rows,
         out_dir=out,
     )
