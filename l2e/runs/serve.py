@@ -57,6 +57,12 @@ learned planners' path features"""
 MAX_TF_DEPTH = 16
 PROGRESS_EVERY = 30
 """decisions between progress lines on the log"""
+WAITING_STATUS_EVERY_S = 1.0
+"""until the first map and pose, the waiting status goes out again this often: a status subscriber
+that joins after the node (or whose subscription was not yet matched over the network when the
+first one was sent) still learns what the node waits for"""
+WAITING_POLL_S = 0.05
+"""how often a wall-clock node looks for its first map and pose (it used to spin a core)"""
 SIM_TIME_GRACE_S = 0.5
 """with use_sim_time, how long (wall) a tick waits for the map and pose of its instant (a map that
 updates less often than the decisions, as slam_toolbox's does, is used as it is after that)"""
@@ -306,8 +312,11 @@ class Serve:
     def run(self, stop: threading.Event, max_decisions: int | None = None) -> ServeResult:
         """Decide every period until exploration is done, `stop` is set or `max_decisions`."""
         next_s = None
-        self._publish_status("waiting for the map and the pose")
+        status_s = -math.inf  # when the waiting status last went out
         while not stop.is_set():
+            if self._start_s is None and time.monotonic() - status_s >= WAITING_STATUS_EVERY_S:
+                self._publish_status("waiting for the map and the pose")
+                status_s = time.monotonic()
             now_s = self._wait_tick(next_s, stop)
             if now_s is None:
                 continue
@@ -315,6 +324,8 @@ class Serve:
                 info, pose = self.inputs.map, self.inputs.pose
                 trajectory = list(self.inputs.trajectory)
             if info is None or pose is None:
+                if not self.config.use_sim_time:  # the wall clock's first tick does not wait
+                    stop.wait(WAITING_POLL_S)
                 continue
             next_s = now_s + self.config.decision_period_s
             if self._start_s is None:

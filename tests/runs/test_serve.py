@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -137,6 +138,29 @@ def wire():
     robot.node.close()
     close_session(session)
     serve.close()
+
+
+def test_a_status_subscriber_that_joins_late_still_hears_what_the_node_waits_for(wire):
+    serve, robot, session, stop, box = wire
+    wait_for(lambda: robot.status, 10, "serve's first status")
+    late_session = open_session(TransportConfig(connect=serve.config.transport.listen))
+    try:
+        late = FakeRobot(late_session)
+        wait_for(lambda: late.status, 10, "the waiting status, sent again")
+        assert late.status[-1] == "waiting for the map and the pose"
+        late.node.close()
+    finally:
+        close_session(late_session)
+
+
+def test_a_wall_clock_node_waiting_for_its_first_map_does_not_spin_a_core(wire):
+    serve, robot, session, stop, box = wire
+    wait_for(lambda: robot.status, 10, "serve's first status")
+    cpu_s, wall_s = time.process_time(), time.monotonic()
+    time.sleep(1.0)
+    cpu_s, wall_s = time.process_time() - cpu_s, time.monotonic() - wall_s
+    assert cpu_s < 0.5 * wall_s  # the loop spun: a whole core while it waited
+    assert serve.result.decisions == 0
 
 
 def test_hostile_messages_are_dropped_and_the_node_still_decides(wire):
