@@ -97,7 +97,7 @@ def main() -> None:
             "find_frontiers ms, on",
             "x off",
             "frontiers rescued",
-        ],  # fmt: skip
+        ],
         rows,
         out_dir=out,
     )

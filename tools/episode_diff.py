@@ -4,10 +4,12 @@ Reads two `episodes.json` files of `l2e bench` (the same homes, planners and see
 off and on), pairs their episodes by (home, planner, seed) and prints each pair whose explored area,
 sim time or decision count differ, then a count of changed and unchanged episodes, of episodes
 that ended early (no viewpoint left, under `EARLY_COVERAGE` of the explorable area) in each, and
-of collisions in each. An episode in only one file is counted apart.
+of collisions in each. An episode in only one file is counted apart. With `--by-planner`, then per
+planner: how many of its episodes changed and the mean per-episode change of explored area and of
+AUC, with the 95 % Student-t interval (what docs/exploration.md quotes for an option's effect).
 
   .venv/bin/python tools/episode_diff.py runs/retrace/large_off/episodes.json \
-      runs/retrace/large_on/episodes.json
+      runs/retrace/large_on/episodes.json --by-planner
 """
 
 from __future__ import annotations
@@ -15,7 +17,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import defaultdict
 from pathlib import Path
+
+from l2e.evaluation.bench import mean_interval_cell
 
 EARLY_COVERAGE = 0.97
 """an episode that ended (terminated) below this coverage ended early, with area left"""
@@ -76,13 +81,36 @@ def report(before: dict, after: dict) -> list[str]:
     return lines
 
 
+def by_planner(before: dict, after: dict) -> list[str]:
+    """Per planner, over the episodes in both: changed count, mean relative change of area and AUC.
+
+    An episode whose first value is 0 has no relative change and is left out of that mean."""
+    pairs_of = defaultdict(list)
+    for key in sorted(before.keys() & after.keys()):
+        pairs_of[key[1]].append(key)
+    lines = []
+    for planner, pairs in pairs_of.items():
+        cells = []
+        for metric in ("explored_m2", "auc"):
+            change_pct = [100 * (after[k][metric] / before[k][metric] - 1) for k in pairs if before[k][metric]]
+            cells.append(f"{mean_interval_cell(change_pct)} %" if change_pct else "n/a")
+        n_changed = sum(changed(before[k], after[k]) for k in pairs)
+        lines.append(f"{planner}: {n_changed} of {len(pairs)} changed, area {cells[0]}, AUC {cells[1]}")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("before", help="episodes.json of the first bench")
     parser.add_argument("after", help="episodes.json of the second bench")
+    parser.add_argument("--by-planner", action="store_true",
+                        help="then each planner's changed count and mean change of area and AUC")  # fmt: skip
     args = parser.parse_args(argv)
     try:
-        lines = report(load(args.before), load(args.after))
+        before, after = load(args.before), load(args.after)
+        lines = report(before, after)
+        if args.by_planner:
+            lines += by_planner(before, after)
     except (ValueError, OSError) as error:
         print(error, file=sys.stderr)
         return 2

@@ -40,3 +40,14 @@ def test_a_file_that_is_not_a_bench_is_refused_in_one_line(tmp_path, capsys):
     assert err.count("\n") == 1 and "not an l2e bench episodes.json" in err
     with pytest.raises(SystemExit):
         main([])
+
+
+def test_by_planner_gives_each_planners_mean_change(tmp_path, capsys):
+    before = _bench(tmp_path, "before", {0: 10.0, 1: 10.0})
+    after = _bench(tmp_path, "after", {0: 10.0, 1: 15.0})
+    assert main([before, after, "--by-planner"]) == 0
+    last = capsys.readouterr().out.splitlines()[-1]
+    planner, rest = last.split(": ", 1)
+    assert planner == "nf" and rest.startswith("1 of 2 changed, area +")
+    area_change = float(rest.split("area ")[1].split(" ±")[0])
+    assert area_change > 0  # a longer budget explores more in the one changed episode
