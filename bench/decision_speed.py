@@ -7,15 +7,18 @@ NF's choice) and the episode's wall time in process. Table 2, furnished_home_1 s
 sim), NF and the shipped L2E policy: the episode in process with the sensor as it was (one pymunk
 query per beam from Python, patched back in) and as it is (l2e.sim.raycast), in alternating runs,
 best of two; then end to end, `l2e explore` as a user runs it (interpreter start, imports, numba's
-cached code, the explorable area, the episode), best of three. One core, one torch thread.
+cached code, the explorable area, the episode), best of three: with the explorable area computed
+(`L2E_CACHE_DIR=none`) and read from its store (l2e.sim.explorable_store), alternating. One core, one torch thread.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -30,6 +33,7 @@ from l2e.evaluation.episode import evaluation_env, run_episode  # noqa: E402
 from l2e.evaluation.planners import make_planner  # noqa: E402
 from l2e.explore import explorer as explorer_module  # noqa: E402
 from l2e.sim import rangefinder as rangefinder_module  # noqa: E402
+from l2e.sim.explorable_store import CACHE_ENV  # noqa: E402
 from l2e.sim.homes import BUILTIN_HOMES  # noqa: E402
 from l2e.sim.raycast import query_rays  # noqa: E402
 
@@ -101,19 +105,23 @@ def episode_table() -> list[list]:
                 walls[variant].append(result.wall_s)
                 areas.add(round(result.explored_m2, 9))
         assert len(areas) == 1, f"{spec}: the two sensors gave different episodes {areas}"
-        end_to_end = []
-        for _ in range(3):
-            start = time.perf_counter()
-            subprocess.run([str(L2E_BIN), "explore", "--planner", spec, "--home", "furnished_home_1"],
-                           check=True, capture_output=True)  # fmt: skip
-            end_to_end.append(time.perf_counter() - start)
+        store = tempfile.mkdtemp(prefix="l2e_bench_store_")
+        end_to_end: dict[str, list[float]] = {"store off": [], "from the store": []}
+        for _ in range(3):  # alternating; the store's first run writes the mask, later ones read it
+            for variant, folder in (("store off", "none"), ("from the store", store)):
+                start = time.perf_counter()
+                subprocess.run([str(L2E_BIN), "explore", "--planner", spec, "--home", "furnished_home_1"],
+                               check=True, capture_output=True, env=os.environ | {CACHE_ENV: folder})  # fmt: skip
+                end_to_end[variant].append(time.perf_counter() - start)
+        shutil.rmtree(store, ignore_errors=True)
         for variant, values in walls.items():
             rows.append(
                 [spec, f"in process, {variant}", min(values), result.sim_time_s / min(values)]
             )
-        rows.append([spec, "end to end (l2e explore)", min(end_to_end),
-                     result.sim_time_s / min(end_to_end)])  # fmt: skip
-        print(rows[-3:], flush=True)
+        for variant, values in end_to_end.items():
+            rows.append([spec, f"end to end (l2e explore), explorable area {variant}", min(values),
+                         result.sim_time_s / min(values)])  # fmt: skip
+        print(rows[-4:], flush=True)
     return rows
 
 

@@ -3,6 +3,7 @@ run config, and bounded waits for the loops that run in threads."""
 
 from __future__ import annotations
 
+import os
 import socket
 import threading
 import time
@@ -20,8 +21,22 @@ from l2e.explore.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from l2e.explore.state import ROBOT_FEATURES, VIEWPOINT_FEATURES, StateConfig
 from l2e.runs.run_config import RunConfig
 from l2e.sim.env import SimConfig
+from l2e.sim.explorable_store import CACHE_ENV
 from l2e.sim.floorplan import FloorPlan, PlanBuilder
 from l2e.sim.raster import rasterize
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _explorable_store_of_the_session(tmp_path_factory):
+    """The explorable masks of a test run (and of the processes it starts) go to a folder of its
+    own, not to the user's cache: every run computes them afresh."""
+    previous = os.environ.get(CACHE_ENV)
+    os.environ[CACHE_ENV] = str(tmp_path_factory.mktemp("l2e_cache"))
+    yield
+    if previous is None:
+        os.environ.pop(CACHE_ENV, None)
+    else:
+        os.environ[CACHE_ENV] = previous
 
 
 def two_room_plan() -> FloorPlan:

@@ -16,11 +16,12 @@ from l2e.explore.navigation import NavigationConfig
 from l2e.explore.observation import EpisodeClock, observe
 from l2e.explore.state import ObservationSpec, StateConfig, current_goal_index, to_rgb
 from l2e.explore.viewpoints import ViewpointConfig
+from l2e.sim.explorable_store import cached_explorable_free
 from l2e.sim.floorplan import FloorPlan
 from l2e.sim.home_source import draw_home, resolve_home
 from l2e.sim.homegen import GeneratorConfig
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
-from l2e.sim.raster import explorable_free, rasterize, sample_start_pose
+from l2e.sim.raster import rasterize, sample_start_pose
 from l2e.sim.robot import RobotConfig
 from l2e.sim.simulated_robot import SimulatedRobot
 from l2e.sim.world import HomeWorld
@@ -315,13 +316,13 @@ class ExplorationEnv(gym.Env):
 
     def explorable(self) -> np.ndarray:
         """The free cells the sensor can see from where the robot can drive (`raster.explorable_free`,
-        computed once per home)."""
+        computed once per home and kept on disk: `l2e.sim.explorable_store`)."""
         key = (self.plan.name, self.config.generator, self.config.cell_size_m,
                self.config.robot.radius_m, self.sensor.config.max_range_m)  # fmt: skip
         if key not in _EXPLORABLE:
             if len(_EXPLORABLE) >= EXPLORABLE_CACHE_SIZE:
                 _EXPLORABLE.pop(next(iter(_EXPLORABLE)))
-            _EXPLORABLE[key] = explorable_free(self.raster, *key[3:])
+            _EXPLORABLE[key] = cached_explorable_free(self.raster, *key[3:])
         return _EXPLORABLE[key]
 
     @property
