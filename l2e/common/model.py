@@ -185,13 +185,21 @@ class WorldEncoder(nn.Module):
         self.path_channel = config.path_channel
         self.out_dim = config.image_feature_dim + config.robot_feature_dim
 
-    def forward(self, image_B1HW, robot_BF, positions_BK2=None) -> WorldFeatures:
+    def colours(self, image_B1HW: torch.Tensor) -> torch.Tensor:
+        """The CNN's input (B, 3 or 4, H, W): palette indices to RGB, and the path bit as a
+        channel. It holds no parameters, so a pass of the target network over the same images
+        can take the online network's (`sac_losses` does, saving one lookup per update)."""
         pixels = image_B1HW.squeeze(1)
         # palette indices to RGB: an embedding lookup (index_select) is 3x faster than advanced
         # indexing, with the same values (bench/learner_speed.py)
         rgb = F.embedding((pixels & PALETTE_MASK).long(), self.palette).permute(0, 3, 1, 2)
         if self.path_channel:
             rgb = torch.cat([rgb, (pixels & PATH_BIT).unsqueeze(1).float() / PATH_BIT], dim=1)
+        return rgb
+
+    def forward(self, image_B1HW, robot_BF, positions_BK2=None, colours=None) -> WorldFeatures:
+        """`colours`, when given, is `self.colours(image_B1HW)` computed already."""
+        rgb = self.colours(image_B1HW) if colours is None else colours
         image, local = self.image(rgb, positions_BK2)
         return WorldFeatures(torch.cat([image, self.robot(robot_BF)], dim=1), local)
 
@@ -383,9 +391,12 @@ class L2EModel(nn.Module):
         self.encoder = WorldEncoder(self.config)
         self.policy, self.qf1, self.qf2 = self._head(), self._head(), self._head()
 
-    def world(self, obs: dict[str, torch.Tensor]) -> WorldFeatures:
+    def world(
+        self, obs: dict[str, torch.Tensor], colours: torch.Tensor | None = None
+    ) -> WorldFeatures:
+        """`colours`: `encoder.colours(obs["image"])` when the caller has it (the same palette)."""
         positions = obs["viewpoints"][..., POSITION_COLUMNS] if self.config.local_features else None
-        return self.encoder(obs["image"], obs["robot"], positions)
+        return self.encoder(obs["image"], obs["robot"], positions, colours)
 
     def policy_logits(self, world, obs) -> torch.Tensor:
         mask = obs["action_mask"].bool()

@@ -114,7 +114,7 @@ class Learner:
         self.demos = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self.holdout = ReplayBuffer(config.replay_capacity, image_size_px, max_viewpoints)
         self._windows: dict[int, NStepWindow | HeldGoalWindow] = {}
-        self.bc_optimizer = torch.optim.Adam(self.model.parameters(), lr=config.bc.lr)
+        self.bc_optimizer = torch.optim.Adam(self.model.parameters(), lr=config.bc.lr, foreach=True)
         self.version = 0
         self.bc_updates = 0
         self.sac_updates = 0
@@ -183,12 +183,14 @@ class Learner:
             *self.model.qf1.parameters(),
             *self.model.qf2.parameters(),
         ]
-        self.critic_optimizer = torch.optim.Adam(critic_params, lr=c.critic_lr)
-        self.actor_optimizer = torch.optim.Adam(self.model.policy.parameters(), lr=c.actor_lr)
+        self.critic_optimizer = torch.optim.Adam(critic_params, lr=c.critic_lr, foreach=True)
+        self.actor_optimizer = torch.optim.Adam(
+            self.model.policy.parameters(), lr=c.actor_lr, foreach=True
+        )
         self.log_alpha = torch.tensor(
             float(np.log(c.initial_alpha)), requires_grad=True, device=self.device
         )
-        self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=c.alpha_lr)
+        self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=c.alpha_lr, foreach=True)
 
     def sac_step(self) -> dict:
         assert self.phase == "sac", "call finish_bc() before sac_step()"

@@ -77,9 +77,11 @@ def sac_losses(
     discount = config.gamma ** batch["horizon"] if "horizon" in batch else config.gamma
 
     with torch.no_grad():
-        next_world = model.world(next_obs)
+        # one palette lookup for both passes over s': the colours hold no parameters
+        next_colours = model.encoder.colours(next_obs["image"])
+        next_world = model.world(next_obs, next_colours)
         next_probs, next_log_pi = masked_policy(model.policy_logits(next_world, next_obs))
-        target_world = target.world(next_obs)
+        target_world = target.world(next_obs, next_colours)
         qf1_next_target, qf2_next_target = target.q_values(target_world, next_obs)
         # use action probabilities instead of sampling: the expectation is exact for discrete actions
         min_qf_next_target = next_probs * (
@@ -125,5 +127,11 @@ SAC_METRICS = ("losses/qf_loss", "losses/actor_loss", "losses/alpha", "losses/en
 
 @torch.no_grad()
 def polyak_update(model: L2EModel, target: L2EModel, tau: float) -> None:
-    for param, target_param in zip(model.parameters(), target.parameters(), strict=True):
-        target_param.mul_(1.0 - tau).add_(param, alpha=tau)
+    """target <- (1 - tau) target + tau model, all tensors in two fused calls (the same
+    multiply and add per element as a loop over them, bit for bit; 116 tensors in the attention
+    model, where the loop cost about 2 ms per update)."""
+    params, targets = list(model.parameters()), list(target.parameters())
+    if len(params) != len(targets):
+        raise ValueError(f"model has {len(params)} parameter tensors, target {len(targets)}")
+    torch._foreach_mul_(targets, 1.0 - tau)
+    torch._foreach_add_(targets, params, alpha=tau)

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from l2e.common.model import L2EModel, ModelConfig, masked_policy
-from l2e.explore.state import POSITION_COLUMNS
+from l2e.explore.state import PATH_BIT, POSITION_COLUMNS
 from tests.conftest import TINY, _obs
 
 TINY_ATTENTION = replace(TINY, scoring="attention", token_dim=8, attention_heads=2)
@@ -301,3 +301,17 @@ def test_the_palette_lookup_gives_the_colours_of_the_palette():
         / 255
     )
     torch.testing.assert_close(seen["rgb"], expected.permute(0, 3, 1, 2), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("path_channel", [False, True])
+def test_colours_computed_once_serve_another_network_of_the_same_config(path_channel):
+    """sac_losses gives the target network the online one's colours of s': the same features."""
+    config = replace(TINY, path_channel=path_channel)
+    online, target = L2EModel(config), L2EModel(config)
+    obs = _obs(3, 5, [5, 2, 1])
+    obs["image"][0, 0, :3] |= PATH_BIT  # a path to read where there is a path channel
+    colours = online.encoder.colours(obs["image"])
+    assert colours.shape[1] == 3 + path_channel
+    for model in (online, target):
+        own, shared = model.world(obs), model.world(obs, colours)
+        assert torch.equal(own.vector, shared.vector)

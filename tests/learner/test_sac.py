@@ -183,6 +183,8 @@ def test_polyak_update_moves_the_target_by_tau():
     polyak_update(model, target, tau=0.25)
     for old, new, online in zip(before, target.parameters(), model.parameters(), strict=True):
         torch.testing.assert_close(new, 0.75 * old + 0.25 * online)
+        # the fused update is the per-tensor multiply and add, bit for bit
+        assert torch.equal(new, old.mul(0.75).add(online, alpha=0.25))
 
 
 def test_alphas_gradient_is_alpha_times_the_entropy_gap_averaged():
