@@ -6,13 +6,17 @@ inference per decision.
 Variants, each a fresh Learner on the same random batches (96 px palette images by default, the
 training size of deploy/train_mix_plans.yaml; K_max = 32 with 12 valid viewpoints, a typical state):
 - `before`: the palette looked up by advanced indexing and the scoring nets' first layer on whole
-  [world, viewpoint] rows, as until this change (re-created here by patching the model);
+  [world, viewpoint] rows, as until 2026-12-16 (re-created here by patching the model), and
+  unfused as below;
 - `now`: the embedding lookup and the split first layer (the same numbers; tests/common/test_model.py);
 - `now + compile`: `learner.compile: true` (its compile time is reported apart);
 - `now, attention head`: `model.scoring: attention` (2 layers, 64-wide tokens, 4 heads), the
   viewpoints attending to each other before they are scored (#26's lever), without compile;
 - `now, attention + relative`: the same with `model.attention_relative: true`, each head's
-  attention biased by the pairs' offsets and distances.
+  attention biased by the pairs' offsets and distances;
+- `unfused` and `unfused, attention head`: `now` and `now, attention head` as the learner ran
+  until 2026-12-24 (each network's own palette lookup of s', Polyak and Adam one tensor at a
+  time), the same numbers bit for bit.
 Each rate is the best of three timed blocks (the machine is shared: the best is the least disturbed).
 """
 
@@ -36,6 +40,7 @@ from l2e.common import model as model_module  # noqa: E402
 from l2e.common.model import ModelConfig, WorldFeatures  # noqa: E402
 from l2e.common.spec import Batch  # noqa: E402
 from l2e.explore.state import PALETTE_MASK, PATH_BIT, VIEWPOINT_FEATURES  # noqa: E402
+from l2e.learner import learner as learner_module  # noqa: E402
 from l2e.learner.learner import Learner, LearnerConfig  # noqa: E402
 
 K, VALID = 32, 12
@@ -56,7 +61,7 @@ def random_batch(n: int, rng, image_px: int = 96) -> Batch:
     return Batch(obs, action, rng.random(n).astype(np.float32), obs, np.zeros(n, np.float32))
 
 
-def _before_encoder(self, image_B1HW, robot_BF, positions_BK2=None):
+def _before_encoder(self, image_B1HW, robot_BF, positions_BK2=None, colours=None):
     pixels = image_B1HW.long().squeeze(1)
     rgb = self.palette[pixels & PALETTE_MASK].permute(0, 3, 1, 2)
     if self.path_channel:
@@ -93,6 +98,42 @@ def before():
         model_module.WorldEncoder.forward, model_module.ScoringHead.forward = saved
 
 
+def _own_colours_encoder(self, image_B1HW, robot_BF, positions_BK2=None, colours=None):
+    """Each network looks its colours up itself, as until 2026-12-24."""
+    return UNFUSED_SAVED["encoder"](self, image_B1HW, robot_BF, positions_BK2)
+
+
+@torch.no_grad()
+def _loop_polyak(model, target, tau):
+    """Polyak one tensor at a time, as until 2026-12-24."""
+    for param, target_param in zip(model.parameters(), target.parameters(), strict=True):
+        target_param.mul_(1.0 - tau).add_(param, alpha=tau)
+
+
+UNFUSED_SAVED: dict = {}
+
+
+@contextlib.contextmanager
+def unfused():
+    """The learner as it ran until 2026-12-24: a palette lookup per network, Polyak and Adam one
+    tensor at a time (the same numbers, bit for bit; the Adams are set back in `unfuse_adam`)."""
+    UNFUSED_SAVED["encoder"] = model_module.WorldEncoder.forward
+    UNFUSED_SAVED["polyak"] = learner_module.polyak_update
+    model_module.WorldEncoder.forward = _own_colours_encoder
+    learner_module.polyak_update = _loop_polyak
+    try:
+        yield
+    finally:
+        model_module.WorldEncoder.forward = UNFUSED_SAVED["encoder"]
+        learner_module.polyak_update = UNFUSED_SAVED["polyak"]
+
+
+def unfuse_adam(learner: Learner) -> None:
+    for optimizer in (learner.critic_optimizer, learner.actor_optimizer, learner.alpha_optimizer):
+        for group in optimizer.param_groups:
+            group["foreach"] = False
+
+
 def rate(fn, repeats: int) -> float:
     """Calls per second: the best of three blocks of `repeats` calls."""
     fn()
@@ -116,8 +157,8 @@ def main() -> None:
     data = random_batch(1024, rng, args.image)
     rows = []
     for threads in [int(t) for t in args.threads.split(",")]:
-        variants = ("before", "now", "now + compile", "now, attention head",
-                    "now, attention + relative")  # fmt: skip
+        variants = ("before", "unfused", "now", "now + compile", "unfused, attention head",
+                    "now, attention head", "now, attention + relative")  # fmt: skip
         for variant in variants:
             model = ModelConfig(
                 scoring="attention" if "attention" in variant else "mlp",
@@ -126,10 +167,17 @@ def main() -> None:
             config = LearnerConfig(model=model, threads=threads, replay_capacity=1024,
                                    compile=variant.endswith("compile"))  # fmt: skip
             config = replace(config, sac=replace(config.sac, batch_size=args.batch))
-            with before() if variant == "before" else contextlib.nullcontext():
+            patches = {"before": (unfused, before), "unfused": (unfused,)}.get(
+                variant.split(",")[0], ()
+            )
+            with contextlib.ExitStack() as stack:
+                for patch in patches:
+                    stack.enter_context(patch())
                 learner = Learner(config, args.image, K)
                 learner.add_demonstrations(data)
                 learner.finish_bc()
+                if patches:
+                    unfuse_adam(learner)
                 start = time.perf_counter()
                 learner.sac_step()  # compiles, when it does
                 first_s = time.perf_counter() - start
