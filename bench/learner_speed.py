@@ -98,9 +98,13 @@ def before():
         model_module.WorldEncoder.forward, model_module.ScoringHead.forward = saved
 
 
+_ENCODER_FORWARD = model_module.WorldEncoder.forward
+"""the encoder as it is, which takes colours computed by another network"""
+
+
 def _own_colours_encoder(self, image_B1HW, robot_BF, positions_BK2=None, colours=None):
     """Each network looks its colours up itself, as until 2026-12-24."""
-    return UNFUSED_SAVED["encoder"](self, image_B1HW, robot_BF, positions_BK2)
+    return _ENCODER_FORWARD(self, image_B1HW, robot_BF, positions_BK2)
 
 
 @torch.no_grad()
@@ -110,22 +114,19 @@ def _loop_polyak(model, target, tau):
         target_param.mul_(1.0 - tau).add_(param, alpha=tau)
 
 
-UNFUSED_SAVED: dict = {}
-
-
 @contextlib.contextmanager
 def unfused():
     """The learner as it ran until 2026-12-24: a palette lookup per network, Polyak and Adam one
     tensor at a time (the same numbers, bit for bit; the Adams are set back in `unfuse_adam`)."""
-    UNFUSED_SAVED["encoder"] = model_module.WorldEncoder.forward
-    UNFUSED_SAVED["polyak"] = learner_module.polyak_update
-    model_module.WorldEncoder.forward = _own_colours_encoder
-    learner_module.polyak_update = _loop_polyak
+    saved = model_module.WorldEncoder.forward, learner_module.polyak_update
+    model_module.WorldEncoder.forward, learner_module.polyak_update = (
+        _own_colours_encoder,
+        _loop_polyak,
+    )
     try:
         yield
     finally:
-        model_module.WorldEncoder.forward = UNFUSED_SAVED["encoder"]
-        learner_module.polyak_update = UNFUSED_SAVED["polyak"]
+        model_module.WorldEncoder.forward, learner_module.polyak_update = saved
 
 
 def unfuse_adam(learner: Learner) -> None:
