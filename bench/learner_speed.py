@@ -14,9 +14,16 @@ training size of deploy/train_mix_plans.yaml; K_max = 32 with 12 valid viewpoint
   viewpoints attending to each other before they are scored (#26's lever), without compile;
 - `now, attention + relative`: the same with `model.attention_relative: true`, each head's
   attention biased by the pairs' offsets and distances;
-- `unfused` and `unfused, attention head`: `now` and `now, attention head` as the learner ran
-  until 2026-12-24 (each network's own palette lookup of s', Polyak and Adam one tensor at a
-  time), the same numbers bit for bit.
+- `unfused` and `unfused, attention head`: as the learner ran until 2026-12-24 (each network's
+  own palette lookup of s', Polyak and Adam one tensor at a time), and indexed as below, the same
+  numbers bit for bit;
+- `indexed`, `indexed + compile` and `indexed, attention head`: as at commit 4bfa57c (the heads
+  gather rows by advanced indexing, whose gradient pass is an accumulating index_put, and the
+  first stage's max pooled on its channels-last map); `now` gathers with index_select (the same
+  bits) and pools that max on a contiguous copy (the same values; gradients differ in the last
+  bits, from the order autograd sums a map's gradients in);
+- `now, attention + compile`: the attention head with the image encoder compiled, as the
+  attention configs train (deploy/experiments/train_mix_plans_attention.yaml).
 Each rate is the best of three timed blocks (the machine is shared: the best is the least disturbed).
 """
 
@@ -31,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 sys.path.insert(0, str(Path(__file__).parent))
 from common import add_out, report  # noqa: E402
@@ -98,6 +106,82 @@ def before():
         model_module.WorldEncoder.forward, model_module.ScoringHead.forward = saved
 
 
+def _indexed_cnn(self, rgb_BCHW, positions_BK2=None):
+    pooled, local, x = [], [], rgb_BCHW
+    grid = None if positions_BK2 is None else (positions_BK2.flip(-1) * 2 - 1).unsqueeze(2)
+    for index, stage in enumerate(self.stages):
+        x = F.relu(stage(x))
+        pooled += [x.mean(dim=(2, 3)), x.amax(dim=(2, 3))]
+        if grid is not None and index < model_module.LOCAL_STAGES:
+            sampled = F.grid_sample(x, grid, mode="bilinear", align_corners=False)
+            local.append(sampled.squeeze(3).transpose(1, 2))
+    vector = F.relu(self.project(torch.cat(pooled, dim=1)))
+    return vector, (torch.cat(local, dim=2) if local else None)
+
+
+def _indexed_head(self, world, viewpoints_BKF, mask_BK):
+    b, k, _ = viewpoints_BKF.shape
+    batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
+    local = None if world.local is None else world.local[batch_index, slot_index]
+    rows = self.inputs(viewpoints_BKF[batch_index, slot_index], local)
+    first = self.net[0]
+    world_dim = world.vector.shape[1]
+    per_state = F.linear(world.vector, first.weight[:, :world_dim], first.bias)
+    per_row = F.linear(rows, first.weight[:, world_dim:])
+    hidden = self.net[1:](per_state[batch_index] + per_row)
+    scores = world.vector.new_zeros(b, k)
+    scores[batch_index, slot_index] = hidden.squeeze(1)
+    return scores
+
+
+def _indexed_attention(self, world, viewpoints_BKF, mask_BK):
+    k_max = mask_BK.shape[1]
+    valid_slots = mask_BK.any(dim=0).nonzero()
+    k = int(valid_slots[-1]) + 1 if len(valid_slots) else 1
+    viewpoints_BKF, mask_BK = viewpoints_BKF[:, :k], mask_BK[:, :k]
+    local = None if world.local is None else world.local[:, :k]
+    b = mask_BK.shape[0]
+    ignored = ~mask_BK
+    ignored[:, 0] &= mask_BK.any(dim=1)
+    rows, slots = (~ignored).nonzero(as_tuple=True)
+    local = None if local is None else local[rows, slots]
+    tokens = self.embed(self.inputs(viewpoints_BKF[rows, slots], local))
+    tokens = tokens + self.world(world.vector)[rows]
+    if self.pair_bias is None:
+        attend = ~ignored[:, None, None, :]
+    else:
+        attend = self._pair_mask(viewpoints_BKF, ignored)
+    for layer in self.attention.layers:
+        attention, normed = layer.self_attn, layer.norm1(tokens)
+        d = normed.shape[1]
+        qkv_N3D = F.linear(normed, attention.in_proj_weight, attention.in_proj_bias)
+        qkv_BK3D = qkv_N3D.new_zeros(b, k, 3 * d).index_put((rows, slots), qkv_N3D)
+        q, key, value = qkv_BK3D.view(b, k, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4)
+        out_BHKd = F.scaled_dot_product_attention(q, key, value, attn_mask=attend)
+        tokens = tokens + attention.out_proj(out_BHKd.transpose(1, 2).reshape(b, k, d)[rows, slots])
+        tokens = tokens + layer.linear2(F.relu(layer.linear1(layer.norm2(tokens))))
+    packed = self.score(tokens).squeeze(1)
+    scores = packed.new_zeros(b, k_max).index_put((rows, slots), packed)
+    return scores.masked_fill(F.pad(~mask_BK, (0, k_max - k), value=True), 0.0)
+
+
+@contextlib.contextmanager
+def indexed():
+    """The model as at 4bfa57c: rows gathered by advanced indexing, the first stage's max
+    reduced on its channels-last map (the same values)."""
+    classes = model_module.SmallCNN, model_module.ScoringHead, model_module.AttentionScoringHead
+    saved = [cls.forward for cls in classes]
+    for cls, forward in zip(
+        classes, (_indexed_cnn, _indexed_head, _indexed_attention), strict=True
+    ):
+        cls.forward = forward
+    try:
+        yield
+    finally:
+        for cls, forward in zip(classes, saved, strict=True):
+            cls.forward = forward
+
+
 _ENCODER_FORWARD = model_module.WorldEncoder.forward
 """the encoder as it is, which takes colours computed by another network"""
 
@@ -158,8 +242,9 @@ def main() -> None:
     data = random_batch(1024, rng, args.image)
     rows = []
     for threads in [int(t) for t in args.threads.split(",")]:
-        variants = ("before", "unfused", "now", "now + compile", "unfused, attention head",
-                    "now, attention head", "now, attention + relative")  # fmt: skip
+        variants = ("before", "unfused", "indexed", "now", "indexed + compile", "now + compile",
+                    "unfused, attention head", "indexed, attention head", "now, attention head",
+                    "now, attention + compile", "now, attention + relative")  # fmt: skip
         for variant in variants:
             model = ModelConfig(
                 scoring="attention" if "attention" in variant else "mlp",
@@ -168,16 +253,18 @@ def main() -> None:
             config = LearnerConfig(model=model, threads=threads, replay_capacity=1024,
                                    compile=variant.endswith("compile"))  # fmt: skip
             config = replace(config, sac=replace(config.sac, batch_size=args.batch))
-            patches = {"before": (unfused, before), "unfused": (unfused,)}.get(
-                variant.split(",")[0], ()
-            )
+            patches = {
+                "before": (unfused, indexed, before),
+                "unfused": (unfused, indexed),
+                "indexed": (indexed,),
+            }.get(variant.split(",")[0].split(" +")[0], ())
             with contextlib.ExitStack() as stack:
                 for patch in patches:
                     stack.enter_context(patch())
                 learner = Learner(config, args.image, K)
                 learner.add_demonstrations(data)
                 learner.finish_bc()
-                if patches:
+                if unfused in patches:
                     unfuse_adam(learner)
                 start = time.perf_counter()
                 learner.sac_step()  # compiles, when it does

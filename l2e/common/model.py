@@ -116,6 +116,34 @@ class WorldFeatures(NamedTuple):
         )
 
 
+class _SpatialMax(torch.autograd.Function):
+    """`x.amax(dim=(2, 3))` of a channels-last map, reduced on a contiguous copy.
+
+    The convolutions hand on channels-last maps (the colours are channels-last), and torch's max
+    over a 16-channel channels-last map takes a slow reduction (2.1 ms at batch 128, 24 x 24),
+    3x slower than on a contiguous copy. The gradient is amax's own, computed here on the
+    channels-last input so that it keeps the layout the convolutions' gradient pass expects:
+    `grad / ties * (x == max)`, the same bits as `x.amax` (tests/common/test_model.py)."""
+
+    @staticmethod
+    def forward(ctx, x_BCHW: torch.Tensor) -> torch.Tensor:
+        peak_BC = x_BCHW.contiguous().amax(dim=(2, 3))
+        ctx.save_for_backward(x_BCHW, peak_BC)
+        return peak_BC
+
+    @staticmethod
+    def backward(ctx, grad_BC: torch.Tensor) -> torch.Tensor:
+        x_BCHW, peak_BC = ctx.saved_tensors
+        at_peak = x_BCHW == peak_BC[:, :, None, None]
+        ties = at_peak.contiguous().sum(dim=(2, 3), keepdim=True)
+        return grad_BC[:, :, None, None] / ties * at_peak
+
+
+def spatial_max(x_BCHW: torch.Tensor) -> torch.Tensor:
+    """The max of each channel over the map (B, C); see _SpatialMax."""
+    return _SpatialMax.apply(x_BCHW)
+
+
 class SmallCNN(nn.Module):
     """Strided convolutions; global average and max pooling of every stage (multi-stage pooling)."""
 
@@ -136,7 +164,8 @@ class SmallCNN(nn.Module):
         grid = None if positions_BK2 is None else (positions_BK2.flip(-1) * 2 - 1).unsqueeze(2)
         for index, stage in enumerate(self.stages):
             x = F.relu(stage(x))
-            pooled += [x.mean(dim=(2, 3)), x.amax(dim=(2, 3))]
+            peak = spatial_max(x) if index == 0 else x.amax(dim=(2, 3))
+            pooled += [x.mean(dim=(2, 3)), peak]
             if grid is not None and index < LOCAL_STAGES:
                 sampled = F.grid_sample(x, grid, mode="bilinear", align_corners=False)
                 local.append(sampled.squeeze(3).transpose(1, 2))  # (B, K, C)
@@ -224,6 +253,14 @@ class ViewpointInputs:
         return torch.cat(parts, dim=-1)
 
 
+def slot_rows(tensor_BK_, packed_slots_N: torch.Tensor) -> torch.Tensor:
+    """The rows (N, ...) of a (B, K, ...) tensor at `packed_slots_N` (b * K + k), by
+    `index_select`: the same values as indexing with (b, k), and a gradient pass that is an
+    `index_add` where advanced indexing's is an accumulating `index_put`, several times slower on
+    a CPU (bench/learner_speed.py); the sums come out bit for bit the same."""
+    return tensor_BK_.flatten(0, 1).index_select(0, packed_slots_N)
+
+
 class ScoringHead(nn.Module):
     """One score per viewpoint from [world feature, viewpoint feature (, local feature)], 2 hidden
     ReLU layers."""
@@ -250,7 +287,9 @@ class ScoringHead(nn.Module):
         """Scores (B, K); masked entries are 0 and never computed."""
         b, k, _ = viewpoints_BKF.shape
         batch_index, slot_index = mask_BK.nonzero(as_tuple=True)
-        local = None if world.local is None else world.local[batch_index, slot_index]
+        local = (
+            None if world.local is None else slot_rows(world.local, batch_index * k + slot_index)
+        )
         rows = self.inputs(viewpoints_BKF[batch_index, slot_index], local)
         # The first layer on [world, viewpoint] rows is split in two: the world's part once per
         # state, then added to each of its viewpoints' rows, not once per viewpoint (the same
@@ -259,7 +298,9 @@ class ScoringHead(nn.Module):
         world_dim = world.vector.shape[1]
         per_state = F.linear(world.vector, first.weight[:, :world_dim], first.bias)
         per_row = F.linear(rows, first.weight[:, world_dim:])
-        hidden = self.net[1:](per_state[batch_index] + per_row)
+        # index_select, not per_state[batch_index]: the same rows, and its gradient pass sums
+        # them with index_add, 1.15x faster per SAC update than indexing's index_put (slot_rows)
+        hidden = self.net[1:](per_state.index_select(0, batch_index) + per_row)
         scores = world.vector.new_zeros(b, k)
         scores[batch_index, slot_index] = hidden.squeeze(1)
         return scores
@@ -335,9 +376,10 @@ class AttentionScoringHead(nn.Module):
         # projections, feed-forward, score) runs on them alone, not on the padding slots; only
         # the attention itself runs on (B, K) slots, padded keys excluded by the mask
         rows, slots = (~ignored).nonzero(as_tuple=True)
-        local = None if local is None else local[rows, slots]
+        packed_slots = rows * k + slots  # each token's place among the (B * K) slots
+        local = None if local is None else slot_rows(local, packed_slots)
         tokens = self.embed(self.inputs(viewpoints_BKF[rows, slots], local))
-        tokens = tokens + self.world(world.vector)[rows]
+        tokens = tokens + self.world(world.vector).index_select(0, rows)
         if self.pair_bias is None:
             attend = ~ignored[:, None, None, :]  # (B, 1, 1, K): True where a key takes part
         else:
@@ -347,23 +389,23 @@ class AttentionScoringHead(nn.Module):
             # its parameters are the ones used, so checkpoints and the module's own forward agree
             # (tests/common/test_model.py compares the two)
             tokens = tokens + self._self_attention(
-                layer, layer.norm1(tokens), rows, slots, b, k, attend
+                layer, layer.norm1(tokens), packed_slots, b, k, attend
             )
             tokens = tokens + layer.linear2(F.relu(layer.linear1(layer.norm2(tokens))))
         packed = self.score(tokens).squeeze(1)
         scores = packed.new_zeros(b, k_max).index_put((rows, slots), packed)
         return scores.masked_fill(F.pad(~mask_BK, (0, k_max - k), value=True), 0.0)
 
-    def _self_attention(self, layer, tokens_ND, rows, slots, b: int, k: int, attend):
+    def _self_attention(self, layer, tokens_ND, packed_slots, b: int, k: int, attend):
         """Multi-head self-attention of packed tokens: the projections on the N tokens, the
         scaled dot products on their (B, K) slots"""
         attention = layer.self_attn
         d = tokens_ND.shape[1]
         qkv_N3D = F.linear(tokens_ND, attention.in_proj_weight, attention.in_proj_bias)
-        qkv_BK3D = qkv_N3D.new_zeros(b, k, 3 * d).index_put((rows, slots), qkv_N3D)
+        qkv_BK3D = qkv_N3D.new_zeros(b * k, 3 * d).index_copy(0, packed_slots, qkv_N3D)
         q, key, value = qkv_BK3D.view(b, k, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4)
         out_BHKd = F.scaled_dot_product_attention(q, key, value, attn_mask=attend)
-        out_ND = out_BHKd.transpose(1, 2).reshape(b, k, d)[rows, slots]
+        out_ND = slot_rows(out_BHKd.transpose(1, 2).reshape(b, k, d), packed_slots)
         return attention.out_proj(out_ND)
 
     def _pair_mask(self, viewpoints_BKF: torch.Tensor, ignored_BK: torch.Tensor) -> torch.Tensor:

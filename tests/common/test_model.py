@@ -315,3 +315,32 @@ def test_colours_computed_once_serve_another_network_of_the_same_config(path_cha
     for model in (online, target):
         own, shared = model.world(obs), model.world(obs, colours)
         assert torch.equal(own.vector, shared.vector)
+
+
+def test_the_spatial_max_is_amax_in_values_and_gradients_ties_included():
+    from l2e.common.model import spatial_max
+
+    # a channels-last map as the convolutions give it, quantized so that many cells tie for the
+    # max (a uniform stretch of the map does): amax shares the gradient among them equally
+    x = (torch.rand(4, 16, 6, 6) * 4).round().to(memory_format=torch.channels_last)
+    x[0, 0] = 0.0  # a dead channel: every cell ties
+    x.requires_grad_()
+    grad = torch.randn(4, 16)
+    expected = torch.autograd.grad(x.amax(dim=(2, 3)), x, grad)[0]
+    got = torch.autograd.grad(spatial_max(x), x, grad)[0]
+    assert torch.equal(spatial_max(x), x.amax(dim=(2, 3)))
+    assert torch.equal(got, expected)
+    assert got.is_contiguous(memory_format=torch.channels_last)
+
+
+def test_slot_rows_are_the_indexed_slots_in_values_and_gradients():
+    from l2e.common.model import slot_rows
+
+    x = torch.randn(3, 5, 4, requires_grad=True)
+    b, s = torch.tensor([0, 0, 1, 2, 2]), torch.tensor([1, 4, 0, 2, 3])
+    rows = slot_rows(x, b * 5 + s)
+    assert torch.equal(rows, x[b, s])
+    grad = torch.randn(5, 4)
+    assert torch.equal(
+        torch.autograd.grad(rows, x, grad)[0], torch.autograd.grad(x[b, s], x, grad)[0]
+    )
