@@ -168,6 +168,9 @@ table2-eval: setup
 # at 1x no rule reaches 90 %), and with the wide and lidar sensors at budgets where the rules do not
 # map the homes (SENSOR_SCALE); the rules' episodes come from make baselines where they were played
 # on the same seeds and budgets. Then the table over the seeds (runs/goals/table.md).
+# GOAL_SET passes overrides to every bench, the rules' included: make baselines played them with
+# the defaults, so with GOAL_SET (or where make baselines has not run) they are played here, e.g.
+# make goals GOAL_RUNS="train_mix_plans_attention_hold_path_defaults ..." GOAL_SET="--set sim.progress_along_path=true"
 GOAL_RUNS ?= train_mix_plans_tour train_mix_plans_tour_seed1 train_mix_plans_tour_seed2
 # how each is played: l2e (as trained, re-deciding every second), l2e-better or l2e-hold (its goal kept)
 GOAL_PLANNER ?= l2e
@@ -177,13 +180,17 @@ GOAL_REFERENCE ?= l2e:l2e/checkpoints/l2e_default.pt
 GOAL_PLAYED = $(GOAL_POLICIES)$(if $(GOAL_REFERENCE),$(comma)$(GOAL_REFERENCE))
 GOAL_OUT ?= runs/goals
 SENSOR_SCALE ?= 0.25
+GOAL_SET ?=
+# the planners of one goal bench: the policies with make baselines' episodes ($(1)) and the rules
+# that it lacks ($(2), may be empty), or, with GOAL_SET or without that file, every rule played here
+goal_planners = $(if $(and $(wildcard $(1)),$(if $(GOAL_SET),,y)),--planners $(if $(2),$(2)$(comma))$(GOAL_PLAYED) --include $(1),--planners $(RULES)$(comma)$(GOAL_PLAYED))
 goals: setup
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(GOAL_PLAYED) --include runs/baselines/episodes.json --out $(GOAL_OUT)/homes
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(RULES),$(GOAL_PLAYED) --budget-scale 0.5 --out $(GOAL_OUT)/tight
-	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 --planners $(GOAL_PLAYED) --include runs/baselines_plans/episodes.json --out $(GOAL_OUT)/plans
-	$(BIN)/l2e bench --homes large --seeds 1 --budget-scale 6 --planners ig,$(GOAL_PLAYED) --include runs/baselines_large_long/episodes.json --out $(GOAL_OUT)/large
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor wide --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) --out $(GOAL_OUT)/wide
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor lidar --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) --out $(GOAL_OUT)/lidar
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) $(call goal_planners,runs/baselines/episodes.json,) $(GOAL_SET) --out $(GOAL_OUT)/homes
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(RULES),$(GOAL_PLAYED) --budget-scale 0.5 $(GOAL_SET) --out $(GOAL_OUT)/tight
+	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 $(call goal_planners,runs/baselines_plans/episodes.json,) $(GOAL_SET) --out $(GOAL_OUT)/plans
+	$(BIN)/l2e bench --homes large --seeds 1 --budget-scale 6 $(call goal_planners,runs/baselines_large_long/episodes.json,ig) $(GOAL_SET) --out $(GOAL_OUT)/large
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor wide --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) $(GOAL_SET) --out $(GOAL_OUT)/wide
+	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor lidar --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) $(GOAL_SET) --out $(GOAL_OUT)/lidar
 	$(MAKE) goal-table
 
 goal-table: setup

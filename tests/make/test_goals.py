@@ -1,0 +1,52 @@
+"""The Makefile's `goals` target as make expands it (`make -n`, nothing run): where the rules'
+episodes come from. A rule played under other settings than the policies would make every
+margin in the goal table meaningless, so the expansion is checked, not trusted."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+MAKEFILE = Path(__file__).parents[2] / "Makefile"
+RULES = "nf,ig,nfig,rs,tour"
+
+pytestmark = pytest.mark.skipif(shutil.which("make") is None, reason="needs GNU make")
+
+
+def _benches(cwd: Path, *variables: str) -> list[str]:
+    out = subprocess.run(
+        ["make", "-n", "-o", "setup", "-f", str(MAKEFILE), "goals", "BIN=bin", "GOAL_RUNS=a b", *variables],
+        cwd=cwd, capture_output=True, text=True, timeout=60, check=False,
+    ).stdout  # fmt: skip
+    # (the recursive `$(MAKE) goal-table` at the end fails here, where there is no ./Makefile:
+    # only the bench lines before it are read)
+    return [line for line in out.splitlines() if line.startswith("bin/l2e bench")]
+
+
+def test_without_make_baselines_every_bench_plays_the_rules(tmp_path):
+    benches = _benches(tmp_path)
+    assert len(benches) == 6
+    assert all(f"--planners {RULES},l2e:runs/a/best.pt,l2e:runs/b/best.pt" in b for b in benches)
+    assert not any("--include" in b for b in benches)
+
+
+def test_make_baselines_episodes_are_included_at_the_defaults(tmp_path):
+    for folder in ("baselines", "baselines_plans", "baselines_large_long"):
+        (tmp_path / "runs" / folder).mkdir(parents=True)
+        (tmp_path / "runs" / folder / "episodes.json").write_text("[]")
+    homes, _, plans, large, *_ = _benches(tmp_path)
+    assert "--planners l2e:runs/a/best.pt" in homes and "--include runs/baselines/" in homes
+    assert "--include runs/baselines_plans/" in plans
+    # the long large-suite baselines lack IG, which is played beside the policies
+    assert "--planners ig,l2e:runs/a/best.pt" in large
+    assert "--include runs/baselines_large_long/" in large
+
+
+def test_overrides_reach_every_bench_and_the_rules_are_played_under_them(tmp_path):
+    (tmp_path / "runs" / "baselines").mkdir(parents=True)
+    (tmp_path / "runs" / "baselines" / "episodes.json").write_text("[]")
+    benches = _benches(tmp_path, "GOAL_SET=--set sim.progress_along_path=true")
+    assert all("--set sim.progress_along_path=true" in b for b in benches)
+    assert all(f"--planners {RULES}," in b for b in benches)
+    assert not any("--include" in b for b in benches)
