@@ -68,6 +68,17 @@ def cmd_launch(args) -> int:
             file=sys.stderr,
         )
         return 1
+    if "stopped" in summary:
+        # not 0: a chain such as `make train-many` (launch && pick-epoch) must not select
+        # snapshots of a run cut short, nor count it trained
+        status = summary.get("status", {})
+        where = f" at {status['sac_env_steps']} SAC env steps" if "sac_env_steps" in status else ""
+        print(
+            f"l2e launch: stopped {summary['stopped']}{where}, before the schedule finished; "
+            f"`l2e launch ... --run-id {Path(summary['run_dir']).name} --resume` goes on",
+            file=sys.stderr,
+        )
+        return 128 + summary["signal"] if summary.get("signal") else 3
     return 0
 
 

@@ -1,7 +1,9 @@
 """Start 1 learner + N actors from a deploy config, show live progress, restart crashed actors.
 
 Ctrl-C or SIGTERM stops everything within seconds: children get SIGTERM (they finalize their
-MCAP files and the learner checkpoints), then SIGKILL after a grace period.
+MCAP files and the learner checkpoints), then SIGKILL after a grace period. The summary says why
+the run ended: the schedule finished, a failure, or a stop before the end (`stopped`), so that a
+caller does not take a cut run for a trained one.
 """
 
 from __future__ import annotations
@@ -108,9 +110,15 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
         # a fresh secret for this run's processes, passed down in their environment, never on disk
         os.environ[SECRET_ENV] = secrets.token_hex(32)
     stop = stop or threading.Event()
+    signalled: list[int] = []
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, lambda *_: stop.set())
-        signal.signal(signal.SIGINT, lambda *_: stop.set())
+
+        def on_signal(signum, _frame) -> None:
+            signalled.append(signum)
+            stop.set()
+
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
     base = [sys.executable, "-m", "l2e.cli"]
     common = [str(resolved), "--run-dir", str(run_dir)]
     learner = Child("learner", [*base, "learner", *common, *(["--resume"] if resume else [])])
@@ -132,8 +140,14 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
                     break
                 show(status, actors, time.monotonic() - started)
                 if max_seconds is not None and time.monotonic() - started > max_seconds:
+                    summary["stopped"] = f"after --max-seconds {max_seconds:g}"
                     break
                 time.sleep(0.2)
+            else:
+                summary["stopped"] = (
+                    f"by {signal.Signals(signalled[0]).name}" if signalled else "by a stop request"
+                )
+                summary["signal"] = signalled[0] if signalled else None
     finally:
         _stop_all([learner, *actors])
         subscriber.undeclare()

@@ -73,7 +73,8 @@ def test_launch_restarts_a_killed_actor_and_stops_cleanly(tmp_path):
                 for pid in children:
                     if _alive(pid):
                         os.kill(pid, signal.SIGKILL)
-    assert not any(_alive(pid) for pid in children) and launcher.returncode == 0
+    # stopped before its schedule ended: not 0, so that `launch && pick-epoch` stops there
+    assert not any(_alive(pid) for pid in children) and launcher.returncode == 128 + signal.SIGINT
     for name in ("learner.mcap", "actor-0.r1.mcap"):
         assert read_messages(run_dir / name).complete  # finalized on shutdown
     killed = read_messages(run_dir / "actor-0.mcap")  # the killed actor's log is kept and readable
@@ -190,6 +191,22 @@ def test_launch_exits_non_zero_when_the_learner_fails_for_good(tmp_path, capsys)
     assert not any(
         _alive(pid) for pid in json.loads((run_dir / "processes.json").read_text()).values()
     )
+
+
+def test_a_run_cut_by_max_seconds_exits_non_zero_and_says_how_to_go_on(tmp_path, capsys):
+    from l2e.cli import main
+
+    config = tiny_config("cut", None, sac_env_steps=100_000)
+    config_path = tmp_path / "config.yaml"
+    config_path.write_text(yaml.safe_dump(to_dict(config)))
+    code = main(["launch", str(config_path), "--runs", str(tmp_path / "runs"), "--run-id", "r",
+                 "--quiet", "--max-seconds", "2"])  # fmt: skip
+    assert code == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("l2e launch: stopped after --max-seconds 2")
+    assert "--run-id r --resume" in err[0]
+    summary = json.loads((tmp_path / "runs" / "r" / "launch_summary.json").read_text())
+    assert summary["stopped"] == "after --max-seconds 2" and "learner_exit" not in summary
 
 
 def test_launch_refuses_a_bad_run_id_or_config_before_starting_anything(tmp_path, capsys):
