@@ -13,3 +13,8 @@ run_name: train_mix_plans_attention_hold_path_defaults
 sim:
   navigation: {retrace_m: 20.0}
   viewpoints: {diagonal_fallback: true}
+learner:
+  # one thread, not the two this config's bases give it: beside the actor on two cores the
+  # learner's two threads collapse (2026-12-24, seed 0 resumed at epoch 5 after 2 threads:
+  # 5.7 SAC updates/s and 57 env steps/s against 3.2 and 32; the run is learner-bound either way)
+  threads: 1
