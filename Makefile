@@ -181,17 +181,37 @@ GOAL_PLAYED = $(GOAL_POLICIES)$(if $(GOAL_REFERENCE),$(comma)$(GOAL_REFERENCE))
 GOAL_OUT ?= runs/goals
 SENSOR_SCALE ?= 0.25
 GOAL_SET ?=
-# the planners of one goal bench: the policies with make baselines' episodes ($(1)) and the rules
-# that it lacks ($(2), may be empty), or, with GOAL_SET or without that file, every rule played here
-goal_planners = $(if $(and $(wildcard $(1)),$(if $(GOAL_SET),,y)),--planners $(if $(2),$(2)$(comma))$(GOAL_PLAYED) --include $(1),--planners $(RULES)$(comma)$(GOAL_PLAYED))
+# GOAL_RULES: a folder of the rules' episodes for every goal bench, played once by make goal-rules
+# with the same GOAL_SET (their episodes are deterministic), so that each config's seeds are
+# played alone: make goal-rules GOAL_SET=... GOAL_RULES=runs/goal_rules_path, then make goals with
+# the same two
+GOAL_RULES ?=
+# the planners of one goal bench ($(3): its name): the policies with GOAL_RULES' episodes of it;
+# else with make baselines' episodes ($(1)) and the rules that it lacks ($(2), may be empty); or,
+# with GOAL_SET or without that file, every rule played here
+goal_planners = $(if $(GOAL_RULES),--planners $(GOAL_PLAYED) --include $(GOAL_RULES)/$(3)/episodes.json,$(if $(and $(1),$(wildcard $(1)),$(if $(GOAL_SET),,y)),--planners $(if $(2),$(2)$(comma))$(GOAL_PLAYED) --include $(1),--planners $(RULES)$(comma)$(GOAL_PLAYED)))
+# each goal bench's homes and budgets, by name (the rules and the policies play the same ones)
+GOAL_BENCH_homes = --homes all --seeds $(SEEDS)
+GOAL_BENCH_tight = --homes all --seeds $(SEEDS) --budget-scale 0.5
+GOAL_BENCH_plans = --homes "plans:../shared/maps/floorplans\#heldout" --seeds 1
+GOAL_BENCH_large = --homes large --seeds 1 --budget-scale 6
+GOAL_BENCH_wide = --homes all --seeds $(SEEDS) --sensor wide --budget-scale $(SENSOR_SCALE)
+GOAL_BENCH_lidar = --homes all --seeds $(SEEDS) --sensor lidar --budget-scale $(SENSOR_SCALE)
 goals: setup
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) $(call goal_planners,runs/baselines/episodes.json,) $(GOAL_SET) --out $(GOAL_OUT)/homes
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --planners $(RULES),$(GOAL_PLAYED) --budget-scale 0.5 $(GOAL_SET) --out $(GOAL_OUT)/tight
-	$(BIN)/l2e bench --homes "plans:../shared/maps/floorplans#heldout" --seeds 1 $(call goal_planners,runs/baselines_plans/episodes.json,) $(GOAL_SET) --out $(GOAL_OUT)/plans
-	$(BIN)/l2e bench --homes large --seeds 1 --budget-scale 6 $(call goal_planners,runs/baselines_large_long/episodes.json,ig) $(GOAL_SET) --out $(GOAL_OUT)/large
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor wide --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) $(GOAL_SET) --out $(GOAL_OUT)/wide
-	$(BIN)/l2e bench --homes all --seeds $(SEEDS) --sensor lidar --budget-scale $(SENSOR_SCALE) --planners $(RULES),$(GOAL_PLAYED) $(GOAL_SET) --out $(GOAL_OUT)/lidar
+	$(BIN)/l2e bench $(GOAL_BENCH_homes) $(call goal_planners,runs/baselines/episodes.json,,homes) $(GOAL_SET) --out $(GOAL_OUT)/homes
+	$(BIN)/l2e bench $(GOAL_BENCH_tight) $(call goal_planners,,,tight) $(GOAL_SET) --out $(GOAL_OUT)/tight
+	$(BIN)/l2e bench $(GOAL_BENCH_plans) $(call goal_planners,runs/baselines_plans/episodes.json,,plans) $(GOAL_SET) --out $(GOAL_OUT)/plans
+	$(BIN)/l2e bench $(GOAL_BENCH_large) $(call goal_planners,runs/baselines_large_long/episodes.json,ig,large) $(GOAL_SET) --out $(GOAL_OUT)/large
+	$(BIN)/l2e bench $(GOAL_BENCH_wide) $(call goal_planners,,,wide) $(GOAL_SET) --out $(GOAL_OUT)/wide
+	$(BIN)/l2e bench $(GOAL_BENCH_lidar) $(call goal_planners,,,lidar) $(GOAL_SET) --out $(GOAL_OUT)/lidar
 	$(MAKE) goal-table
+
+# the rules' episodes of every goal bench, with GOAL_SET, into GOAL_RULES (WORKERS: bench workers,
+# e.g. 1 with nice to fill the core a training run leaves idle)
+WORKERS ?=
+goal-rules: setup
+	test -n "$(GOAL_RULES)" || { echo "make goal-rules needs GOAL_RULES=FOLDER" >&2; exit 2; }
+	$(foreach b,homes tight plans large wide lidar,$(BIN)/l2e bench $(GOAL_BENCH_$(b)) --planners $(RULES) $(GOAL_SET) $(if $(WORKERS),--workers $(WORKERS)) --out $(GOAL_RULES)/$(b) &&) true
 
 goal-table: setup
 	$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_POLICIES) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/table.md

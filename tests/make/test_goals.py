@@ -50,3 +50,28 @@ def test_overrides_reach_every_bench_and_the_rules_are_played_under_them(tmp_pat
     assert all("--set sim.progress_along_path=true" in b for b in benches)
     assert all(f"--planners {RULES}," in b for b in benches)
     assert not any("--include" in b for b in benches)
+
+
+def test_rules_played_once_by_goal_rules_are_included_in_every_goal_bench(tmp_path):
+    out = subprocess.run(
+        ["make", "-n", "-o", "setup", "-f", str(MAKEFILE), "goal-rules", "BIN=bin",
+         "GOAL_RULES=runs/r", "GOAL_SET=--set sim.progress_along_path=true"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=60, check=True,
+    ).stdout  # fmt: skip
+    played = [b for b in out.replace("&&", "\n").splitlines() if "bin/l2e bench" in b]
+    goals = _benches(tmp_path, "GOAL_RULES=runs/r", "GOAL_SET=--set sim.progress_along_path=true")
+    assert len(played) == len(goals) == 6
+    for rules, policies in zip(played, goals, strict=True):
+        name = rules.split("--out runs/r/")[1].split()[0]
+        assert f"--planners {RULES} " in rules and "--set sim.progress_along_path=true" in rules
+        # the policies play the same homes, seeds, budgets and sensor, and include those episodes
+        assert f"--include runs/r/{name}/episodes.json" in policies
+        assert "--planners l2e:runs/a/best.pt" in policies and RULES not in policies
+        homes = lambda b: b.split("--planners")[0].split("bench", 1)[1].strip()  # noqa: E731
+        assert homes(rules) == homes(policies)
+
+
+def test_goal_rules_without_a_folder_is_refused(tmp_path):
+    done = subprocess.run(["make", "-o", "setup", "-f", str(MAKEFILE), "goal-rules", "BIN=bin"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert done.returncode != 0 and "needs GOAL_RULES=FOLDER" in done.stderr
