@@ -206,12 +206,12 @@ goals: setup
 	$(BIN)/l2e bench $(GOAL_BENCH_lidar) $(call goal_planners,,,lidar) $(GOAL_SET) --out $(GOAL_OUT)/lidar
 	$(MAKE) goal-table
 
-# the rules' episodes of every goal bench, with GOAL_SET, into GOAL_RULES (WORKERS: bench workers,
-# e.g. 1 with nice to fill the core a training run leaves idle)
+# the rules' episodes of every goal bench, with GOAL_SET, into GOAL_RULES, the long large suite last
+# (WORKERS: bench workers, e.g. 1 under nice to fill the core a training run leaves idle)
 WORKERS ?=
 goal-rules: setup
 	test -n "$(GOAL_RULES)" || { echo "make goal-rules needs GOAL_RULES=FOLDER" >&2; exit 2; }
-	$(foreach b,homes tight plans large wide lidar,$(BIN)/l2e bench $(GOAL_BENCH_$(b)) --planners $(RULES) $(GOAL_SET) $(if $(WORKERS),--workers $(WORKERS)) --out $(GOAL_RULES)/$(b) &&) true
+	$(foreach b,homes plans tight wide lidar large,$(BIN)/l2e bench $(GOAL_BENCH_$(b)) --planners $(RULES) $(GOAL_SET) $(if $(WORKERS),--workers $(WORKERS)) --out $(GOAL_RULES)/$(b) &&) true
 
 goal-table: setup
 	$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_POLICIES) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/table.md

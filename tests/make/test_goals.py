@@ -61,8 +61,10 @@ def test_rules_played_once_by_goal_rules_are_included_in_every_goal_bench(tmp_pa
     played = [b for b in out.replace("&&", "\n").splitlines() if "bin/l2e bench" in b]
     goals = _benches(tmp_path, "GOAL_RULES=runs/r", "GOAL_SET=--set sim.progress_along_path=true")
     assert len(played) == len(goals) == 6
-    for rules, policies in zip(played, goals, strict=True):
+    by_name = {b.split("--out runs/goals/")[1].split()[0]: b for b in goals}
+    for rules in played:
         name = rules.split("--out runs/r/")[1].split()[0]
+        policies = by_name.pop(name)
         assert f"--planners {RULES} " in rules and "--set sim.progress_along_path=true" in rules
         # the policies play the same homes, seeds, budgets and sensor, and include those episodes
         assert f"--include runs/r/{name}/episodes.json" in policies
