@@ -75,6 +75,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         run_bench,
         write_outputs,
     )
+    from l2e.evaluation.bench_journal import JOURNAL_NAME, BenchJournal
     from l2e.sim.home_source import LARGE_SUITE, check_home_spec, plan_files
 
     if args.homes == "all":
@@ -106,9 +107,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
             )
         results = earlier
     else:
-        results = run_bench(homes, planners, seeds, config, workers=args.workers)
+        # a bench cut short goes on from its journal when the same command runs again
+        journal = BenchJournal(Path(args.out) / JOURNAL_NAME, homes, planners, seeds, config)
+        results = run_bench(homes, planners, seeds, config, workers=args.workers, journal=journal)
         results = [*included_episodes(earlier, results, args.include), *results]
     paths = write_outputs(results, Path(args.out))
+    if planners:
+        journal.remove()
     print(paths["table"].read_text())
     if args.lambdas:
         best, scores = best_lambda(results)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import scipy.stats
 
+from l2e.evaluation.bench_journal import BenchJournal
 from l2e.evaluation.episode import EpisodeResult, evaluation_env, run_episode
 from l2e.evaluation.planners import make_planner
 from l2e.sim.env import ExplorationEnv, SimConfig  # noqa: F401
@@ -55,27 +56,41 @@ def run_bench(
     config: SimConfig,
     workers: int | None = None,
     progress: bool = True,
+    journal: BenchJournal | None = None,
 ) -> list[EpisodeResult]:
-    """All (home, planner, seed) episodes; the same seeds (start poses) for every planner."""
+    """All (home, planner, seed) episodes; the same seeds (start poses) for every planner.
+
+    With a journal, every finished episode is written to it as it comes, and the episodes it
+    holds from an earlier run of the same bench are not played again."""
     for spec in planners:
         make_planner(spec)  # fail fast on a bad name, before starting workers
     tasks = [(h, p, s, config) for h in homes for p in planners for s in seeds]
-    workers = workers or max(1, min(len(tasks), os.cpu_count() or 1))
-    results: list[EpisodeResult] = []
+    done = journal.resume([t[:3] for t in tasks]) if journal else {}
+    todo = [t for t in tasks if t[:3] not in done]
+    if done and progress:
+        print(f"{len(done)} of {len(tasks)} episodes from {journal.path}, {len(todo)} to play")
+    workers = workers or max(1, min(len(todo), os.cpu_count() or 1))
+    results: list[EpisodeResult] = list(done.values())
+
+    def finished(task, result: EpisodeResult) -> None:
+        results.append(result)
+        if journal:
+            journal.record(task[:3], result)
+        bar.advance(job)
+
     from rich.progress import Progress
 
     with Progress(disable=not progress) as bar:
-        job = bar.add_task("episodes", total=len(tasks))
+        job = bar.add_task("episodes", total=len(tasks), completed=len(done))
         if workers == 1:
-            for task in tasks:
-                results.append(_run_one(task))
-                bar.advance(job)
-        else:
+            for task in todo:
+                finished(task, _run_one(task))
+        elif todo:
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(workers, mp_context=context, initializer=_one_thread) as pool:
-                for future in as_completed([pool.submit(_run_one, t) for t in tasks]):
-                    results.append(future.result())
-                    bar.advance(job)
+                futures = {pool.submit(_run_one, t): t for t in todo}
+                for future in as_completed(futures):
+                    finished(futures[future], future.result())
     order = {(h, p, s): k for k, (h, p, s, _) in enumerate(tasks)}
     results.sort(key=lambda r: order.get((_home_key(r, homes), r.planner, r.seed), 0))
     return results
@@ -95,16 +110,7 @@ def load_results(path: str | Path) -> list[EpisodeResult]:
     if not path.is_file():
         raise ValueError(f"--include: no such file {path}")
     try:
-        return [
-            EpisodeResult(
-                **{
-                    **r,
-                    "area_curve": [tuple(p) for p in r["area_curve"]],
-                    "coverage_curve": [tuple(p) for p in r.get("coverage_curve", [])],
-                }
-            )  # fmt: skip
-            for r in json.loads(path.read_text())
-        ]
+        return [EpisodeResult.from_dict(r) for r in json.loads(path.read_text())]
     except (json.JSONDecodeError, TypeError, KeyError) as error:
         raise ValueError(
             f"--include: {path} is not the episodes.json of `l2e bench` ({error})"

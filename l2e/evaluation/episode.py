@@ -45,6 +45,18 @@ class EpisodeResult:
         out.pop("coverage_curve")
         return out
 
+    @classmethod
+    def from_dict(cls, fields: dict) -> EpisodeResult:
+        """An episode as `asdict` or episodes.json wrote it (JSON turns the curves' points into
+        lists; they come back as tuples)."""
+        return cls(
+            **{
+                **fields,
+                "area_curve": [tuple(p) for p in fields["area_curve"]],
+                "coverage_curve": [tuple(p) for p in fields.get("coverage_curve", [])],
+            }
+        )
+
 
 def run_episode(
     env: ExplorationEnv,
