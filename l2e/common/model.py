@@ -123,7 +123,9 @@ class _SpatialMax(torch.autograd.Function):
     over a 16-channel channels-last map takes a slow reduction (2.1 ms at batch 128, 24 x 24),
     3x slower than on a contiguous copy. The gradient is amax's own, computed here on the
     channels-last input so that it keeps the layout the convolutions' gradient pass expects:
-    `grad / ties * (x == max)`, the same bits as `x.amax` (tests/common/test_model.py)."""
+    `grad / ties * (x == max)`, the same bits as `x.amax`'s (tests/common/test_model.py). Autograd
+    then adds the map's three gradients (max, mean, next stage) in another order than with
+    `x.amax`, so training drifts from the plain op in the last bits (docs/learning.md)."""
 
     @staticmethod
     def forward(ctx, x_BCHW: torch.Tensor) -> torch.Tensor:
@@ -299,7 +301,7 @@ class ScoringHead(nn.Module):
         per_state = F.linear(world.vector, first.weight[:, :world_dim], first.bias)
         per_row = F.linear(rows, first.weight[:, world_dim:])
         # index_select, not per_state[batch_index]: the same rows, and its gradient pass sums
-        # them with index_add, 1.15x faster per SAC update than indexing's index_put (slot_rows)
+        # them with index_add, not indexing's slow index_put: 6-15 % per SAC update (slot_rows)
         hidden = self.net[1:](per_state.index_select(0, batch_index) + per_row)
         scores = world.vector.new_zeros(b, k)
         scores[batch_index, slot_index] = hidden.squeeze(1)
