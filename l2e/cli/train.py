@@ -114,7 +114,8 @@ def cmd_pick_epoch(args: argparse.Namespace) -> int:
     prefix = "l2e-greedy" if args.greedy else "l2e"
     sim = sim_config(args)
     areas = mean_scores(args.home, [f"{prefix}:{path}" for path in snapshots], seeds, args.quiet,
-                        args.budget_scale, SCORES[args.score], sim)  # fmt: skip
+                        args.budget_scale, SCORES[args.score], sim,
+                        journal=Path(args.run_dir) / "pick_epoch.partial.jsonl")  # fmt: skip
     means = dict(zip(snapshots, areas.values(), strict=True))
     scores = dict(zip(means, smoothed(list(means.values()), args.smooth), strict=True))
     shown = "{:.1f} m2" if args.score == "area" else "AUC {:.3f}"
@@ -233,7 +234,8 @@ def pick_temperature(
     from l2e.learner.learner import atomic_save
 
     specs = [f"l2e@{t}:{checkpoint}" for t in temperatures]  # exact: distinct T, distinct spec
-    areas = mean_scores(home, specs, seeds, quiet, budget_scale, SCORES[score], sim)
+    areas = mean_scores(home, specs, seeds, quiet, budget_scale, SCORES[score], sim,
+                        journal=Path(checkpoint).parent / "pick_temperature.partial.jsonl")  # fmt: skip
     means = dict(zip(temperatures, areas.values(), strict=True))
     for t, mean in means.items():
         print(f"temperature {t:g}: {mean:.1f} m2" if score == "area" else
@@ -267,20 +269,26 @@ def mean_scores(
     budget_scale: float = 1.0,
     field: str = "explored_m2",
     sim=None,
+    journal: Path | None = None,
 ) -> dict[str, float]:
     """Mean of one EpisodeResult `field` (explored m2 by default, or auc) of each planner spec
     over `seeds` of `home` (at `budget_scale` times its budget), in the order of `specs`. `sim`
     (a SimConfig; default its defaults) sets the rest of the episode, e.g. the stuck clock's rule
-    the run was trained with."""
+    the run was trained with. With `journal` (a file), a stage cut short goes on from the episodes
+    it finished when run again (l2e.evaluation.bench_journal)."""
     from dataclasses import replace
 
     import numpy as np
 
     from l2e.evaluation.bench import run_bench
+    from l2e.evaluation.bench_journal import BenchJournal
     from l2e.sim.env import SimConfig
 
     config = replace(sim or SimConfig(), time_budget_scale=budget_scale)
-    results = run_bench([home], specs, seeds, config, progress=not quiet)
+    kept = BenchJournal(journal, [home], specs, seeds, config) if journal else None
+    results = run_bench([home], specs, seeds, config, progress=not quiet, journal=kept)
+    if kept:
+        kept.remove()
     return {spec: float(np.mean([getattr(r, field) for r in results if r.planner == spec]))
             for spec in specs}  # fmt: skip
 

@@ -132,6 +132,9 @@ def test_pick_temperature_records_the_best_temperature_in_the_checkpoint(tmp_pat
     recorded = torch.load(path, weights_only=True)["extra"][TEMPERATURE_KEY]
     assert recorded == summary["temperature"]
     assert PolicyPlanner.from_checkpoint(str(path), sampled=True).temperature == recorded
+    # its episodes went to a journal while they were played (a cut stage goes on from it), which
+    # is gone once the temperature is recorded
+    assert not (tmp_path / "pick_temperature.partial.jsonl").exists()
 
 
 @pytest.mark.parametrize(
