@@ -15,7 +15,6 @@ sim:
   viewpoints: {diagonal_fallback: true}
 learner:
   # one thread, not the two this config's bases give it: beside the actor on two cores the
-  # learner's two threads wait on each other (2026-12-24, seed 0 resumed at epoch 5 with one:
-  # 5.7 SAC updates/s and 57 env steps/s against 3.2 and 32 in short samples, 4.8 against 4.1
-  # over the logs' whole spans, neither alone on the machine; docs/scaling.md)
+  # learner's two threads wait on each other; bench/training_threads.py, in turns on a quiet
+  # machine: 5.83 / 5.18 SAC updates/s on 1 thread, 5.11 / 4.58 on 2 (docs/scaling.md)
   threads: 1
