@@ -110,15 +110,7 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
         # a fresh secret for this run's processes, passed down in their environment, never on disk
         os.environ[SECRET_ENV] = secrets.token_hex(32)
     stop = stop or threading.Event()
-    signalled: list[int] = []
-    if threading.current_thread() is threading.main_thread():
-
-        def on_signal(signum, _frame) -> None:
-            signalled.append(signum)
-            stop.set()
-
-        signal.signal(signal.SIGTERM, on_signal)
-        signal.signal(signal.SIGINT, on_signal)
+    signalled = _stop_on_signals(stop)
     base = [sys.executable, "-m", "l2e.cli"]
     common = [str(resolved), "--run-dir", str(run_dir)]
     learner = Child("learner", [*base, "learner", *common, *(["--resume"] if resume else [])])
@@ -156,6 +148,21 @@ def launch(config_path: str | None, runs: str = "runs", run_id: str | None = Non
     summary["status"] = status
     write_private(run_dir / "launch_summary.json", json.dumps(summary, indent=2))
     return summary
+
+
+def _stop_on_signals(stop: threading.Event) -> list[int]:
+    """SIGTERM and SIGINT set `stop` (from the main thread only, where Python takes signals); the
+    list returned collects the signals that came, so the summary can name the stop."""
+    signalled: list[int] = []
+    if threading.current_thread() is threading.main_thread():
+
+        def on_signal(signum, _frame) -> None:
+            signalled.append(signum)
+            stop.set()
+
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
+    return signalled
 
 
 def _supervise_all(learner: Child, actors: list[Child], max_restarts: int, run_dir: Path) -> dict:
