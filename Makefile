@@ -177,7 +177,8 @@ GOAL_PLANNER ?= l2e
 GOAL_POLICIES = $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),$(GOAL_PLANNER):runs/$(a)/best.pt))
 # played beside them and tabulated apart: the policy shipped before (one run of its config)
 GOAL_REFERENCE ?= l2e:l2e/checkpoints/l2e_default.pt
-GOAL_PLAYED = $(GOAL_POLICIES)$(if $(GOAL_REFERENCE),$(comma)$(GOAL_REFERENCE))
+# (GOAL_RUNS= with a GOAL_REFERENCE plays the reference alone, e.g. an earlier policy played another way)
+GOAL_PLAYED = $(subst $(space),$(comma),$(strip $(subst $(comma),$(space),$(GOAL_POLICIES)) $(GOAL_REFERENCE)))
 GOAL_OUT ?= runs/goals
 SENSOR_SCALE ?= 0.25
 GOAL_SET ?=
@@ -214,7 +215,7 @@ goal-rules: setup
 	$(foreach b,homes plans tight wide lidar large,$(BIN)/l2e bench $(GOAL_BENCH_$(b)) --planners $(RULES) $(GOAL_SET) $(if $(WORKERS),--workers $(WORKERS)) --out $(GOAL_RULES)/$(b) &&) true
 
 goal-table: setup
-	$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_POLICIES) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/table.md
+	$(if $(GOAL_POLICIES),$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_POLICIES) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/table.md)
 	$(if $(GOAL_REFERENCE),$(BIN)/python -m l2e.evaluation.training_seeds --policies $(GOAL_REFERENCE) --homes $(GOAL_OUT)/homes/episodes.json --tight $(GOAL_OUT)/tight/episodes.json --plans $(GOAL_OUT)/plans/episodes.json --large $(GOAL_OUT)/large/episodes.json --sensor wide=$(GOAL_OUT)/wide/episodes.json --sensor lidar=$(GOAL_OUT)/lidar/episodes.json --out $(GOAL_OUT)/reference.md)
 
 # #26's learning curve: each of GOAL_RUNS trained on from its checkpoint to DECISIONS SAC decisions

@@ -77,3 +77,20 @@ def test_goal_rules_without_a_folder_is_refused(tmp_path):
     done = subprocess.run(["make", "-o", "setup", "-f", str(MAKEFILE), "goal-rules", "BIN=bin"],
                           cwd=tmp_path, capture_output=True, text=True, timeout=60)  # fmt: skip
     assert done.returncode != 0 and "needs GOAL_RULES=FOLDER" in done.stderr
+
+
+def test_a_reference_alone_is_played_without_an_empty_planner(tmp_path):
+    benches = _benches(
+        tmp_path, "GOAL_RUNS=", "GOAL_REFERENCE=l2e-better:x.pt", "GOAL_RULES=runs/r"
+    )
+    assert len(benches) == 6
+    assert all("--planners l2e-better:x.pt --include" in b for b in benches)
+    table = subprocess.run(
+        ["make", "-n", "-o", "setup", "-f", str(MAKEFILE), "goal-table", "BIN=bin", "GOAL_RUNS=",
+         "GOAL_REFERENCE=l2e-better:x.pt"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=60, check=True,
+    ).stdout.splitlines()  # fmt: skip
+    # no seeds' table without seeds: only the reference's
+    assert (
+        len(table) == 1 and "--policies l2e-better:x.pt" in table[0] and "reference.md" in table[0]
+    )
