@@ -16,7 +16,7 @@ clock and takes its drive commands, and the map it plans on fills as the robot's
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -244,6 +244,8 @@ class Explorer:
                 self._recover()
         if not self.decision.viewpoints and self.decision.frontiers:
             self._retrace()
+        if not self.decision.viewpoints and self.decision.frontiers:
+            self._search_wider()
         self.robot.drive(0.0, 0.0)
 
     # --- driving ---------------------------------------------------------------------------
@@ -432,13 +434,31 @@ class Explorer:
                 self.config.robot_radius_m + navigation.inflation_margin_m
             )
 
-    def _decision_with_margin(self, margin_m: float) -> DecisionState:
+    def _search_wider(self) -> None:
+        """The last resort before the episode ends with frontiers left: look for their viewpoints
+        out to `viewpoints.last_resort_radius_m`, at the usual margin, then at the recovery one
+        (which the map then keeps, as while recovering)."""
+        viewpoints, navigation = self.config.viewpoints, self.config.navigation
+        if viewpoints.last_resort_radius_m <= viewpoints.max_search_radius_m:
+            return
+        wider = replace(viewpoints, max_search_radius_m=viewpoints.last_resort_radius_m)
+        for margin_m in (navigation.inflation_margin_m, navigation.recovery_margin_m):
+            decision = self._decision_with_margin(margin_m, wider)
+            if decision.viewpoints:
+                self.decision = decision
+                self.recovering = margin_m < navigation.inflation_margin_m
+                return
+        self.grid.inflation_radius_m = self.config.robot_radius_m + navigation.inflation_margin_m
+
+    def _decision_with_margin(
+        self, margin_m: float, viewpoints: ViewpointConfig | None = None
+    ) -> DecisionState:
         """Inflate the map by the robot radius plus `margin_m` (it stays so) and decide on it."""
         self.grid.inflation_radius_m = self.config.robot_radius_m + margin_m
         return make_decision_state(
             self.grid,
             self.robot.pose[:2],
-            self.config.viewpoints,
+            viewpoints or self.config.viewpoints,
             self.blacklist,
             self.config.navigation.proximity_weight,
         )

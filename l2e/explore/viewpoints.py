@@ -36,12 +36,23 @@ class ViewpointConfig:
     beyond the door unexplored. On by default since 2026-12-24: measured on every planner, it moves
     no mean beyond its noise on the built-in homes and the held-out plans and removes the large
     suite's early ends of that kind (docs/exploration.md); false plays earlier episodes again"""
+    last_resort_radius_m: float = 0.0
+    """where every other fallback (the recovery margin, the cleared blacklist, the retrace) leaves
+    frontiers but no viewpoint, and the episode would end there, search again out to this radius
+    from each frontier's midpoint (Explorer.decide): a long ray seen through a doorway can have
+    its midpoint further than `max_search_radius_m` from any free cell that sees it, and ended
+    large-suite episodes at a quarter of the home. Only a decision that would have ended the
+    episode looks further, so no other episode changes. 0 (or not above max_search_radius_m): off"""
 
     def __post_init__(self) -> None:
         if self.min_frontier_cells < 1:
             raise ValueError(f"min_frontier_cells must be >= 1, got {self.min_frontier_cells}")
         if self.max_viewpoints < 1:
             raise ValueError(f"max_viewpoints must be >= 1, got {self.max_viewpoints}")
+        if not 0 <= self.last_resort_radius_m <= 100:
+            raise ValueError(
+                f"last_resort_radius_m must lie in [0, 100] m, got {self.last_resort_radius_m}"
+            )
 
 
 @dataclass(frozen=True)

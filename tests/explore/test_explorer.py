@@ -8,6 +8,7 @@ import numpy as np
 from l2e.explore.explorer import TRAIL_SPACING_M, Explorer, ExplorerConfig, Goal, trail_back
 from l2e.explore.grid import OccupancyGrid
 from l2e.explore.navigation import NavigationConfig
+from l2e.explore.viewpoints import ViewpointConfig
 from l2e.sim.floorplan import PlanBuilder
 from l2e.sim.rangefinder import SENSOR_PROFILES, Rangefinder
 from l2e.sim.robot import RobotConfig
@@ -187,7 +188,7 @@ def test_the_trail_back_is_the_trajectory_reversed_thinned_and_capped():
 DOOR_X_M = 8.0
 
 
-def _pocket_explorer(retrace_m: float):
+def _pocket_explorer(retrace_m: float, last_resort_radius_m: float = 0.0):
     """A robot that drove from the middle of an 8 x 3 m room straight through a 0.4 m doorway
     (0.5 m between the wall pieces' centres, less their 5 cm caps) into a 1.2 m deep closet and
     looked round there. The robot (0.34 m wide) fitted, but on the map the doorway is closed even at
@@ -203,7 +204,8 @@ def _pocket_explorer(retrace_m: float):
     robot = SimulatedRobot(world, Rangefinder(SENSOR_PROFILES["narrow"]), grid)
     robot.sense()
     config = ExplorerConfig(ROBOT.radius_m, ROBOT.max_speed_mps, ROBOT.max_angular_speed_radps,
-                            navigation=NavigationConfig(retrace_m=retrace_m))  # fmt: skip
+                            navigation=NavigationConfig(retrace_m=retrace_m),
+                            viewpoints=ViewpointConfig(last_resort_radius_m=last_resort_radius_m))  # fmt: skip
     explorer = Explorer(grid, robot, config)
     robot.drive(ROBOT.max_speed_mps, 0.0)
     while world.robot.pose[0] < DOOR_X_M + 0.7:
@@ -249,3 +251,24 @@ def test_the_retrace_starts_only_where_part_of_the_trail_is_shut_off():
     assert explorer._shut_off(trail)  # beyond the doorway, no path reaches the trail
     inside = trail[trail[:, 0] > DOOR_X_M + 0.3]  # where the closet's own paths reach
     assert len(inside) > 2 and not explorer._shut_off(inside)
+
+
+def test_the_last_resort_looks_further_for_a_viewpoint_where_the_episode_would_end():
+    # no retrace: from the closet the room's frontiers lie beyond the usual 2.5 m search radius
+    explorer, world = _pocket_explorer(retrace_m=0.0, last_resort_radius_m=6.0)
+    start = world.robot.pose
+    explorer.decide(spin_if_empty=False)
+    (viewpoint,) = explorer.decision.viewpoints
+    # in the doorway, looking into the room, further from its frontier than the usual search goes
+    assert abs(viewpoint.xy_m[0] - DOOR_X_M) < 0.3 and viewpoint.xy_m[0] > DOOR_X_M
+    assert math.dist(viewpoint.xy_m, viewpoint.midpoint_xy_m) > 2.5
+    assert math.dist(world.robot.pose[:2], start[:2]) < 1e-9  # a search, no driving
+    for _ in range(5):  # it turns to the door, then drives there
+        explorer.go_to(0)
+    assert world.robot.pose[0] < start[0] - 0.3 and world.collisions == 0
+
+
+def test_a_last_resort_radius_not_above_the_usual_one_changes_nothing():
+    explorer, _ = _pocket_explorer(retrace_m=0.0, last_resort_radius_m=2.5)
+    explorer.decide(spin_if_empty=False)
+    assert explorer.decision.frontiers and not explorer.decision.viewpoints

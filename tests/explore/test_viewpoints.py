@@ -168,12 +168,14 @@ def test_find_viewpoint_equals_the_reference_bfs_with_one_seen_array_for_all_sea
 def test_the_defaults_are_the_shipped_policys():
     """The shipped policy was trained and is evaluated with these; a changed default changes every
     episode (and docs/exploration.md's reasons for them). One field added since changes how it
-    explores, on purpose and measured: the diagonal fallback (on since 2026-12-24)."""
+    explores, on purpose and measured: the diagonal fallback (on since 2026-12-24); the last
+    resort's wider search is off by default."""
     shipped = torch.load("l2e/checkpoints/l2e_default.pt", weights_only=True)["extra"]["config"]
     config = asdict(ViewpointConfig())
     # fields added since: the fallback, which it was not trained with
     added = {key: config.pop(key) for key in set(config) - set(shipped["sim"]["viewpoints"])}
-    assert config == shipped["sim"]["viewpoints"] and added == {"diagonal_fallback": True}
+    assert config == shipped["sim"]["viewpoints"]
+    assert added == {"diagonal_fallback": True, "last_resort_radius_m": 0.0}
 
 
 @pytest.mark.parametrize("field", ["min_frontier_cells", "max_viewpoints"])
@@ -264,3 +266,9 @@ def test_viewpoints_and_their_config_are_values_that_cannot_change():
         view.distance_m = 1.0
     with pytest.raises(FrozenInstanceError):
         ViewpointConfig().max_viewpoints = 2
+
+
+@pytest.mark.parametrize("radius_m", [-0.1, 101.0])
+def test_a_last_resort_radius_out_of_range_is_refused(radius_m):
+    with pytest.raises(ValueError, match="last_resort_radius_m"):
+        ViewpointConfig(last_resort_radius_m=radius_m)
