@@ -90,6 +90,7 @@ def test_a_reference_alone_is_played_without_an_empty_planner(tmp_path):
          "GOAL_REFERENCE=l2e-better:x.pt"],
         cwd=tmp_path, capture_output=True, text=True, timeout=60, check=True,
     ).stdout.splitlines()  # fmt: skip
+    table = [line for line in table if line.startswith("bin/")]  # (under make: its directory lines)
     # no seeds' table without seeds: only the reference's
     assert (
         len(table) == 1 and "--policies l2e-better:x.pt" in table[0] and "reference.md" in table[0]
