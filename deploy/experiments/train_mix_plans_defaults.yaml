@@ -3,7 +3,7 @@
 # (`viewpoints.diagonal_fallback`), both on by default since 2026-12-24 and named here so that the
 # config keeps its meaning if a default moves. The shipped checkpoint is one run of this config,
 # trained with the code of its time; played along the path it was the strongest policy measured on
-# #26's goal benches (docs/results.md, "The shipped config's seeds"), so its config is judged on
+# #26's goal benches (docs/results.md, "The shipped policy on every goal bench"), so its config is judged on
 # three training seeds, not that one run.
 # `make train-many RUNS="train_mix_plans_defaults train_mix_plans_defaults_seed1 train_mix_plans_defaults_seed2"
 #   PICK="--home furnished_home_2 --seeds 8 --last 24 --temperatures 1,0.5,0.3 --set sim.progress_along_path=true"`
