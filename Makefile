@@ -174,11 +174,12 @@ table2-eval: setup
 GOAL_RUNS ?= train_mix_plans_tour train_mix_plans_tour_seed1 train_mix_plans_tour_seed2
 # how each is played: l2e (as trained, re-deciding every second), l2e-better or l2e-hold (its goal kept)
 GOAL_PLANNER ?= l2e
-GOAL_POLICIES = $(subst $(space),$(comma),$(foreach a,$(GOAL_RUNS),$(GOAL_PLANNER):runs/$(a)/best.pt))
+GOAL_POLICY_LIST = $(foreach a,$(GOAL_RUNS),$(GOAL_PLANNER):runs/$(a)/best.pt)
+GOAL_POLICIES = $(subst $(space),$(comma),$(GOAL_POLICY_LIST))
 # played beside them and tabulated apart: the policy shipped before (one run of its config)
 GOAL_REFERENCE ?= l2e:l2e/checkpoints/l2e_default.pt
 # (GOAL_RUNS= with a GOAL_REFERENCE plays the reference alone, e.g. an earlier policy played another way)
-GOAL_PLAYED = $(subst $(space),$(comma),$(strip $(subst $(comma),$(space),$(GOAL_POLICIES)) $(GOAL_REFERENCE)))
+GOAL_PLAYED = $(subst $(space),$(comma),$(strip $(GOAL_POLICY_LIST) $(GOAL_REFERENCE)))
 GOAL_OUT ?= runs/goals
 SENSOR_SCALE ?= 0.25
 GOAL_SET ?=

@@ -6,20 +6,22 @@ the ended ones measures the whole change at a fraction of a bench's cost. Give t
 `--set` overrides and the change's; each ended episode is played with its own budget and start
 seed, and the table says which changed and by how much (explored m2, coverage, AUC).
 
-  .venv/bin/python tools/replay_ended.py runs/goal_rules_path/large/episodes.json \
+  .venv/bin/python -m tools.replay_ended runs/goal_rules_path/large/episodes.json \
       --set sim.progress_along_path=true --set sim.viewpoints.last_resort_radius_m=6 --out runs/x.json
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from l2e.cli.options import add_config_args, sim_config
+from tools.episode_diff import changed, load
 
 PLANS_FOLDER = "../shared/maps/floorplans"
 
@@ -33,10 +35,11 @@ def home_spec(name: str, plans_folder: str) -> str:
 
 
 def ended_episodes(paths: list[str]) -> list[dict]:
-    """The terminated episodes of every file, once each (home, planner, seed, budget)."""
+    """The terminated episodes of every file, once each (home, planner, seed, budget: two benches
+    may play the same start at different budgets)."""
     seen, ended = set(), []
     for path in paths:
-        for record in json.loads(Path(path).read_text()):
+        for record in load(path).values():
             key = (record["home"], record["planner"], record["seed"], record["budget_s"])
             if record["terminated"] and key not in seen:
                 seen.add(key)
@@ -44,21 +47,28 @@ def ended_episodes(paths: list[str]) -> list[dict]:
     return ended
 
 
-def replay(record: dict, config, plans_folder: str) -> dict:
-    from l2e.evaluation.episode import evaluation_env, run_episode
+@functools.cache
+def _planner(spec: str):
+    """One planner per spec for the whole replay (a learned one loads its checkpoint once)."""
     from l2e.evaluation.planners import make_planner
 
-    planner = make_planner(record["planner"])
-    planner.name = record["planner"]
+    planner = make_planner(spec)
+    planner.name = spec
+    return planner
+
+
+def replay(record: dict, config, plans_folder: str) -> dict:
+    from l2e.evaluation.episode import evaluation_env, run_episode
+
+    planner = _planner(record["planner"])
     episode_config = replace(config, time_budget_s=record["budget_s"])
     env = evaluation_env(home_spec(record["home"], plans_folder), episode_config, planner)
-    after = run_episode(env, planner, record["seed"])
+    after = asdict(run_episode(env, planner, record["seed"]))
     fields = ("explored_m2", "coverage", "auc", "sim_time_s", "terminated", "goal_switches")
     return {
         "home": record["home"], "planner": record["planner"], "seed": record["seed"],
-        "before": {f: record[f] for f in fields}, "after": {f: getattr(after, f) for f in fields},
-        "changed": abs(after.explored_m2 - record["explored_m2"]) > 1e-9
-        or after.decisions != record["decisions"],
+        "before": {f: record[f] for f in fields}, "after": {f: after[f] for f in fields},
+        "changed": changed(record, after),
     }  # fmt: skip
 
 

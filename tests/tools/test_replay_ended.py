@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 from l2e.evaluation.bench import write_outputs
 from l2e.evaluation.episode import evaluation_env, run_episode
@@ -52,3 +55,11 @@ def test_a_missing_file_is_refused_in_one_line(tmp_path, capsys):
     assert main([str(tmp_path / "none.json")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "none.json" in err
+
+
+def test_the_documented_command_line_starts():
+    # `python -m tools.replay_ended` from the repository root, as docs/results.md gives it
+    root = Path(__file__).parents[2]
+    done = subprocess.run([sys.executable, "-m", "tools.replay_ended", "--help"], cwd=root,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0 and "Play again, with overrides" in done.stdout
