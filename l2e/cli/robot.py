@@ -71,7 +71,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
         pose_topic=args.pose_topic, map_frame=args.map_frame, base_frame=args.base_frame,
         goal_topic=args.goal_topic, use_sim_time=args.use_sim_time,
         decision_period_s=args.period, stuck_timeout_s=args.stuck_timeout,
-        progress_along_path=args.progress_along_path, budget_s=args.budget,
+        progress_along_path=args.progress_along_path,
+        keep_returned_goal_clocks=args.keep_goal_clocks, budget_s=args.budget,
         goal_tolerance_m=args.goal_tolerance, transport=_transport(args, default_transport()),
     )  # fmt: skip
     if args.planner.startswith("l2e"):
@@ -169,6 +170,9 @@ def add_robot_commands(sub) -> None:
     serve.add_argument("--progress-along-path", action="store_true",
                        help="measure a goal's approach along the way on the map, not in a straight line: "
                        "a goal round a wall is not blacklisted on the way round")  # fmt: skip
+    serve.add_argument("--keep-goal-clocks", action="store_true",
+                       help="a goal returned to before the map grows resumes its stuck clock: a planner "
+                       "that alternates between goals without driving either has them blacklisted")  # fmt: skip
     serve.add_argument("--budget", type=positive, default=600.0,
                        help="the episode length in s that a learned planner's time features count down from")  # fmt: skip
     serve.add_argument("--goal-tolerance", type=float, default=0.0,

@@ -96,6 +96,9 @@ class ExplorerConfig:
     """measure the approach that restarts the stuck clock along the path being followed, not in a
     straight line (explore_lite's rule): a path that first leads away from its goal (round a wall)
     then keeps its goal. Off by default, which keeps every recorded episode (see SimConfig)"""
+    keep_returned_goal_clocks: bool = False
+    """a goal returned to before the map grows resumes its stuck clock (`GoalClocks`). Off by
+    default, which keeps every recorded episode"""
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     viewpoints: ViewpointConfig = field(default_factory=ViewpointConfig)
 
@@ -130,6 +133,46 @@ class Goal:
         return self
 
 
+@dataclass
+class GoalClocks:
+    """Which stuck clock a newly chosen goal starts with. By default a fresh one, as explore_lite
+    does. With `keep_returned`, a goal the robot comes back to before the map has grown again
+    resumes the clock it left with (and is measured from where the robot stands now): a policy
+    that alternates between two goals every decision, driving neither, then blacklists both
+    within `stuck_timeout_s`, where fresh clocks let it alternate until the budget ran out (a
+    large home, 962 switches and 2.5 m driven in 1,800 s; docs/results.md)."""
+
+    keep_returned: bool = False
+    left: list[Goal] = field(default_factory=list)
+    """goals left since the map last grew"""
+
+    def switch(
+        self,
+        goal: Goal | None,
+        xy_m: tuple[float, float],
+        distance_m: float,
+        now_s: float,
+        radius_m: float,
+    ) -> Goal:
+        """The goal at `xy_m`, `distance_m` from the robot, chosen at `now_s` in place of `goal`
+        (more than `radius_m`, the blacklist radius, away from it)."""
+        if not self.keep_returned:
+            return Goal(xy_m, distance_m, now_s)
+        if goal is not None:
+            self.left.append(goal)
+        for k, old in enumerate(self.left):
+            if math.dist(old.xy_m, xy_m) <= radius_m:
+                del self.left[k]
+                return Goal(xy_m, distance_m, old.progress_s)
+        return Goal(xy_m, distance_m, now_s)
+
+    def after_decision(self, gained_m2: float) -> None:
+        """The map grew by `gained_m2` in the last decision period: goals left before real growth
+        start afresh."""
+        if gained_m2 > PROGRESS_AREA_M2:
+            self.left.clear()
+
+
 class Explorer:
     """Decides, drives, replans, blacklists and recovers on `grid` with `robot`.
 
@@ -149,6 +192,7 @@ class Explorer:
         self.deadline_s = deadline_s
         self.follower = PathFollower(config.navigation)
         self.blacklist: list[tuple[float, float]] = []
+        self.clocks = GoalClocks(config.keep_returned_goal_clocks)
         self.path_xy_m = np.zeros((0, 2))
         self.trajectory: list[tuple[float, float, float]] = [robot.pose]
         self.goal: Goal | None = None
@@ -239,6 +283,7 @@ class Explorer:
             # every goal left was blacklisted: try them again rather than stop with frontiers left
             # (the map has grown since, and stopping early can only lose area)
             self.blacklist.clear()
+            self.clocks.left.clear()
             self._update_decision()
             if not self.decision.viewpoints and not self.recovering:
                 self._recover()
@@ -370,8 +415,14 @@ class Explorer:
             self.goal is None
             or math.dist(self.goal.xy_m, viewpoint.xy_m) > self.config.viewpoints.blacklist_radius_m
         )
-        if new_goal:  # a new goal restarts the stuck clock
-            self.goal = Goal(viewpoint.xy_m, viewpoint.distance_m, self.robot.time_s)
+        if new_goal:  # a new goal restarts the stuck clock (or resumes its own, GoalClocks)
+            self.goal = self.clocks.switch(
+                self.goal,
+                viewpoint.xy_m,
+                viewpoint.distance_m,
+                self.robot.time_s,
+                self.config.viewpoints.blacklist_radius_m,
+            )
 
     def _replan(self) -> None:
         """Plan again to the same target on the updated map; stop if it cannot be reached."""
@@ -400,6 +451,7 @@ class Explorer:
         """explore_lite's rule: blacklist a goal that brought no progress for stuck_timeout_s."""
         goal = self.goal
         gained = self.grid.explored_m2 - explored_before
+        self.clocks.after_decision(gained)
         xy_m = self.robot.pose[:2]
         remaining_m = self.follower.remaining_m(xy_m) if self.config.progress_along_path else None
         self.goal = goal.after(

@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from l2e.explore.decision import DecisionState, make_decision_state
-from l2e.explore.explorer import Goal
+from l2e.explore.explorer import Goal, GoalClocks
 from l2e.explore.grid import OccupancyGrid
 from l2e.explore.navigation import NavigationConfig, compute_distance_field
 from l2e.explore.planners import Planner
@@ -38,6 +38,9 @@ class GoalExplorerConfig:
     """measure the approach along the way on the current map (one more Dijkstra pass per
     decision) instead of in a straight line, as `ExplorerConfig.progress_along_path`: a goal round
     a wall is not blacklisted while the robot drives the way round"""
+    keep_returned_goal_clocks: bool = False
+    """a goal returned to before the map grows resumes its stuck clock, as
+    `ExplorerConfig.keep_returned_goal_clocks`"""
     look_around_s: float = 8.0
     """how long to turn on the spot looking for a viewpoint before the recovery margin and giving
     up: a full turn (`Explorer`'s limit; 7.9 s for the default robot at 0.8 rad/s)"""
@@ -77,6 +80,7 @@ class GoalExplorer:
         self.config, self.planner, self._observe = config, planner, observe
         self.blacklist: list[tuple[float, float]] = []
         self.goal: Goal | None = None
+        self.clocks = GoalClocks(config.keep_returned_goal_clocks)
         self.viewpoint: Viewpoint | None = None
         self._explored_m2: float | None = None
         self._looking_since_s: float | None = None
@@ -100,6 +104,7 @@ class GoalExplorer:
         if not state.viewpoints and state.frontiers and self.blacklist:
             # every goal left was blacklisted: try them again rather than stop with frontiers left
             self.blacklist.clear()
+            self.clocks.left.clear()
             state = self._update(grid, pose)
             if not state.viewpoints and not self.recovering:
                 state = self._recover(grid, pose, state)
@@ -122,8 +127,14 @@ class GoalExplorer:
         new_goal = self.goal is None or (
             math.dist(self.goal.xy_m, viewpoint.xy_m) > self.config.viewpoints.blacklist_radius_m
         )
-        if new_goal:  # a new goal restarts the stuck clock
-            self.goal = Goal(viewpoint.xy_m, viewpoint.distance_m, time_s)
+        if new_goal:  # a new goal restarts the stuck clock (or resumes its own, GoalClocks)
+            self.goal = self.clocks.switch(
+                self.goal,
+                viewpoint.xy_m,
+                viewpoint.distance_m,
+                time_s,
+                self.config.viewpoints.blacklist_radius_m,
+            )
         self.viewpoint = viewpoint
         return GoalDecision((*viewpoint.xy_m, viewpoint.heading_to_frontier_rad), state, index)
 
@@ -145,6 +156,7 @@ class GoalExplorer:
         if goal is None or explored_before is None:
             return
         gained = grid.explored_m2 - explored_before
+        self.clocks.after_decision(gained)
         remaining_m = (
             self._way_m(grid, pose, goal.xy_m) if self.config.progress_along_path else None
         )

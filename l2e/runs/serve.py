@@ -103,6 +103,9 @@ class ServeConfig:
     progress_along_path: bool = False
     """the approach measured along the way on the map, not in a straight line
     (GoalExplorerConfig.progress_along_path)"""
+    keep_returned_goal_clocks: bool = False
+    """a goal returned to before the map grows resumes its stuck clock
+    (GoalExplorerConfig.keep_returned_goal_clocks)"""
     goal_tolerance_m: float = 0.0
     goal_tolerance_rad: float = 0.0
     """a decision whose goal moves by no more than these keeps the goal Nav2 is driving to (no
@@ -170,6 +173,7 @@ class Serve:
             GoalExplorerConfig(
                 robot_radius_m=config.robot_radius_m, stuck_timeout_s=config.stuck_timeout_s,
                 progress_along_path=config.progress_along_path,
+                keep_returned_goal_clocks=config.keep_returned_goal_clocks,
                 look_around_s=2 * math.pi / config.max_angular_speed_radps,
                 navigation=config.navigation, viewpoints=config.viewpoints,
             ),

@@ -59,6 +59,10 @@ class SimConfig:
     than `stuck_timeout_s` (round a wall) is no longer blacklisted on the way, which in a large
     home sent a learned policy round a loop of such goals until its budget ran out
     (docs/results.md, large_5)"""
+    keep_returned_goal_clocks: bool = False
+    """a goal returned to before the map grows again resumes the stuck clock it left with, instead
+    of a fresh one (`explorer.GoalClocks`): a learned policy that alternated between two goals
+    every decision, driving neither, was never blacklisted. Off keeps every recorded episode"""
     switch_penalty_m2: float = 0.0
     """subtracted from the reward when a decision leaves a goal that is still a viewpoint: the
     1 Hz decisions otherwise barely tell keeping a goal from switching, and a learned policy
@@ -279,6 +283,7 @@ class ExplorationEnv(gym.Env):
             control_period_s=config.control_period_s,
             stuck_timeout_s=config.stuck_timeout_s,
             progress_along_path=config.progress_along_path,
+            keep_returned_goal_clocks=config.keep_returned_goal_clocks,
             navigation=config.navigation,
             viewpoints=config.viewpoints,
         )

@@ -22,6 +22,7 @@ def test_help_says_what_serve_talks_to_and_how():
         "rmw_zenoh",
         "/goal_pose",
         "--use-sim-time",
+        "--keep-goal-clocks",
         "(default: nfig)",
         "tcp/localhost:7447",
     ):

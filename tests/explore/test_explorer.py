@@ -5,7 +5,15 @@ import math
 
 import numpy as np
 
-from l2e.explore.explorer import TRAIL_SPACING_M, Explorer, ExplorerConfig, Goal, trail_back
+from l2e.explore.explorer import (
+    PROGRESS_AREA_M2,
+    TRAIL_SPACING_M,
+    Explorer,
+    ExplorerConfig,
+    Goal,
+    GoalClocks,
+    trail_back,
+)
 from l2e.explore.grid import OccupancyGrid
 from l2e.explore.navigation import NavigationConfig
 from l2e.explore.viewpoints import ViewpointConfig
@@ -26,14 +34,16 @@ class StuckWheels(SimulatedRobot):
         super().drive(0.0, 0.0)
 
 
-def _explorer(robot_class=SimulatedRobot, start=(1.0, 1.5, 0.0), deadline_s=math.inf):
+def _explorer(robot_class=SimulatedRobot, start=(1.0, 1.5, 0.0), deadline_s=math.inf, **config):
     plan = two_room_plan()
     world = HomeWorld(plan, ROBOT, start)
     grid = OccupancyGrid(plan.bounds_m(), 0.05, inflation_radius_m=ROBOT.radius_m + 0.08,
                          traversed_radius_m=ROBOT.radius_m + 0.05)  # fmt: skip
     robot = robot_class(world, Rangefinder(SENSOR_PROFILES["narrow"]), grid)
     robot.sense()
-    config = ExplorerConfig(ROBOT.radius_m, ROBOT.max_speed_mps, ROBOT.max_angular_speed_radps)
+    config = ExplorerConfig(
+        ROBOT.radius_m, ROBOT.max_speed_mps, ROBOT.max_angular_speed_radps, **config
+    )
     return Explorer(grid, robot, config, deadline_s), world
 
 
@@ -272,3 +282,54 @@ def test_a_last_resort_radius_not_above_the_usual_one_changes_nothing():
     explorer, _ = _pocket_explorer(retrace_m=0.0, last_resort_radius_m=2.5)
     explorer.decide(spin_if_empty=False)
     assert explorer.decision.frontiers and not explorer.decision.viewpoints
+
+
+def test_goal_clocks_start_fresh_unless_a_goal_is_returned_to_before_the_map_grows():
+    a, b, c = (0.0, 0.0), (3.0, 0.0), (0.0, 3.0)
+    fresh = GoalClocks()
+    assert fresh.switch(Goal(a, 1.0, 2.0), b, 2.0, 5.0, 0.3).progress_s == 5.0
+    assert fresh.switch(Goal(b, 1.0, 5.0), (0.1, 0.0), 2.0, 6.0, 0.3).progress_s == 6.0
+    clocks = GoalClocks(keep_returned=True)
+    at_b = clocks.switch(Goal(a, 1.0, 2.0), b, 2.0, 5.0, 0.3)  # a new goal: a fresh clock
+    assert at_b == Goal(b, 2.0, 5.0)
+    # back to a (within the blacklist radius of where it was): its clock, the distance from here
+    back = clocks.switch(at_b, (0.1, 0.0), 2.5, 6.0, 0.3)
+    assert back == Goal((0.1, 0.0), 2.5, 2.0)
+    assert clocks.switch(back, c, 1.0, 7.0, 0.3).progress_s == 7.0  # never chosen before
+    clocks.after_decision(PROGRESS_AREA_M2)  # not more than the progress area: still remembered
+    assert clocks.switch(Goal(c, 1.0, 7.0), b, 2.0, 8.0, 0.3).progress_s == 5.0
+    clocks.after_decision(2 * PROGRESS_AREA_M2)  # the map grew: every goal starts afresh
+    assert clocks.left == [] and clocks.switch(None, a, 2.0, 9.0, 0.3).progress_s == 9.0
+
+
+def _alternate(keep_returned_goal_clocks: bool, decisions: int):
+    """A robot whose wheels do not turn, told to alternate between two goals every decision."""
+    explorer, world = _explorer(StuckWheels, start=(1.0, 1.0, 0.0),
+                                keep_returned_goal_clocks=keep_returned_goal_clocks)  # fmt: skip
+    explorer.start()
+    goals = [v.xy_m for v in explorer.decision.viewpoints]
+    assert len(goals) == 2 and math.dist(*goals) > explorer.config.viewpoints.blacklist_radius_m
+    blacklists = []  # (time, blacklist) after each decision
+    for k in range(decisions):
+        here = [v.xy_m for v in explorer.decision.viewpoints]
+        if goals[k % 2] not in here:
+            break
+        explorer.go_to(here.index(goals[k % 2]))
+        blacklists.append((world.time_s, list(explorer.blacklist)))
+    return blacklists, goals
+
+
+def test_alternating_between_two_goals_resets_fresh_stuck_clocks_forever():
+    blacklists, _ = _alternate(keep_returned_goal_clocks=False, decisions=12)
+    assert blacklists == [(float(t), []) for t in range(1, 13)]  # neither goal is ever stuck
+
+
+def test_goals_returned_to_keep_their_clocks_so_alternating_goals_are_blacklisted():
+    blacklists, goals = _alternate(keep_returned_goal_clocks=True, decisions=12)
+    # the first goal, chosen at 0 s and again at 2 s and 4 s, is stuck at 5 s, when only the second
+    # is left to choose
+    assert blacklists[:5] == [(1.0, []), (2.0, []), (3.0, []), (4.0, []), (5.0, [goals[0]])]
+    # the second, first chosen at 1 s, is stuck at 6 s; with both blacklisted the robot looks
+    # around for a full turn that its wheels do not make, then both are tried again afresh
+    full_turn_s = 2 * math.pi / ROBOT.max_angular_speed_radps
+    assert blacklists[5] == (6.0 + math.ceil(full_turn_s), [])

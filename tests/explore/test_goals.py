@@ -173,3 +173,34 @@ def test_a_goal_round_a_wall_is_kept_while_the_way_to_it_shrinks_if_measured_alo
         assert not any(lost) and explorer.blacklist == [] and explorer.goal.progress_s == 8.0
     else:  # the straight line grew: blacklisted on the way (then a look around)
         assert any(lost)
+
+
+class Alternating(Planner):
+    """Each decision the viewpoint of the other of two goals (the first two it is offered)."""
+
+    name = "alternating"
+
+    def __init__(self) -> None:
+        self.goals: list[tuple[float, float]] = []
+
+    def select(self, viewpoints, observation=None, decision=None):
+        here = [v.xy_m for v in viewpoints]
+        if not self.goals:
+            self.goals = here[:2]
+        self.goals.reverse()
+        return here.index(self.goals[0]) if self.goals[0] in here else 0
+
+
+@pytest.mark.parametrize("keep", [False, True])
+def test_goals_returned_to_keep_their_stuck_clocks_only_when_asked(keep):
+    grid, pose = _sensed((1.0, 1.0, 0.0))  # two viewpoints in view; the map and pose never change
+    config = replace(CONFIG, keep_returned_goal_clocks=keep)
+    explorer = GoalExplorer(config, Alternating())
+    blacklisted_at = None
+    for t in range(8):
+        explorer.decide(grid, pose, float(t))
+        if explorer.blacklist and blacklisted_at is None:
+            blacklisted_at = t
+    # fresh clocks: each goal's clock restarts every other decision and neither is ever stuck;
+    # kept clocks: the goal first chosen at 0 s is stuck at its first check after 4 s, at 5 s
+    assert blacklisted_at == (5 if keep else None)

@@ -285,3 +285,9 @@ def test_the_approach_along_the_way_reaches_the_goal_explorer():
     for along in (False, True):
         serve = Serve(ServeConfig(planner="nf", progress_along_path=along))
         assert serve.explorer.config.progress_along_path is along and serve.session is None
+
+
+def test_kept_goal_clocks_reach_the_goal_explorer():
+    for keep in (False, True):
+        serve = Serve(ServeConfig(planner="nf", keep_returned_goal_clocks=keep))
+        assert serve.explorer.clocks.keep_returned is keep and serve.session is None

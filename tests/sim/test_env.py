@@ -410,3 +410,12 @@ def test_maskable_ppo_trains_on_the_registered_env():
     assert type(model.policy.features_extractor.extractors["image"]).__name__ == "NatureCNN"
     model.learn(total_timesteps=64)
     assert model.num_timesteps >= 64
+
+
+def test_returned_goals_keep_their_stuck_clocks_only_when_the_config_says_so():
+    for keep in (False, True):
+        config = SimConfig(home="empty_home_1", state=SMALL, keep_returned_goal_clocks=keep)
+        env = ExplorationEnv(config)
+        env.reset(seed=0)
+        assert env.explorer.clocks.keep_returned is keep
+    assert SimConfig().keep_returned_goal_clocks is False  # the recorded episodes' rule
