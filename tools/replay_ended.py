@@ -96,8 +96,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{'changed' if row['changed'] else 'same'}, coverage {b['coverage']:.3f} -> "
               f"{a['coverage']:.3f}, AUC {b['auc']:.3f} -> {a['auc']:.3f}, "
               f"ended {b['sim_time_s']:.0f} -> {a['sim_time_s']:.0f} s", flush=True)  # fmt: skip
-    changed = [r for r in rows if r["changed"]]
-    print(f"{len(changed)} of {len(rows)} ended episodes changed")
+    moved = [r for r in rows if r["changed"]]
+    print(f"{len(moved)} of {len(rows)} ended episodes changed")
     if args.out:
         Path(args.out).write_text(json.dumps(rows, indent=1))
     return 0

@@ -146,7 +146,7 @@ class GoalClocks:
     left: list[Goal] = field(default_factory=list)
     """goals left since the map last grew"""
 
-    def switch(
+    def choose(
         self,
         goal: Goal | None,
         xy_m: tuple[float, float],
@@ -154,8 +154,11 @@ class GoalClocks:
         now_s: float,
         radius_m: float,
     ) -> Goal:
-        """The goal at `xy_m`, `distance_m` from the robot, chosen at `now_s` in place of `goal`
-        (more than `radius_m`, the blacklist radius, away from it)."""
+        """The goal after a decision chose the viewpoint at `xy_m`, `distance_m` from the robot, at
+        `now_s`: `goal` itself where that is within `radius_m` (the blacklist radius), else a new
+        one with its clock."""
+        if goal is not None and math.dist(goal.xy_m, xy_m) <= radius_m:
+            return goal
         if not self.keep_returned:
             return Goal(xy_m, distance_m, now_s)
         if goal is not None:
@@ -170,7 +173,11 @@ class GoalClocks:
         """The map grew by `gained_m2` in the last decision period: goals left before real growth
         start afresh."""
         if gained_m2 > PROGRESS_AREA_M2:
-            self.left.clear()
+            self.forget()
+
+    def forget(self) -> None:
+        """Every goal left starts afresh (the blacklist was cleared: they are all tried again)."""
+        self.left.clear()
 
 
 class Explorer:
@@ -283,7 +290,7 @@ class Explorer:
             # every goal left was blacklisted: try them again rather than stop with frontiers left
             # (the map has grown since, and stopping early can only lose area)
             self.blacklist.clear()
-            self.clocks.left.clear()
+            self.clocks.forget()
             self._update_decision()
             if not self.decision.viewpoints and not self.recovering:
                 self._recover()
@@ -411,18 +418,14 @@ class Explorer:
         self._target = (viewpoint.ij, viewpoint.heading_to_frontier_rad)
         self._set_path(path, viewpoint.heading_to_frontier_rad)
         self.viewpoint = viewpoint
-        new_goal = (
-            self.goal is None
-            or math.dist(self.goal.xy_m, viewpoint.xy_m) > self.config.viewpoints.blacklist_radius_m
+        # a new goal restarts the stuck clock (or resumes its own, GoalClocks)
+        self.goal = self.clocks.choose(
+            self.goal,
+            viewpoint.xy_m,
+            viewpoint.distance_m,
+            self.robot.time_s,
+            self.config.viewpoints.blacklist_radius_m,
         )
-        if new_goal:  # a new goal restarts the stuck clock (or resumes its own, GoalClocks)
-            self.goal = self.clocks.switch(
-                self.goal,
-                viewpoint.xy_m,
-                viewpoint.distance_m,
-                self.robot.time_s,
-                self.config.viewpoints.blacklist_radius_m,
-            )
 
     def _replan(self) -> None:
         """Plan again to the same target on the updated map; stop if it cannot be reached."""

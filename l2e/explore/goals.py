@@ -104,7 +104,7 @@ class GoalExplorer:
         if not state.viewpoints and state.frontiers and self.blacklist:
             # every goal left was blacklisted: try them again rather than stop with frontiers left
             self.blacklist.clear()
-            self.clocks.left.clear()
+            self.clocks.forget()
             state = self._update(grid, pose)
             if not state.viewpoints and not self.recovering:
                 state = self._recover(grid, pose, state)
@@ -124,17 +124,14 @@ class GoalExplorer:
         )
         index = self.planner.select(state.viewpoints, observation, state)
         viewpoint = state.viewpoints[index]
-        new_goal = self.goal is None or (
-            math.dist(self.goal.xy_m, viewpoint.xy_m) > self.config.viewpoints.blacklist_radius_m
+        # a new goal restarts the stuck clock (or resumes its own, GoalClocks)
+        self.goal = self.clocks.choose(
+            self.goal,
+            viewpoint.xy_m,
+            viewpoint.distance_m,
+            time_s,
+            self.config.viewpoints.blacklist_radius_m,
         )
-        if new_goal:  # a new goal restarts the stuck clock (or resumes its own, GoalClocks)
-            self.goal = self.clocks.switch(
-                self.goal,
-                viewpoint.xy_m,
-                viewpoint.distance_m,
-                time_s,
-                self.config.viewpoints.blacklist_radius_m,
-            )
         self.viewpoint = viewpoint
         return GoalDecision((*viewpoint.xy_m, viewpoint.heading_to_frontier_rad), state, index)
 

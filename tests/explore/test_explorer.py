@@ -287,19 +287,19 @@ def test_a_last_resort_radius_not_above_the_usual_one_changes_nothing():
 def test_goal_clocks_start_fresh_unless_a_goal_is_returned_to_before_the_map_grows():
     a, b, c = (0.0, 0.0), (3.0, 0.0), (0.0, 3.0)
     fresh = GoalClocks()
-    assert fresh.switch(Goal(a, 1.0, 2.0), b, 2.0, 5.0, 0.3).progress_s == 5.0
-    assert fresh.switch(Goal(b, 1.0, 5.0), (0.1, 0.0), 2.0, 6.0, 0.3).progress_s == 6.0
+    assert fresh.choose(Goal(a, 1.0, 2.0), b, 2.0, 5.0, 0.3).progress_s == 5.0
+    assert fresh.choose(Goal(b, 1.0, 5.0), (0.1, 0.0), 2.0, 6.0, 0.3).progress_s == 6.0
     clocks = GoalClocks(keep_returned=True)
-    at_b = clocks.switch(Goal(a, 1.0, 2.0), b, 2.0, 5.0, 0.3)  # a new goal: a fresh clock
+    at_b = clocks.choose(Goal(a, 1.0, 2.0), b, 2.0, 5.0, 0.3)  # a new goal: a fresh clock
     assert at_b == Goal(b, 2.0, 5.0)
     # back to a (within the blacklist radius of where it was): its clock, the distance from here
-    back = clocks.switch(at_b, (0.1, 0.0), 2.5, 6.0, 0.3)
+    back = clocks.choose(at_b, (0.1, 0.0), 2.5, 6.0, 0.3)
     assert back == Goal((0.1, 0.0), 2.5, 2.0)
-    assert clocks.switch(back, c, 1.0, 7.0, 0.3).progress_s == 7.0  # never chosen before
+    assert clocks.choose(back, c, 1.0, 7.0, 0.3).progress_s == 7.0  # never chosen before
     clocks.after_decision(PROGRESS_AREA_M2)  # not more than the progress area: still remembered
-    assert clocks.switch(Goal(c, 1.0, 7.0), b, 2.0, 8.0, 0.3).progress_s == 5.0
+    assert clocks.choose(Goal(c, 1.0, 7.0), b, 2.0, 8.0, 0.3).progress_s == 5.0
     clocks.after_decision(2 * PROGRESS_AREA_M2)  # the map grew: every goal starts afresh
-    assert clocks.left == [] and clocks.switch(None, a, 2.0, 9.0, 0.3).progress_s == 9.0
+    assert clocks.left == [] and clocks.choose(None, a, 2.0, 9.0, 0.3).progress_s == 9.0
 
 
 def _alternate(keep_returned_goal_clocks: bool, decisions: int):

@@ -124,13 +124,21 @@ def test_training_envs_leave_coverage_out_of_each_steps_info():
     assert 0 < env.coverage() < 1  # still there when asked
 
 
-def test_the_stuck_clock_is_measured_in_a_straight_line_unless_the_config_says_along_the_path():
-    for along in (False, True):
-        config = SimConfig(home="empty_home_1", state=SMALL, progress_along_path=along)
-        env = ExplorationEnv(config)
+@pytest.mark.parametrize(
+    "field, applied",
+    [
+        # the approach measured along the path, not in a straight line
+        ("progress_along_path", lambda env: env.explorer.config.progress_along_path),
+        # a goal returned to before the map grows keeps its stuck clock
+        ("keep_returned_goal_clocks", lambda env: env.explorer.clocks.keep_returned),
+    ],
+)
+def test_the_stuck_clock_rules_reach_the_explorer_only_when_the_config_says_so(field, applied):
+    for on in (False, True):
+        env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL, **{field: on}))
         env.reset(seed=0)
-        assert env.explorer.config.progress_along_path is along
-    assert SimConfig().progress_along_path is False  # the recorded episodes' rule
+        assert applied(env) is on
+    assert getattr(SimConfig(), field) is False  # the recorded episodes' rule
 
 
 def test_budget_scale_shortens_the_episode_and_rejects_nonsense():
@@ -410,12 +418,3 @@ def test_maskable_ppo_trains_on_the_registered_env():
     assert type(model.policy.features_extractor.extractors["image"]).__name__ == "NatureCNN"
     model.learn(total_timesteps=64)
     assert model.num_timesteps >= 64
-
-
-def test_returned_goals_keep_their_stuck_clocks_only_when_the_config_says_so():
-    for keep in (False, True):
-        config = SimConfig(home="empty_home_1", state=SMALL, keep_returned_goal_clocks=keep)
-        env = ExplorationEnv(config)
-        env.reset(seed=0)
-        assert env.explorer.clocks.keep_returned is keep
-    assert SimConfig().keep_returned_goal_clocks is False  # the recorded episodes' rule
