@@ -167,12 +167,13 @@ def add_robot_commands(sub) -> None:
     serve.add_argument("--period", type=positive, default=1.0, help="seconds between decisions")
     serve.add_argument("--stuck-timeout", type=positive, default=10.0,
                        help="blacklist a goal that brought no new area and no approach for this many seconds")  # fmt: skip
-    serve.add_argument("--progress-along-path", action="store_true",
+    serve.add_argument("--progress-along-path", action=argparse.BooleanOptionalAction, default=False,
                        help="measure a goal's approach along the way on the map, not in a straight line: "
-                       "a goal round a wall is not blacklisted on the way round")  # fmt: skip
-    serve.add_argument("--keep-goal-clocks", action="store_true",
+                       "a goal round a wall is not blacklisted on the way round (default: off)")  # fmt: skip
+    serve.add_argument("--keep-goal-clocks", action=argparse.BooleanOptionalAction, default=True,
                        help="a goal returned to before the map grows resumes its stuck clock: a planner "
-                       "that alternates between goals without driving either has them blacklisted")  # fmt: skip
+                       "that alternates between goals without driving either has them blacklisted "
+                       "(default: on)")  # fmt: skip
     serve.add_argument("--budget", type=positive, default=600.0,
                        help="the episode length in s that a learned planner's time features count down from")  # fmt: skip
     serve.add_argument("--goal-tolerance", type=float, default=0.0,

@@ -95,10 +95,10 @@ class ExplorerConfig:
     progress_along_path: bool = False
     """measure the approach that restarts the stuck clock along the path being followed, not in a
     straight line (explore_lite's rule): a path that first leads away from its goal (round a wall)
-    then keeps its goal. Off by default, which keeps every recorded episode (see SimConfig)"""
-    keep_returned_goal_clocks: bool = False
-    """a goal returned to before the map grows resumes its stuck clock (`GoalClocks`). Off by
-    default, which keeps every recorded episode"""
+    then keeps its goal. Off by default (see SimConfig)"""
+    keep_returned_goal_clocks: bool = True
+    """a goal returned to before the map grows resumes its stuck clock (`GoalClocks`). On by
+    default since 2026-12-25 (see SimConfig)"""
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     viewpoints: ViewpointConfig = field(default_factory=ViewpointConfig)
 

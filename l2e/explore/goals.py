@@ -38,7 +38,7 @@ class GoalExplorerConfig:
     """measure the approach along the way on the current map (one more Dijkstra pass per
     decision) instead of in a straight line, as `ExplorerConfig.progress_along_path`: a goal round
     a wall is not blacklisted while the robot drives the way round"""
-    keep_returned_goal_clocks: bool = False
+    keep_returned_goal_clocks: bool = True
     """a goal returned to before the map grows resumes its stuck clock, as
     `ExplorerConfig.keep_returned_goal_clocks`"""
     look_around_s: float = 8.0

@@ -103,7 +103,7 @@ class ServeConfig:
     progress_along_path: bool = False
     """the approach measured along the way on the map, not in a straight line
     (GoalExplorerConfig.progress_along_path)"""
-    keep_returned_goal_clocks: bool = False
+    keep_returned_goal_clocks: bool = True
     """a goal returned to before the map grows resumes its stuck clock
     (GoalExplorerConfig.keep_returned_goal_clocks)"""
     goal_tolerance_m: float = 0.0

@@ -55,14 +55,16 @@ class SimConfig:
     """a goal that brings no progress (no new area, no approach) for this long is blacklisted"""
     progress_along_path: bool = False
     """the approach that restarts the stuck clock is measured along the path, not in a straight
-    line. Off keeps every recorded episode; on, a goal whose path leads away from it for longer
-    than `stuck_timeout_s` (round a wall) is no longer blacklisted on the way, which in a large
-    home sent a learned policy round a loop of such goals until its budget ran out
-    (docs/results.md, large_5)"""
-    keep_returned_goal_clocks: bool = False
+    line: a goal whose path leads away from it for longer than `stuck_timeout_s` (round a wall)
+    is no longer blacklisted on the way, which in a large home sent a learned policy round a loop
+    of such goals until its budget ran out (docs/results.md, large_5). Off by default: it lifts the
+    large homes at long budgets and costs every rule about 1 % of area on the held-out plans at
+    theirs (docs/exploration.md); #26's goal benches set it"""
+    keep_returned_goal_clocks: bool = True
     """a goal returned to before the map grows again resumes the stuck clock it left with, instead
     of a fresh one (`explorer.GoalClocks`): a learned policy that alternated between two goals
-    every decision, driving neither, was never blacklisted. Off keeps every recorded episode"""
+    every decision, driving neither, was never blacklisted. On by default since 2026-12-25; False
+    plays the episodes recorded before"""
     switch_penalty_m2: float = 0.0
     """subtracted from the reward when a decision leaves a goal that is still a viewpoint: the
     1 Hz decisions otherwise barely tell keeping a goal from switching, and a learned policy

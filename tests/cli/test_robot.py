@@ -1,11 +1,14 @@
 """`l2e serve` and `l2e sim-robot` as a user types them: help that explains, one-line errors with
 exit 2 (the closed loop itself is in tests/runs/test_serve.py)."""
 
+import argparse
 import os
 import subprocess
 import sys
 
 import pytest
+
+from l2e.cli.robot import add_robot_commands
 
 L2E = [sys.executable, "-m", "l2e.cli"]
 
@@ -22,7 +25,8 @@ def test_help_says_what_serve_talks_to_and_how():
         "rmw_zenoh",
         "/goal_pose",
         "--use-sim-time",
-        "--keep-goal-clocks",
+        "--no-keep-goal-clocks",
+        "--no-progress-along-path",
         "(default: nfig)",
         "tcp/localhost:7447",
     ):
@@ -58,3 +62,16 @@ def test_argument_mistakes_name_the_value():
     assert out.returncode == 2 and "a ROS domain id is 0..232, got '999'" in out.stderr
     out = _run("serve", "--period", "0")
     assert out.returncode == 2 and "must be a number > 0, got '0'" in out.stderr
+
+
+def _serve_args(*argv):
+    parser = argparse.ArgumentParser()
+    add_robot_commands(parser.add_subparsers())
+    return parser.parse_args(["serve", *argv])
+
+
+def test_kept_goal_clocks_are_on_and_the_approach_along_the_path_off_unless_asked():
+    default = _serve_args()
+    assert default.keep_goal_clocks is True and default.progress_along_path is False
+    flipped = _serve_args("--progress-along-path", "--no-keep-goal-clocks")
+    assert flipped.progress_along_path is True and flipped.keep_goal_clocks is False

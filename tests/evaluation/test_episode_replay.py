@@ -2,8 +2,10 @@
 
 Any change to the simulator, the explorer, the planners or the shipped policy that changes
 behaviour fails here; update the values only knowingly, naming the change in the commit.
-`l2e explore --planner l2e --home furnished_home_3 --seed 0` is a Table I episode (57.6 m2;
-67.1 before the diagonal fallback, `--set sim.viewpoints.diagonal_fallback=false`).
+`l2e explore --planner l2e --home furnished_home_3 --seed 0` is a Table I episode (101.1 m2;
+57.6 before a goal returned to kept its stuck clock, `--set sim.keep_returned_goal_clocks=false`,
+where the policy alternated between two goals; 67.1 before the diagonal fallback too, `--set
+sim.viewpoints.diagonal_fallback=false`).
 """
 
 import pytest
@@ -13,7 +15,7 @@ from l2e.evaluation.episode import evaluation_env, run_episode
 from l2e.evaluation.planners import make_planner
 
 RECORDED = [
-    ("l2e", "furnished_home_3", 0, 57.63500000000001, 200),
+    ("l2e", "furnished_home_3", 0, 101.07750000000001, 200),
     ("l2e", "empty_home_1", 1, 34.995000000000005, 59),
     ("nfig", "furnished_home_1", 0, 106.65500000000002, 300),
     ("nfig", "empty_home_2", 3, 214.03750000000005, 300),

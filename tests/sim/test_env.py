@@ -10,6 +10,7 @@ from gymnasium.utils.env_checker import check_env
 
 import l2e  # noqa: F401  (registers l2e/Explore-v0)
 from l2e.evaluation.episode import run_episode
+from l2e.explore.explorer import ExplorerConfig
 from l2e.explore.navigation import NavigationConfig, extract_path
 from l2e.explore.state import POSITION_COLUMNS, ROBOT_PX, VIEWPOINT_PX, StateConfig, to_rgb
 from l2e.explore.viewpoints import ViewpointConfig, line_of_sight
@@ -133,12 +134,17 @@ def test_training_envs_leave_coverage_out_of_each_steps_info():
         ("keep_returned_goal_clocks", lambda env: env.explorer.clocks.keep_returned),
     ],
 )
-def test_the_stuck_clock_rules_reach_the_explorer_only_when_the_config_says_so(field, applied):
+def test_the_stuck_clock_rules_reach_the_explorer_as_the_config_says(field, applied):
     for on in (False, True):
         env = ExplorationEnv(SimConfig(home="empty_home_1", state=SMALL, **{field: on}))
         env.reset(seed=0)
         assert applied(env) is on
-    assert getattr(SimConfig(), field) is False  # the recorded episodes' rule
+    # the kept goal clocks on since 2026-12-25, the approach along the path off; the environment's
+    # default is the explorer's, so the library and the env agree
+    default = field == "keep_returned_goal_clocks"
+    assert getattr(SimConfig(), field) is default
+    assert getattr(ExplorerConfig(robot_radius_m=0.17, max_speed_mps=0.5,
+                                  max_angular_speed_radps=0.8), field) is default  # fmt: skip
 
 
 def test_budget_scale_shortens_the_episode_and_rejects_nonsense():
