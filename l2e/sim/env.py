@@ -58,8 +58,8 @@ class SimConfig:
     line: a goal whose path leads away from it for longer than `stuck_timeout_s` (round a wall)
     is no longer blacklisted on the way, which in a large home sent a learned policy round a loop
     of such goals until its budget ran out (docs/results.md, large_5). Off by default: it lifts the
-    large homes at long budgets and costs every rule about 1 % of area on the held-out plans at
-    theirs (docs/exploration.md); #26's goal benches set it"""
+    large homes at long budgets and costs NF, IG and NF+IG about 1 % of area on the held-out plans
+    at theirs (docs/exploration.md); #26's goal benches set it"""
     keep_returned_goal_clocks: bool = True
     """a goal returned to before the map grows again resumes the stuck clock it left with, instead
     of a fresh one (`explorer.GoalClocks`): a learned policy that alternated between two goals
