@@ -1,0 +1,216 @@
+"""Does model selection pick what evaluation rewards? The snapshots of one training run, played
+on a selection bench (homes kept apart from the evaluation) and on evaluation benches: each
+snapshot's selection score beside its evaluation margins, their rank correlation over the
+snapshots, and what the pick costs against the best snapshot.
+
+#26 asks that the selection score be reported against the evaluation score of the picked
+snapshot. One pick says little: what says whether selection can pick at all is whether the
+snapshots differ on evaluation by more than its noise (the paired standard error of a
+difference between two snapshots), and whether the selection score orders them as evaluation
+does. Both come from `l2e bench` runs: every snapshot as a planner (`l2e@T:RUN/epochs/epoch-K.pt`),
+on the same seeds, the rules' episodes included in the evaluation benches.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import spearmanr
+
+from l2e.evaluation.bench import load_results
+from l2e.evaluation.episode import EpisodeResult
+from l2e.evaluation.training_seeds import baselines_of
+
+
+@dataclass
+class Evaluation:
+    """One evaluation bench's margins of every snapshot over the best rule of each home."""
+
+    label: str
+    margin_pct: dict[str, float]
+    """snapshot -> the mean over homes of its margin over the best rule of each home (%)"""
+    units: dict[str, np.ndarray]
+    """snapshot -> its margin in each episode (%), in the same (home, seed) order for all"""
+
+    def paired_se_pct(self) -> float:
+        """The standard error of the difference between two snapshots' margins, averaged over
+        the pairs: two snapshots closer than about twice this cannot be told apart here."""
+        pairs = itertools.combinations(self.units.values(), 2)
+        errors = [np.std(a - b, ddof=1) / math.sqrt(len(a)) for a, b in pairs if len(a) > 1]
+        return float(np.mean(errors)) if errors else math.nan
+
+
+@dataclass
+class SelectionCheck:
+    snapshots: list[str]
+    """the planners' specs, in the selection bench's order"""
+    selection_m2: dict[str, float]
+    selection_se_m2: dict[str, float]
+    evaluations: list[Evaluation]
+    extra_selection: dict[str, dict[str, float]] = field(default_factory=dict)
+    """another selection's scores by name (e.g. pick-epoch's means on the training home)"""
+
+    def picked(self, scores: dict[str, float]) -> str:
+        return max(self.snapshots, key=lambda s: scores.get(s, -math.inf))
+
+    def rank_correlation(self, scores: dict[str, float], evaluation: Evaluation) -> float:
+        shared = [s for s in self.snapshots if s in scores and s in evaluation.margin_pct]
+        if len(shared) < 3:
+            return math.nan
+        rho = spearmanr([scores[s] for s in shared], [evaluation.margin_pct[s] for s in shared])
+        return float(rho.statistic)
+
+
+def snapshot_name(spec: str) -> str:
+    """`epoch-019` from `l2e@0.3:runs/x/epochs/epoch-019.pt`: the name pick-epoch uses."""
+    return Path(spec.split(":", 1)[1]).stem if ":" in spec else spec
+
+
+def learned_planners(episodes: list[EpisodeResult], source: str) -> list[str]:
+    planners = [p for p in dict.fromkeys(r.planner for r in episodes) if p.startswith("l2e")]
+    if not planners:
+        raise ValueError(f"{source}: no learned planner (l2e...) among its episodes")
+    return planners
+
+
+def selection_scores(
+    episodes: list[EpisodeResult], snapshots: list[str]
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Each snapshot's mean explored m2 on the selection bench and its standard error."""
+    means, errors = {}, {}
+    for spec in snapshots:
+        areas = np.array([r.explored_m2 for r in episodes if r.planner == spec])
+        means[spec] = float(areas.mean())
+        errors[spec] = float(areas.std(ddof=1) / math.sqrt(len(areas))) if len(areas) > 1 else 0.0
+    return means, errors
+
+
+def evaluation(episodes: list[EpisodeResult], snapshots: list[str], label: str) -> Evaluation:
+    """The margins of each snapshot over the best rule's mean area of each home, episode by
+    episode (a home's episodes share their start seeds across planners)."""
+    rules = baselines_of(episodes)
+    if not rules:
+        raise ValueError(f"{label}: no rule's episodes to compare with (bench with --include)")
+    missing = [s for s in snapshots if not any(r.planner == s for r in episodes)]
+    if missing:
+        raise ValueError(f"{label}: no episodes of {', '.join(missing)}")
+    homes = list(dict.fromkeys(r.home for r in episodes))
+    best = {
+        h: max(
+            np.mean([r.explored_m2 for r in episodes if r.home == h and r.planner == p])
+            for p in rules
+        )  # fmt: skip
+        for h in homes
+    }
+    margins, units = {}, {}
+    for spec in snapshots:
+        by_home = {h: sorted((r.seed, r.explored_m2) for r in episodes
+                             if r.planner == spec and r.home == h) for h in homes}  # fmt: skip
+        per_home = [100 * (np.mean([a for _, a in by_home[h]]) / best[h] - 1) for h in homes]
+        margins[spec] = float(np.mean(per_home))
+        units[spec] = np.array([100 * (a / best[h] - 1) for h in homes for _, a in by_home[h]])
+    return Evaluation(label, margins, units)
+
+
+def markdown(check: SelectionCheck) -> str:
+    names = list(check.extra_selection)
+    head = ["snapshot", "selection m2 (± SE)", *(f"{n} m2" for n in names),
+            *(f"{e.label} margin %" for e in check.evaluations)]  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for spec in check.snapshots:
+        extra = [f"{check.extra_selection[n].get(spec, math.nan):.1f}" for n in names]
+        cells = [snapshot_name(spec),
+                 f"{check.selection_m2[spec]:.1f} ± {check.selection_se_m2[spec]:.1f}", *extra,
+                 *(f"{e.margin_pct[spec]:+.1f}" for e in check.evaluations)]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("| evaluation | spread between snapshots (max - min) | paired SE of a difference |"
+                 " selection | rank correlation | picked | its margin | best snapshot's | mean |")  # fmt: skip
+    lines.append("|" + "---|" * 9)
+    selections = {"selection bench": check.selection_m2, **check.extra_selection}
+    for e in check.evaluations:
+        values = list(e.margin_pct.values())
+        best = max(e.margin_pct, key=e.margin_pct.get)
+        for name, scores in selections.items():
+            pick = check.picked(scores)
+            lines.append(
+                f"| {e.label} | {max(values) - min(values):.1f} | {e.paired_se_pct():.1f} | {name} | "
+                f"{check.rank_correlation(scores, e):+.2f} | {snapshot_name(pick)} | "
+                f"{e.margin_pct[pick]:+.1f} | {e.margin_pct[best]:+.1f} ({snapshot_name(best)}) | "
+                f"{np.mean(values):+.1f} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def selection_check(
+    selection: Path,
+    evaluations: dict[str, Path],
+    pick_epoch: Path | None = None,
+) -> SelectionCheck:
+    chosen = load_results(selection)
+    snapshots = learned_planners(chosen, str(selection))
+    means, errors = selection_scores(chosen, snapshots)
+    judged = [
+        evaluation(load_results(path), snapshots, label) for label, path in evaluations.items()
+    ]
+    extra = {}
+    if pick_epoch:
+        try:
+            picked = json.loads(pick_epoch.read_text())
+            by_name, home = picked["means"], picked.get("home", "?")
+        except (OSError, json.JSONDecodeError, KeyError, TypeError, AttributeError) as error:
+            raise ValueError(
+                f"--pick-epoch: {pick_epoch} is not a pick_epoch.json ({error})"
+            ) from None
+        extra[f"pick-epoch ({home})"] = {
+            s: float(by_name[snapshot_name(s)]) for s in snapshots if snapshot_name(s) in by_name
+        }
+    return SelectionCheck(snapshots, means, errors, judged, extra)
+
+
+def _named(text: str) -> tuple[str, Path]:
+    name, sep, path = text.partition("=")
+    if not sep or not name or not path:
+        raise argparse.ArgumentTypeError(f"expected NAME=EPISODES_JSON, got '{text}'")
+    return name, Path(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m l2e.evaluation.selection_check",
+        description="Each snapshot's selection score beside its evaluation margins over the best "
+        "rule of each home, the rank correlation between them over the snapshots, and what the "
+        "pick costs against the best snapshot. Every input is the episodes.json of an `l2e bench` "
+        "run with the snapshots as planners.",
+    )
+    parser.add_argument("--selection", type=Path, required=True, metavar="EPISODES_JSON",
+                        help="the snapshots on homes apart from the evaluation (no rules needed)")  # fmt: skip
+    parser.add_argument("--evaluation", type=_named, action="append", required=True,
+                        metavar="NAME=EPISODES_JSON",
+                        help="an evaluation bench with the rules' episodes included (repeatable)")  # fmt: skip
+    parser.add_argument("--pick-epoch", type=Path, metavar="PICK_EPOCH_JSON",
+                        help="also rank by this pick-epoch run's means (its training-home scores)")  # fmt: skip
+    parser.add_argument("--out", type=Path, help="also write the table here")
+    args = parser.parse_args(argv)
+    try:
+        check = selection_check(args.selection, dict(args.evaluation), args.pick_epoch)
+    except ValueError as error:
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
+        return 2
+    table = markdown(check)
+    print(table, end="")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""Selection against evaluation: each snapshot's margins over the best rule of each home, the
+noise of a difference between snapshots, the rank correlation and the pick, and the command's
+errors on bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from l2e.evaluation.bench import write_outputs
+from l2e.evaluation.episode import EpisodeResult
+from l2e.evaluation.selection_check import (
+    evaluation,
+    main,
+    selection_check,
+    snapshot_name,
+)
+
+
+def episode(home, planner, seed, area):
+    return EpisodeResult(
+        home=home, planner=planner, seed=seed, explored_m2=area, coverage=area / 100,
+        collisions=0, sim_time_s=100.0, decisions=100, terminated=False, wall_s=1.0,
+        budget_s=100.0, explorable_m2=100.0, auc=0.5,
+        area_curve=[(0.0, 0.0), (100.0, area)], coverage_curve=[(0.0, 0.0), (100.0, area / 100)],
+    )  # fmt: skip
+
+
+SNAPS = [f"l2e@0.3:runs/r/epochs/epoch-{k:03d}.pt" for k in (10, 20, 30)]
+
+
+def write(tmp_path, name, episodes):
+    write_outputs(episodes, tmp_path / name)
+    return tmp_path / name / "episodes.json"
+
+
+def test_snapshot_name_is_the_file_stem_pick_epoch_uses():
+    assert snapshot_name(SNAPS[1]) == "epoch-020"
+    assert snapshot_name("l2e") == "l2e"
+
+
+def test_margins_are_over_the_best_rule_of_each_home_and_pairs_share_their_seeds():
+    runs = [episode("a", "nf", s, 50.0) for s in range(2)] + [
+        episode("a", "ig", s, 40.0) for s in range(2)
+    ]
+    runs += [episode("b", "nf", s, 20.0) for s in range(2)] + [
+        episode("b", "ig", s, 40.0) for s in range(2)
+    ]
+    # snapshot 0: +10 % in a, -25 % in b; snapshot 1 a fixed 2 % above it in every episode
+    for s in range(2):
+        runs += [episode("a", SNAPS[0], s, 55.0 + s), episode("b", SNAPS[0], s, 30.0 - s)]
+        runs += [episode("a", SNAPS[1], s, 56.0 + s), episode("b", SNAPS[1], s, 30.8 - s)]
+    judged = evaluation(runs, SNAPS[:2], "homes")
+    assert judged.margin_pct[SNAPS[0]] == pytest.approx((11.0 - 26.25) / 2)
+    assert judged.margin_pct[SNAPS[1]] - judged.margin_pct[SNAPS[0]] == pytest.approx(2.0)
+    # the difference is the same 2 % in every episode: no noise in it
+    assert judged.paired_se_pct() == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_selection_that_orders_snapshots_as_evaluation_does_correlates_and_picks_the_best(
+    tmp_path,
+):
+    rng = np.random.default_rng(0)
+    quality = {SNAPS[0]: 0.0, SNAPS[1]: 6.0, SNAPS[2]: 3.0}
+    chosen = [episode(f"p{k}", s, 1000, 40 + quality[s] + rng.normal()) for k in range(20)
+              for s in SNAPS]  # fmt: skip
+    judged = [episode(f"h{k}", "nfig", 0, 50.0) for k in range(20)]
+    judged += [episode(f"h{k}", s, 0, 48 + quality[s]) for k in range(20) for s in SNAPS]
+    check = selection_check(
+        write(tmp_path, "sel", chosen), {"plans": write(tmp_path, "ev", judged)}
+    )
+    assert check.picked(check.selection_m2) == SNAPS[1]
+    assert check.rank_correlation(check.selection_m2, check.evaluations[0]) == pytest.approx(1.0)
+    reversed_scores = {s: -v for s, v in check.selection_m2.items()}
+    assert check.rank_correlation(reversed_scores, check.evaluations[0]) == pytest.approx(-1.0)
+
+
+def test_the_pick_epoch_means_join_by_snapshot_name_and_the_table_names_the_pick(tmp_path, capsys):
+    chosen = [episode("p", s, 1000 + k, 40.0 + i) for i, s in enumerate(SNAPS) for k in range(3)]
+    judged = [episode("h", "nf", k, 50.0) for k in range(3)]
+    judged += [
+        episode("h", s, k, 45.0 + k + (2 - i)) for i, s in enumerate(SNAPS) for k in range(3)
+    ]
+    pick = tmp_path / "pick_epoch.json"
+    pick.write_text(json.dumps({"home": "furnished_home_2",
+                                "means": {"epoch-010": 90.0, "epoch-020": 80.0, "epoch-030": 70.0}}))  # fmt: skip
+    out = tmp_path / "check.md"
+    argv = ["--selection", str(write(tmp_path, "sel", chosen)),
+            "--evaluation", f"homes={write(tmp_path, 'ev', judged)}",
+            "--pick-epoch", str(pick), "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    table = out.read_text()
+    assert table == capsys.readouterr().out
+    rows = {
+        line.split(" | ")[3]: line for line in table.splitlines() if line.startswith("| homes |")
+    }
+    # the bench's selection picks epoch-030 (the worst on evaluation), the training home epoch-010
+    assert "| epoch-030 | -8.0 |" in rows["selection bench"]
+    assert "| epoch-010 | -4.0 |" in rows["pick-epoch (furnished_home_2)"]
+    assert "| -1.00 |" in rows["selection bench"]
+
+
+def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
+    chosen = [episode("p", SNAPS[0], 1000, 40.0)]
+    rules_only = [episode("h", "nf", 0, 50.0)]
+    no_rules = [episode("h", SNAPS[0], 0, 50.0)]
+    sel = write(tmp_path, "sel", chosen)
+    assert (
+        main(["--selection", str(sel), "--evaluation", f"h={write(tmp_path, 'a', rules_only)}"])
+        == 2
+    )
+    assert "no episodes of l2e@0.3" in capsys.readouterr().err
+    assert (
+        main(["--selection", str(sel), "--evaluation", f"h={write(tmp_path, 'b', no_rules)}"]) == 2
+    )
+    assert "no rule's episodes" in capsys.readouterr().err
+    assert main(["--selection", str(write(tmp_path, "c", rules_only)),
+                 "--evaluation", f"h={write(tmp_path, 'a', rules_only)}"]) == 2  # fmt: skip
+    assert "no learned planner" in capsys.readouterr().err
+    bad = tmp_path / "pick.json"
+    bad.write_text("[]")
+    assert main(["--selection", str(sel), "--evaluation", f"h={write(tmp_path, 'd', no_rules + rules_only)}",
+                 "--pick-epoch", str(bad)]) == 2  # fmt: skip
+    assert "not a pick_epoch.json" in capsys.readouterr().err.strip()
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--selection", str(sel), "--evaluation", "no-equals-sign"])
+    assert exit_info.value.code == 2
