@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from pathlib import Path
 
 from l2e.cli.options import add_config_args, parse_seeds, sim_config
@@ -67,6 +68,15 @@ def cmd_explore(args: argparse.Namespace) -> int:
     return 0
 
 
+def bench_plan(homes: list[str], planners: list[str], seeds: list[int], out: str) -> str:
+    """The run's size before it starts: `--seeds 1000` is a count of a thousand start seeds,
+    not seed 1000, and a bench of many plans multiplies it."""
+    named = f"seed {seeds[0]}" if len(seeds) == 1 else f"{len(seeds)} seeds {seeds[0]}..{seeds[-1]}"
+    total = len(homes) * len(planners) * len(seeds)
+    return (f"l2e bench: {total} episodes ({len(homes)} homes x {len(planners)} planners x "
+            f"{named}) -> {out}")  # fmt: skip
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from l2e.evaluation.bench import (
         best_lambda,
@@ -107,6 +117,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             )
         results = earlier
     else:
+        print(bench_plan(homes, planners, seeds, args.out), file=sys.stderr)
         # a bench cut short goes on from its journal when the same command runs again
         journal = BenchJournal(Path(args.out) / JOURNAL_NAME, homes, planners, seeds, config)
         results = run_bench(homes, planners, seeds, config, workers=args.workers, journal=journal)

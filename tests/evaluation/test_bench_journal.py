@@ -89,3 +89,5 @@ def test_l2e_bench_removes_its_journal_once_the_outputs_are_written(tmp_path):
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert (out / "episodes.json").is_file() and not (out / JOURNAL_NAME).exists()
+    # the run's size is said before it starts (a count of seeds is easy to mistake for one seed)
+    assert f"l2e bench: 1 episodes (1 homes x 1 planners x seed 0) -> {out}" in done.stderr
