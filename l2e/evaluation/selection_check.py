@@ -42,9 +42,16 @@ class Evaluation:
     def paired_se_pct(self) -> float:
         """The standard error of the difference between two snapshots' margins, averaged over
         the pairs: two snapshots closer than about twice this cannot be told apart here."""
-        pairs = itertools.combinations(self.units.values(), 2)
-        errors = [np.std(a - b, ddof=1) / math.sqrt(len(a)) for a, b in pairs if len(a) > 1]
-        return float(np.mean(errors)) if errors else math.nan
+        return paired_se(self.units)
+
+
+def paired_se(units: dict[str, np.ndarray]) -> float:
+    """Mean over the pairs of snapshots of the standard error of their difference, episode by
+    episode on the same (home, seed): the noise that ranking two snapshots has to beat, without
+    the spread between homes that every snapshot shares."""
+    pairs = itertools.combinations(units.values(), 2)
+    errors = [np.std(a - b, ddof=1) / math.sqrt(len(a)) for a, b in pairs if len(a) > 1]
+    return float(np.mean(errors)) if errors else math.nan
 
 
 @dataclass
@@ -52,7 +59,8 @@ class SelectionCheck:
     snapshots: list[str]
     """the planners' specs, in the selection bench's order"""
     selection_m2: dict[str, float]
-    selection_se_m2: dict[str, float]
+    selection_units: dict[str, np.ndarray]
+    """snapshot -> its explored m2 in each selection episode, in the same (home, seed) order"""
     evaluations: list[Evaluation]
     extra_selection: dict[str, dict[str, float]] = field(default_factory=dict)
     """another selection's scores by name (e.g. pick-epoch's means on the training home)"""
@@ -82,14 +90,15 @@ def learned_planners(episodes: list[EpisodeResult], source: str) -> list[str]:
 
 def selection_scores(
     episodes: list[EpisodeResult], snapshots: list[str]
-) -> tuple[dict[str, float], dict[str, float]]:
-    """Each snapshot's mean explored m2 on the selection bench and its standard error."""
-    means, errors = {}, {}
+) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Each snapshot's mean explored m2 on the selection bench, and its episodes' areas in
+    (home, seed) order so that snapshots can be compared episode by episode."""
+    means, units = {}, {}
     for spec in snapshots:
-        areas = np.array([r.explored_m2 for r in episodes if r.planner == spec])
-        means[spec] = float(areas.mean())
-        errors[spec] = float(areas.std(ddof=1) / math.sqrt(len(areas))) if len(areas) > 1 else 0.0
-    return means, errors
+        played = sorted((r.home, r.seed, r.explored_m2) for r in episodes if r.planner == spec)
+        units[spec] = np.array([area for _, _, area in played])
+        means[spec] = float(units[spec].mean())
+    return means, units
 
 
 def evaluation(episodes: list[EpisodeResult], snapshots: list[str], label: str) -> Evaluation:
@@ -121,15 +130,20 @@ def evaluation(episodes: list[EpisodeResult], snapshots: list[str], label: str) 
 
 def markdown(check: SelectionCheck) -> str:
     names = list(check.extra_selection)
-    head = ["snapshot", "selection m2 (± SE)", *(f"{n} m2" for n in names),
+    head = ["snapshot", "selection m2", *(f"{n} m2" for n in names),
             *(f"{e.label} margin %" for e in check.evaluations)]  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for spec in check.snapshots:
         extra = [f"{check.extra_selection[n].get(spec, math.nan):.1f}" for n in names]
         cells = [snapshot_name(spec),
-                 f"{check.selection_m2[spec]:.1f} ± {check.selection_se_m2[spec]:.1f}", *extra,
+                 f"{check.selection_m2[spec]:.2f}", *extra,
                  *(f"{e.margin_pct[spec]:+.1f}" for e in check.evaluations)]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    spread = max(check.selection_m2.values()) - min(check.selection_m2.values())
+    lines.append(f"Selection bench: {len(next(iter(check.selection_units.values())))} episodes per "
+                 f"snapshot; spread between snapshots {spread:.2f} m2, paired SE of a difference "
+                 f"{paired_se(check.selection_units):.2f} m2.")  # fmt: skip
     lines.append("")
     lines.append("| evaluation | spread between snapshots (max - min) | paired SE of a difference |"
                  " selection | rank correlation | picked | its margin | best snapshot's | mean |")  # fmt: skip
@@ -156,7 +170,7 @@ def selection_check(
 ) -> SelectionCheck:
     chosen = load_results(selection)
     snapshots = learned_planners(chosen, str(selection))
-    means, errors = selection_scores(chosen, snapshots)
+    means, units = selection_scores(chosen, snapshots)
     judged = [
         evaluation(load_results(path), snapshots, label) for label, path in evaluations.items()
     ]
@@ -172,7 +186,7 @@ def selection_check(
         extra[f"pick-epoch ({home})"] = {
             s: float(by_name[snapshot_name(s)]) for s in snapshots if snapshot_name(s) in by_name
         }
-    return SelectionCheck(snapshots, means, errors, judged, extra)
+    return SelectionCheck(snapshots, means, units, judged, extra)
 
 
 def _named(text: str) -> tuple[str, Path]:

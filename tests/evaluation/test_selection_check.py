@@ -12,6 +12,8 @@ from l2e.evaluation.episode import EpisodeResult
 from l2e.evaluation.selection_check import (
     evaluation,
     main,
+    markdown,
+    paired_se,
     selection_check,
     snapshot_name,
 )
@@ -125,3 +127,15 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["--selection", str(sel), "--evaluation", "no-equals-sign"])
     assert exit_info.value.code == 2
+
+
+def test_the_selection_noise_is_paired_by_home_and_seed_not_the_spread_between_homes(tmp_path):
+    # homes of very different sizes, and snapshot 1 exactly 1 m2 above snapshot 0 in each
+    chosen = [episode(f"p{k}", SNAPS[0], 1000, 10.0 * k) for k in range(5)]
+    chosen += [episode(f"p{k}", SNAPS[1], 1000, 10.0 * k + 1) for k in reversed(range(5))]
+    judged = [episode("h", "nf", 0, 50.0), episode("h", SNAPS[0], 0, 50.0)]
+    judged += [episode("h", SNAPS[1], 0, 51.0)]
+    check = selection_check(write(tmp_path, "sel", chosen), {"h": write(tmp_path, "ev", judged)})
+    assert check.selection_m2[SNAPS[1]] - check.selection_m2[SNAPS[0]] == pytest.approx(1.0)
+    assert paired_se(check.selection_units) == pytest.approx(0.0, abs=1e-9)
+    assert "spread between snapshots 1.00 m2, paired SE of a difference 0.00 m2" in markdown(check)
