@@ -55,15 +55,30 @@ def paired_se(units: dict[str, np.ndarray]) -> float:
 
 
 @dataclass
+class Selection:
+    """One way of scoring the snapshots: a selection bench's mean explored m2, or the means a
+    pick-epoch run recorded (no episodes then, so no paired noise)."""
+
+    label: str
+    m2: dict[str, float]
+    units: dict[str, np.ndarray] = field(default_factory=dict)
+    """snapshot -> its explored m2 in each selection episode, in the same (home, seed) order"""
+
+    def noise_line(self) -> str:
+        spread = max(self.m2.values()) - min(self.m2.values())
+        if not self.units:
+            return f"{self.label}: spread between snapshots {spread:.2f} m2 (no episodes here)."
+        count = len(next(iter(self.units.values())))
+        return (f"{self.label}: {count} episodes per snapshot; spread between snapshots "
+                f"{spread:.2f} m2, paired SE of a difference {paired_se(self.units):.2f} m2.")  # fmt: skip
+
+
+@dataclass
 class SelectionCheck:
     snapshots: list[str]
-    """the planners' specs, in the selection bench's order"""
-    selection_m2: dict[str, float]
-    selection_units: dict[str, np.ndarray]
-    """snapshot -> its explored m2 in each selection episode, in the same (home, seed) order"""
+    """the planners' specs, in the first selection bench's order"""
+    selections: list[Selection]
     evaluations: list[Evaluation]
-    extra_selection: dict[str, dict[str, float]] = field(default_factory=dict)
-    """another selection's scores by name (e.g. pick-epoch's means on the training home)"""
 
     def picked(self, scores: dict[str, float]) -> str:
         return max(self.snapshots, key=lambda s: scores.get(s, -math.inf))
@@ -129,64 +144,78 @@ def evaluation(episodes: list[EpisodeResult], snapshots: list[str], label: str) 
 
 
 def markdown(check: SelectionCheck) -> str:
-    names = list(check.extra_selection)
-    head = ["snapshot", "selection m2", *(f"{n} m2" for n in names),
+    head = ["snapshot", *(f"{c.label} m2" for c in check.selections),
             *(f"{e.label} margin %" for e in check.evaluations)]  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for spec in check.snapshots:
-        extra = [f"{check.extra_selection[n].get(spec, math.nan):.1f}" for n in names]
-        cells = [snapshot_name(spec),
-                 f"{check.selection_m2[spec]:.2f}", *extra,
+        cells = [snapshot_name(spec), *(f"{c.m2.get(spec, math.nan):.2f}" for c in check.selections),
                  *(f"{e.margin_pct[spec]:+.1f}" for e in check.evaluations)]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
-    spread = max(check.selection_m2.values()) - min(check.selection_m2.values())
-    lines.append(f"Selection bench: {len(next(iter(check.selection_units.values())))} episodes per "
-                 f"snapshot; spread between snapshots {spread:.2f} m2, paired SE of a difference "
-                 f"{paired_se(check.selection_units):.2f} m2.")  # fmt: skip
+    lines += [f"- {c.noise_line()}" for c in check.selections]
     lines.append("")
     lines.append("| evaluation | spread between snapshots (max - min) | paired SE of a difference |"
                  " selection | rank correlation | picked | its margin | best snapshot's | mean |")  # fmt: skip
     lines.append("|" + "---|" * 9)
-    selections = {"selection bench": check.selection_m2, **check.extra_selection}
     for e in check.evaluations:
         values = list(e.margin_pct.values())
         best = max(e.margin_pct, key=e.margin_pct.get)
-        for name, scores in selections.items():
-            pick = check.picked(scores)
+        for c in check.selections:
+            pick = check.picked(c.m2)
             lines.append(
-                f"| {e.label} | {max(values) - min(values):.1f} | {e.paired_se_pct():.1f} | {name} | "
-                f"{check.rank_correlation(scores, e):+.2f} | {snapshot_name(pick)} | "
+                f"| {e.label} | {max(values) - min(values):.1f} | {e.paired_se_pct():.1f} | "
+                f"{c.label} | {check.rank_correlation(c.m2, e):+.2f} | {snapshot_name(pick)} | "
                 f"{e.margin_pct[pick]:+.1f} | {e.margin_pct[best]:+.1f} ({snapshot_name(best)}) | "
                 f"{np.mean(values):+.1f} |"
             )
     return "\n".join(lines) + "\n"
 
 
+def pick_epoch_selection(path: Path, snapshots: list[str]) -> Selection:
+    """The means a pick-epoch run recorded for the snapshots (by name), as a Selection."""
+    try:
+        picked = json.loads(path.read_text())
+        by_name, home = picked["means"], picked.get("home", "?")
+        scores = {
+            s: float(by_name[snapshot_name(s)]) for s in snapshots if snapshot_name(s) in by_name
+        }
+    except (
+        OSError,
+        json.JSONDecodeError,
+        KeyError,
+        TypeError,
+        AttributeError,
+        ValueError,
+    ) as error:
+        raise ValueError(f"--pick-epoch: {path} is not a pick_epoch.json ({error})") from None
+    if not scores:
+        raise ValueError(f"--pick-epoch: {path} scores none of the snapshots")
+    return Selection(f"pick-epoch ({home})", scores)
+
+
 def selection_check(
-    selection: Path,
+    selections: dict[str, Path],
     evaluations: dict[str, Path],
     pick_epoch: Path | None = None,
 ) -> SelectionCheck:
-    chosen = load_results(selection)
-    snapshots = learned_planners(chosen, str(selection))
-    means, units = selection_scores(chosen, snapshots)
+    """The snapshots are the first selection bench's learned planners; every other bench must
+    have played them all."""
+    snapshots: list[str] = []
+    scored = []
+    for label, path in selections.items():
+        chosen = load_results(path)
+        snapshots = snapshots or learned_planners(chosen, str(path))
+        missing = [s for s in snapshots if not any(r.planner == s for r in chosen)]
+        if missing:
+            raise ValueError(f"{label}: no episodes of {', '.join(missing)}")
+        means, units = selection_scores(chosen, snapshots)
+        scored.append(Selection(label, means, units))
+    if pick_epoch:
+        scored.append(pick_epoch_selection(pick_epoch, snapshots))
     judged = [
         evaluation(load_results(path), snapshots, label) for label, path in evaluations.items()
     ]
-    extra = {}
-    if pick_epoch:
-        try:
-            picked = json.loads(pick_epoch.read_text())
-            by_name, home = picked["means"], picked.get("home", "?")
-        except (OSError, json.JSONDecodeError, KeyError, TypeError, AttributeError) as error:
-            raise ValueError(
-                f"--pick-epoch: {pick_epoch} is not a pick_epoch.json ({error})"
-            ) from None
-        extra[f"pick-epoch ({home})"] = {
-            s: float(by_name[snapshot_name(s)]) for s in snapshots if snapshot_name(s) in by_name
-        }
-    return SelectionCheck(snapshots, means, units, judged, extra)
+    return SelectionCheck(snapshots, scored, judged)
 
 
 def _named(text: str) -> tuple[str, Path]:
@@ -204,8 +233,10 @@ def main(argv: list[str] | None = None) -> int:
         "pick costs against the best snapshot. Every input is the episodes.json of an `l2e bench` "
         "run with the snapshots as planners.",
     )
-    parser.add_argument("--selection", type=Path, required=True, metavar="EPISODES_JSON",
-                        help="the snapshots on homes apart from the evaluation (no rules needed)")  # fmt: skip
+    parser.add_argument("--selection", type=_named, action="append", required=True,
+                        metavar="NAME=EPISODES_JSON",
+                        help="the snapshots on homes apart from the evaluation, no rules needed "
+                        "(repeatable: each is one way to select)")  # fmt: skip
     parser.add_argument("--evaluation", type=_named, action="append", required=True,
                         metavar="NAME=EPISODES_JSON",
                         help="an evaluation bench with the rules' episodes included (repeatable)")  # fmt: skip
@@ -214,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, help="also write the table here")
     args = parser.parse_args(argv)
     try:
-        check = selection_check(args.selection, dict(args.evaluation), args.pick_epoch)
+        check = selection_check(dict(args.selection), dict(args.evaluation), args.pick_epoch)
     except ValueError as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         return 2

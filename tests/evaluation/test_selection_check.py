@@ -69,11 +69,13 @@ def test_a_selection_that_orders_snapshots_as_evaluation_does_correlates_and_pic
     judged = [episode(f"h{k}", "nfig", 0, 50.0) for k in range(20)]
     judged += [episode(f"h{k}", s, 0, 48 + quality[s]) for k in range(20) for s in SNAPS]
     check = selection_check(
-        write(tmp_path, "sel", chosen), {"plans": write(tmp_path, "ev", judged)}
+        {"sel": write(tmp_path, "sel", chosen)}, {"plans": write(tmp_path, "ev", judged)}
     )
-    assert check.picked(check.selection_m2) == SNAPS[1]
-    assert check.rank_correlation(check.selection_m2, check.evaluations[0]) == pytest.approx(1.0)
-    reversed_scores = {s: -v for s, v in check.selection_m2.items()}
+    assert check.picked(check.selections[0].m2) == SNAPS[1]
+    assert check.rank_correlation(check.selections[0].m2, check.evaluations[0]) == pytest.approx(
+        1.0
+    )
+    reversed_scores = {s: -v for s, v in check.selections[0].m2.items()}
     assert check.rank_correlation(reversed_scores, check.evaluations[0]) == pytest.approx(-1.0)
 
 
@@ -87,7 +89,7 @@ def test_the_pick_epoch_means_join_by_snapshot_name_and_the_table_names_the_pick
     pick.write_text(json.dumps({"home": "furnished_home_2",
                                 "means": {"epoch-010": 90.0, "epoch-020": 80.0, "epoch-030": 70.0}}))  # fmt: skip
     out = tmp_path / "check.md"
-    argv = ["--selection", str(write(tmp_path, "sel", chosen)),
+    argv = ["--selection", f"plans={write(tmp_path, 'sel', chosen)}",
             "--evaluation", f"homes={write(tmp_path, 'ev', judged)}",
             "--pick-epoch", str(pick), "--out", str(out)]  # fmt: skip
     assert main(argv) == 0
@@ -97,9 +99,9 @@ def test_the_pick_epoch_means_join_by_snapshot_name_and_the_table_names_the_pick
         line.split(" | ")[3]: line for line in table.splitlines() if line.startswith("| homes |")
     }
     # the bench's selection picks epoch-030 (the worst on evaluation), the training home epoch-010
-    assert "| epoch-030 | -8.0 |" in rows["selection bench"]
+    assert "| epoch-030 | -8.0 |" in rows["plans"]
     assert "| epoch-010 | -4.0 |" in rows["pick-epoch (furnished_home_2)"]
-    assert "| -1.00 |" in rows["selection bench"]
+    assert "| -1.00 |" in rows["plans"]
 
 
 def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
@@ -108,24 +110,25 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
     no_rules = [episode("h", SNAPS[0], 0, 50.0)]
     sel = write(tmp_path, "sel", chosen)
     assert (
-        main(["--selection", str(sel), "--evaluation", f"h={write(tmp_path, 'a', rules_only)}"])
+        main(["--selection", f"s={sel}", "--evaluation", f"h={write(tmp_path, 'a', rules_only)}"])
         == 2
     )
     assert "no episodes of l2e@0.3" in capsys.readouterr().err
     assert (
-        main(["--selection", str(sel), "--evaluation", f"h={write(tmp_path, 'b', no_rules)}"]) == 2
+        main(["--selection", f"s={sel}", "--evaluation", f"h={write(tmp_path, 'b', no_rules)}"])
+        == 2
     )
     assert "no rule's episodes" in capsys.readouterr().err
-    assert main(["--selection", str(write(tmp_path, "c", rules_only)),
+    assert main(["--selection", f"s={write(tmp_path, 'c', rules_only)}",
                  "--evaluation", f"h={write(tmp_path, 'a', rules_only)}"]) == 2  # fmt: skip
     assert "no learned planner" in capsys.readouterr().err
     bad = tmp_path / "pick.json"
     bad.write_text("[]")
-    assert main(["--selection", str(sel), "--evaluation", f"h={write(tmp_path, 'd', no_rules + rules_only)}",
+    assert main(["--selection", f"s={sel}", "--evaluation", f"h={write(tmp_path, 'd', no_rules + rules_only)}",
                  "--pick-epoch", str(bad)]) == 2  # fmt: skip
     assert "not a pick_epoch.json" in capsys.readouterr().err.strip()
     with pytest.raises(SystemExit) as exit_info:
-        main(["--selection", str(sel), "--evaluation", "no-equals-sign"])
+        main(["--selection", f"s={sel}", "--evaluation", "no-equals-sign"])
     assert exit_info.value.code == 2
 
 
@@ -135,7 +138,22 @@ def test_the_selection_noise_is_paired_by_home_and_seed_not_the_spread_between_h
     chosen += [episode(f"p{k}", SNAPS[1], 1000, 10.0 * k + 1) for k in reversed(range(5))]
     judged = [episode("h", "nf", 0, 50.0), episode("h", SNAPS[0], 0, 50.0)]
     judged += [episode("h", SNAPS[1], 0, 51.0)]
-    check = selection_check(write(tmp_path, "sel", chosen), {"h": write(tmp_path, "ev", judged)})
-    assert check.selection_m2[SNAPS[1]] - check.selection_m2[SNAPS[0]] == pytest.approx(1.0)
-    assert paired_se(check.selection_units) == pytest.approx(0.0, abs=1e-9)
-    assert "spread between snapshots 1.00 m2, paired SE of a difference 0.00 m2" in markdown(check)
+    check = selection_check(
+        {"sel": write(tmp_path, "sel", chosen)}, {"h": write(tmp_path, "ev", judged)}
+    )
+    assert check.selections[0].m2[SNAPS[1]] - check.selections[0].m2[SNAPS[0]] == pytest.approx(1.0)
+    assert paired_se(check.selections[0].units) == pytest.approx(0.0, abs=1e-9)
+    assert (
+        "- sel: 5 episodes per snapshot; spread between snapshots 1.00 m2, paired SE of a difference 0.00 m2"
+        in markdown(check)
+    )
+
+
+def test_every_selection_bench_must_have_played_every_snapshot(tmp_path, capsys):
+    both = [episode("p", s, 1000, 40.0) for s in SNAPS[:2]]
+    one = [episode("p", SNAPS[0], 1000, 40.0)]
+    judged = [episode("h", "nf", 0, 50.0), *(episode("h", s, 0, 50.0) for s in SNAPS[:2])]
+    argv = ["--selection", f"a={write(tmp_path, 'a', both)}", "--selection", f"b={write(tmp_path, 'b', one)}",
+            "--evaluation", f"h={write(tmp_path, 'h', judged)}"]  # fmt: skip
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip().endswith(f"b: no episodes of {SNAPS[1]}")
