@@ -116,23 +116,35 @@ def selection_scores(
     return means, units
 
 
+def check_same_episodes(episodes: list[EpisodeResult], snapshots: list[str], label: str) -> None:
+    """Snapshots compared episode by episode must have played the same (home, seed) starts."""
+    starts = {s: sorted((r.home, r.seed) for r in episodes if r.planner == s) for s in snapshots}
+    missing = [s for s in snapshots if not starts[s]]
+    if missing:
+        raise ValueError(f"{label}: no episodes of {', '.join(missing)}")
+    first = snapshots[0]
+    for spec in snapshots[1:]:
+        if starts[spec] != starts[first]:
+            raise ValueError(
+                f"{label}: {spec} played other homes or seeds than {first} "
+                f"({len(starts[spec])} episodes against {len(starts[first])})"
+            )
+
+
 def evaluation(episodes: list[EpisodeResult], snapshots: list[str], label: str) -> Evaluation:
     """The margins of each snapshot over the best rule's mean area of each home, episode by
     episode (a home's episodes share their start seeds across planners)."""
     rules = baselines_of(episodes)
     if not rules:
         raise ValueError(f"{label}: no rule's episodes to compare with (bench with --include)")
-    missing = [s for s in snapshots if not any(r.planner == s for r in episodes)]
-    if missing:
-        raise ValueError(f"{label}: no episodes of {', '.join(missing)}")
-    homes = list(dict.fromkeys(r.home for r in episodes))
-    best = {
-        h: max(
-            np.mean([r.explored_m2 for r in episodes if r.home == h and r.planner == p])
-            for p in rules
-        )  # fmt: skip
-        for h in homes
-    }
+    check_same_episodes(episodes, snapshots, label)
+    homes = list(dict.fromkeys(r.home for r in episodes if r.planner == snapshots[0]))
+    best = {}
+    for h in homes:
+        areas = [[r.explored_m2 for r in episodes if r.home == h and r.planner == p] for p in rules]
+        if not any(areas):
+            raise ValueError(f"{label}: no rule's episodes in {h}")
+        best[h] = max(float(np.mean(a)) for a in areas if a)
     margins, units = {}, {}
     for spec in snapshots:
         by_home = {h: sorted((r.seed, r.explored_m2) for r in episodes
@@ -205,9 +217,7 @@ def selection_check(
     for label, path in selections.items():
         chosen = load_results(path)
         snapshots = snapshots or learned_planners(chosen, str(path))
-        missing = [s for s in snapshots if not any(r.planner == s for r in chosen)]
-        if missing:
-            raise ValueError(f"{label}: no episodes of {', '.join(missing)}")
+        check_same_episodes(chosen, snapshots, label)
         means, units = selection_scores(chosen, snapshots)
         scored.append(Selection(label, means, units))
     if pick_epoch:

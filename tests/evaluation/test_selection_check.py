@@ -3,11 +3,11 @@ noise of a difference between snapshots, the rank correlation and the pick, and 
 errors on bad input."""
 
 import json
+from dataclasses import asdict
 
 import numpy as np
 import pytest
 
-from l2e.evaluation.bench import write_outputs
 from l2e.evaluation.episode import EpisodeResult
 from l2e.evaluation.selection_check import (
     evaluation,
@@ -32,8 +32,12 @@ SNAPS = [f"l2e@0.3:runs/r/epochs/epoch-{k:03d}.pt" for k in (10, 20, 30)]
 
 
 def write(tmp_path, name, episodes):
-    write_outputs(episodes, tmp_path / name)
-    return tmp_path / name / "episodes.json"
+    """An episodes.json as `l2e bench` writes it (its tables need every rule in every home; these
+    inputs are sometimes meant to lack them)."""
+    (tmp_path / name).mkdir(exist_ok=True)
+    path = tmp_path / name / "episodes.json"
+    path.write_text(json.dumps([asdict(e) for e in episodes]))
+    return path
 
 
 def test_snapshot_name_is_the_file_stem_pick_epoch_uses():
@@ -157,3 +161,23 @@ def test_every_selection_bench_must_have_played_every_snapshot(tmp_path, capsys)
             "--evaluation", f"h={write(tmp_path, 'h', judged)}"]  # fmt: skip
     assert main(argv) == 2
     assert capsys.readouterr().err.strip().endswith(f"b: no episodes of {SNAPS[1]}")
+
+
+def test_snapshots_played_on_other_starts_or_homes_without_rules_are_refused(tmp_path, capsys):
+    chosen = [episode("p", SNAPS[0], 1000, 40.0), episode("p", SNAPS[1], 1000, 41.0)]
+    uneven = [episode("h", "nf", 0, 50.0), episode("h", SNAPS[0], 0, 50.0)]
+    uneven += [episode("h", SNAPS[1], 0, 50.0), episode("h", SNAPS[1], 1, 50.0)]
+    no_rule_there = [episode("h", "nf", 0, 50.0)]
+    no_rule_there += [episode(home, s, 0, 50.0) for home in ("h", "g") for s in SNAPS[:2]]
+    sel = write(tmp_path, "sel", chosen)
+    for name, judged, message in (
+        (
+            "u",
+            uneven,
+            f"{SNAPS[1]} played other homes or seeds than {SNAPS[0]} (2 episodes against 1)",
+        ),
+        ("r", no_rule_there, "no rule's episodes in g"),
+    ):
+        argv = ["--selection", f"s={sel}", "--evaluation", f"e={write(tmp_path, name, judged)}"]
+        assert main(argv) == 2
+        assert capsys.readouterr().err.strip().endswith(message)
