@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import spearmanr
 
-from l2e.evaluation.bench import load_results
+from l2e.evaluation.bench import area_stats, load_results, margin_pct
 from l2e.evaluation.episode import EpisodeResult
-from l2e.evaluation.training_seeds import baselines_of
+from l2e.evaluation.training_seeds import baselines_of, margins_by_home, named, write_table
 
 
 @dataclass
@@ -139,19 +139,20 @@ def evaluation(episodes: list[EpisodeResult], snapshots: list[str], label: str) 
         raise ValueError(f"{label}: no rule's episodes to compare with (bench with --include)")
     check_same_episodes(episodes, snapshots, label)
     homes = list(dict.fromkeys(r.home for r in episodes if r.planner == snapshots[0]))
-    best = {}
+    stats = area_stats(episodes)
     for h in homes:
-        areas = [[r.explored_m2 for r in episodes if r.home == h and r.planner == p] for p in rules]
-        if not any(areas):
+        absent = [p for p in rules if (h, p) not in stats]
+        if len(absent) == len(rules):
             raise ValueError(f"{label}: no rule's episodes in {h}")
-        best[h] = max(float(np.mean(a)) for a in areas if a)
+        if absent:
+            raise ValueError(f"{label}: {', '.join(absent)}: no episodes in {h}")
+    best = {h: max(stats[(h, p)][0] for p in rules) for h in homes}
     margins, units = {}, {}
     for spec in snapshots:
-        by_home = {h: sorted((r.seed, r.explored_m2) for r in episodes
-                             if r.planner == spec and r.home == h) for h in homes}  # fmt: skip
-        per_home = [100 * (np.mean([a for _, a in by_home[h]]) / best[h] - 1) for h in homes]
-        margins[spec] = float(np.mean(per_home))
-        units[spec] = np.array([100 * (a / best[h] - 1) for h in homes for _, a in by_home[h]])
+        # the goal table's margin (training_seeds), and the same episode by episode
+        margins[spec] = float(np.mean(list(margins_by_home(episodes, spec, rules).values())))
+        played = sorted((r.home, r.seed, r.explored_m2) for r in episodes if r.planner == spec)
+        units[spec] = np.array([margin_pct(area, best[h]) for h, _, area in played])
     return Evaluation(label, margins, units)
 
 
@@ -229,9 +230,7 @@ def selection_check(
 
 
 def _named(text: str) -> tuple[str, Path]:
-    name, sep, path = text.partition("=")
-    if not sep or not name or not path:
-        raise argparse.ArgumentTypeError(f"expected NAME=EPISODES_JSON, got '{text}'")
+    name, path = named(text)
     return name, Path(path)
 
 
@@ -259,11 +258,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         return 2
-    table = markdown(check)
-    print(table, end="")
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(table)
+    write_table(markdown(check), args.out)
     return 0
 
 

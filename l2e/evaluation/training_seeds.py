@@ -287,11 +287,25 @@ def _paths(text: str) -> list[Path]:
     return paths
 
 
-def _sensor(text: str) -> tuple[str, list[Path]]:
-    name, sep, paths = text.partition("=")
-    if not sep or not name or not paths:
+def named(text: str) -> tuple[str, str]:
+    """`NAME=VALUE` of a command-line option (e.g. a bench run's label and its episodes.json)."""
+    name, sep, value = text.partition("=")
+    if not sep or not name or not value:
         raise argparse.ArgumentTypeError(f"expected NAME=EPISODES_JSON, got '{text}'")
+    return name, value
+
+
+def _sensor(text: str) -> tuple[str, list[Path]]:
+    name, paths = named(text)
     return name, _paths(paths)
+
+
+def write_table(table: str, out: Path | None) -> None:
+    """Print a command's markdown table, and write it to `out` too when given."""
+    print(table, end="")
+    if out:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(table)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -324,10 +338,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         return 2
-    print(table, end="")
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(table)
+    write_table(table, args.out)
     return 0
 
 

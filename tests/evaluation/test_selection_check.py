@@ -181,3 +181,13 @@ def test_snapshots_played_on_other_starts_or_homes_without_rules_are_refused(tmp
         argv = ["--selection", f"s={sel}", "--evaluation", f"e={write(tmp_path, name, judged)}"]
         assert main(argv) == 2
         assert capsys.readouterr().err.strip().endswith(message)
+
+
+def test_a_rule_missing_from_one_home_is_named(tmp_path, capsys):
+    chosen = [episode("p", s, 1000, 40.0) for s in SNAPS[:2]]
+    judged = [episode("h", "nf", 0, 50.0), episode("h", "ig", 0, 50.0), episode("g", "nf", 0, 50.0)]
+    judged += [episode(home, s, 0, 50.0) for home in ("h", "g") for s in SNAPS[:2]]
+    argv = ["--selection", f"s={write(tmp_path, 's', chosen)}",
+            "--evaluation", f"e={write(tmp_path, 'e', judged)}"]  # fmt: skip
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip().endswith("e: ig: no episodes in g")
